@@ -1,0 +1,35 @@
+# Two user-facing targets: `make demo` (the main job) and `make test` (the whole suite).
+# Both create .venv on first use; nothing is fetched at run time afterwards.
+PY      := .venv/bin/python
+STAMP   := .venv/.installed
+export MUJOCO_GL ?= osmesa
+export WANDB_MODE ?= offline
+
+.PHONY: demo test setup sysdeps bench clean
+
+$(STAMP): pyproject.toml
+	python3 -m venv .venv
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+# Offscreen rendering (decoded-grid figures) needs OSMesa; installed once if missing.
+sysdeps:
+	@ldconfig -p | grep -q libOSMesa || { \
+	  (command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ] && apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null) \
+	  || echo "warning: libOSMesa not found and could not be installed; rendering tests will be skipped"; }
+
+setup: $(STAMP) sysdeps
+
+demo: setup
+	$(PY) launchers/datagen.py dataset.use_bundled=true
+
+test: setup
+	$(PY) -m pytest
+
+bench: setup
+	$(PY) -m pytest --benchmark-only --benchmark-enable tests/benchmarks
+
+clean:
+	rm -rf .venv outputs/* multirun

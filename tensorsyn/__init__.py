@@ -1,0 +1,3 @@
+"""tensorsyn: conditional postural synergies for dexterous robot hands."""
+
+__version__ = "0.1.0"
