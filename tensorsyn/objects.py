@@ -1,0 +1,103 @@
+"""Primitive grasp objects (sphere, box, cylinder): geometry, graspable sides, signed distance.
+
+An object is described once (``conf/objects/*.yaml``) and used by the composer props (``tasks/``),
+the grasp synthesizer (its torch signed-distance function) and the dataset labels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import torch
+
+from tensorsyn.data.schema import OBJECT_SHAPES, SIZE_LABELS
+
+# Object-frame axis of the opposition for each graspable side, and which size entry gives its half width.
+_SIDES = {
+    "sphere": {"any": ((0.0, 0.0, 1.0), 0)},
+    "box": {"x": ((1.0, 0.0, 0.0), 0), "y": ((0.0, 1.0, 0.0), 1), "z": ((0.0, 0.0, 1.0), 2)},
+    "cylinder": {"radial": ((1.0, 0.0, 0.0), 0), "axial": ((0.0, 0.0, 1.0), 1)},
+}
+_N_SIZE = {"sphere": 1, "box": 3, "cylinder": 2}
+
+
+@dataclass
+class ObjectSpec:
+    """A primitive object. ``size`` follows MuJoCo geom conventions (radius, half sizes, half height)."""
+
+    name: str
+    shape: str
+    size: Sequence[float]
+    size_label: str = "medium"
+    mass: float = 0.05
+    friction: Sequence[float] = (1.0, 0.005, 0.0001)
+    rgba: Sequence[float] = (0.8, 0.2, 0.2, 1.0)
+    sides: Sequence[str] | None = None
+    in_dataset: bool = True
+
+    def __post_init__(self) -> None:
+        if self.shape not in _SIDES:
+            raise ValueError(f"object {self.name!r}: shape {self.shape!r} is not one of {OBJECT_SHAPES}")
+        self.size = [float(s) for s in self.size]
+        if len(self.size) != _N_SIZE[self.shape] or min(self.size) <= 0:
+            raise ValueError(f"object {self.name!r}: a {self.shape} needs {_N_SIZE[self.shape]} positive sizes, got {self.size}")
+        if self.size_label not in SIZE_LABELS:
+            raise ValueError(f"object {self.name!r}: size_label {self.size_label!r} not in {list(SIZE_LABELS)}")
+        self.sides = list(self.sides) if self.sides is not None else list(_SIDES[self.shape])
+        for s in self.sides:
+            if s not in _SIDES[self.shape]:
+                raise ValueError(f"object {self.name!r}: a {self.shape} has sides {list(_SIDES[self.shape])}, not {s!r}")
+        self.friction = [float(f) for f in self.friction]
+
+    @property
+    def shape_index(self) -> int:
+        return OBJECT_SHAPES.index(self.shape)
+
+    @property
+    def size_value(self) -> float:
+        """The thesis' continuous size label: large 1.0, medium 0.5, small 0.0."""
+        return SIZE_LABELS[self.size_label]
+
+    def side_axis(self, side: str) -> torch.Tensor:
+        return torch.tensor(_SIDES[self.shape][side][0], dtype=torch.float64)
+
+    def side_width(self, side: str) -> float:
+        """Object width along the side's opposition axis (m)."""
+        return 2.0 * self.size[_SIDES[self.shape][side][1]]
+
+    def sdf(self, p: torch.Tensor) -> torch.Tensor:
+        """Signed distance (m) of object-frame points ``p`` [..., 3] to the surface (negative inside)."""
+        if self.shape == "sphere":
+            return p.norm(dim=-1) - self.size[0]
+        if self.shape == "box":
+            q = p.abs() - torch.tensor(self.size, dtype=p.dtype)
+            return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
+        r, h = self.size
+        d = torch.stack([p[..., :2].norm(dim=-1) - r, p[..., 2].abs() - h], dim=-1)
+        return d.clamp(min=0).norm(dim=-1) + d.max(dim=-1).values.clamp(max=0)
+
+
+@dataclass
+class ObjectSet:
+    """A named collection of objects, in a fixed order (the dataset's ``object_id`` indexes it)."""
+
+    objects: Mapping[str, Mapping] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.specs = {name: ObjectSpec(name=name, **dict(cfg)) for name, cfg in dict(self.objects).items()}
+
+    def __getitem__(self, name: str) -> ObjectSpec:
+        try:
+            return self.specs[name]
+        except KeyError:
+            raise KeyError(f"unknown object {name!r}; known: {list(self.specs)}") from None
+
+    def __iter__(self):
+        return iter(self.specs.values())
+
+    def names(self) -> list[str]:
+        return list(self.specs)
+
+    def dataset_objects(self) -> list[ObjectSpec]:
+        return [o for o in self.specs.values() if o.in_dataset]
