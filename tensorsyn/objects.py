@@ -31,7 +31,7 @@ class ObjectSpec:
     size: Sequence[float]
     size_label: str = "medium"
     mass: float = 0.05
-    friction: Sequence[float] = (1.0, 0.005, 0.0001)
+    friction: Sequence[float] = (1.0, 0.01, 0.0001)
     rgba: Sequence[float] = (0.8, 0.2, 0.2, 1.0)
     sides: Sequence[str] | None = None
     in_dataset: bool = True
@@ -66,16 +66,42 @@ class ObjectSpec:
         """Object width along the side's opposition axis (m)."""
         return 2.0 * self.size[_SIDES[self.shape][side][1]]
 
+    def size_vector(self) -> torch.Tensor:
+        """Sizes padded to 3 entries, the layout ``batched_sdf`` takes."""
+        return torch.tensor(self.size + [0.0] * (3 - len(self.size)), dtype=torch.float64)
+
     def sdf(self, p: torch.Tensor) -> torch.Tensor:
         """Signed distance (m) of object-frame points ``p`` [..., 3] to the surface (negative inside)."""
-        if self.shape == "sphere":
-            return p.norm(dim=-1) - self.size[0]
-        if self.shape == "box":
-            q = p.abs() - torch.tensor(self.size, dtype=p.dtype)
-            return q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
-        r, h = self.size
-        d = torch.stack([p[..., :2].norm(dim=-1) - r, p[..., 2].abs() - h], dim=-1)
-        return d.clamp(min=0).norm(dim=-1) + d.max(dim=-1).values.clamp(max=0)
+        shape = torch.full(p.shape[:-1], self.shape_index)
+        return batched_sdf(shape, self.size_vector().to(p.dtype).expand(p.shape), p)
+
+
+def batched_sdf(shape: torch.Tensor, size: torch.Tensor, p: torch.Tensor) -> torch.Tensor:
+    """Signed distance for mixed shapes: ``shape`` [...] index into OBJECT_SHAPES, ``size`` [..., 3] padded
+    MuJoCo sizes, ``p`` [..., 3] object-frame points. Differentiable in ``p`` (the synthesizer's IK)."""
+    sphere = p.norm(dim=-1) - size[..., 0]
+    q = p.abs() - size
+    box = q.clamp(min=0).norm(dim=-1) + q.max(dim=-1).values.clamp(max=0)
+    d = torch.stack([p[..., :2].norm(dim=-1) - size[..., 0], p[..., 2].abs() - size[..., 1]], dim=-1)
+    cylinder = d.clamp(min=0).norm(dim=-1) + d.max(dim=-1).values.clamp(max=0)
+    return torch.where(shape == 0, sphere, torch.where(shape == 1, box, cylinder))
+
+
+def batched_normal(shape: torch.Tensor, size: torch.Tensor, p: torch.Tensor) -> torch.Tensor:
+    """Outward unit surface normal at (near-surface) object-frame points, same layout as ``batched_sdf``."""
+    eps = 1e-9
+    sphere = p / (p.norm(dim=-1, keepdim=True) + eps)
+    q = p.abs() - size
+    face = torch.nn.functional.one_hot(q.argmax(dim=-1), 3).to(p.dtype)
+    box = face * torch.sign(p)
+    radial = torch.cat([p[..., :2], torch.zeros_like(p[..., 2:])], dim=-1)
+    radial = radial / (radial.norm(dim=-1, keepdim=True) + eps)
+    axial = torch.zeros_like(p)
+    axial[..., 2] = torch.sign(p[..., 2])
+    on_side = (p[..., :2].norm(dim=-1) - size[..., 0]) > (p[..., 2].abs() - size[..., 1])
+    cylinder = torch.where(on_side[..., None], radial, axial)
+    s = shape[..., None]
+    return torch.where(s == 0, sphere, torch.where(s == 1, box, cylinder))
 
 
 @dataclass

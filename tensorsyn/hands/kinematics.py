@@ -36,6 +36,17 @@ def axis_angle_to_matrix(axis: torch.Tensor, angle: torch.Tensor) -> torch.Tenso
     return torch.eye(3, dtype=angle.dtype) + s * k + (1 - c) * (k @ k)
 
 
+def rotvec_to_matrix(omega: torch.Tensor) -> torch.Tensor:
+    """Rotation matrices [..., 3, 3] from rotation vectors [..., 3] (axis * angle), batched Rodrigues."""
+    angle = omega.norm(dim=-1, keepdim=True)
+    k = omega / angle.clamp(min=1e-12)
+    kx, ky, kz = k.unbind(-1)
+    zero = torch.zeros_like(kx)
+    K = torch.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero], dim=-1).reshape(omega.shape[:-1] + (3, 3))
+    s, c = torch.sin(angle)[..., None], torch.cos(angle)[..., None]
+    return torch.eye(3, dtype=omega.dtype) + s * K + (1 - c) * (K @ K)
+
+
 class HandKinematics(nn.Module):
     """Forward kinematics: ``posture`` [..., n_joints] -> body frames, sites and contact points.
 
@@ -130,8 +141,11 @@ class HandKinematics(nn.Module):
 
     def points(self, posture: torch.Tensor, names: list[str] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Contact point positions and outward normals [..., n_points, 3] in the hand frame."""
+        return self.points_from_frames(*self.body_frames(posture), names)
+
+    def points_from_frames(self, rot: torch.Tensor, pos: torch.Tensor, names: list[str] | None = None):
+        """:meth:`points` from precomputed :meth:`body_frames` (saves a forward pass)."""
         idx = list(range(len(self.point_names))) if names is None else [self.point_names.index(n) for n in names]
-        rot, pos = self.body_frames(posture)
         bodies = [self.point_body[i] for i in idx]
         r = rot[..., bodies, :, :]
         p = pos[..., bodies, :] + (r @ self.point_pos[idx].unsqueeze(-1)).squeeze(-1)

@@ -28,7 +28,7 @@ def hand_spec_to_mjspec(hand: HandSpec) -> mujoco.MjSpec:
         spec.delete(element)
     root.pos = [0.0, 0.0, 0.0]
     root.quat = [1.0, 0.0, 0.0, 0.0]
-    root.alt.euler = [0.0, 0.0, 0.0]
+    root.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # drop the source euler
     if hand.gravcomp:
         stack = [root]
         while stack:

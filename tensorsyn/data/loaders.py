@@ -1,0 +1,259 @@
+"""Load a user's own grasps (teleoperation, motion capture) from CSV or NPZ into the dataset schema.
+
+File schema, one grasp per CSV row / NPZ array entry:
+
+- one column per joint, named exactly as in ``hand.joints`` (``robot0:FFJ3``) or without the
+  prefix before ``:`` (``FFJ3``); every joint must be present. Angles in radians, or degrees with
+  ``angle_unit="deg"``, within the hand's MJCF joint limits (1e-6 rad tolerance; ``clip=True``
+  clips instead of failing).
+- ``grasp_type``: one of :data:`~tensorsyn.data.schema.GRASP_TYPES`.
+- ``object_shape``: one of :data:`~tensorsyn.data.schema.OBJECT_SHAPES`.
+- ``object_size``: a number in [0, 1] or ``small`` / ``medium`` / ``large`` (0, 0.5, 1).
+- optional ``side_size`` (object width along the opposition axis) and ``grasp_size`` (thumb-tip to
+  index-tip distance), in metres, in [0, 1). A missing ``grasp_size`` is computed by forward kinematics.
+
+CSV: a header row with these names, any column order. NPZ: either ``posture`` [N, n_joints] with
+``joint_names`` [n_joints], or one [N] array per joint; labels as [N] string arrays.
+No other columns are accepted, so a typo fails loudly instead of being ignored. Every problem
+raises :class:`DatasetError` naming the file, the row (CSV: 1-based data row and file line; NPZ:
+0-based index) and the column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import uuid
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+
+from tensorsyn.data import schema as S
+from tensorsyn.data.store import DatasetError, check_tensors
+from tensorsyn.hands import HandKinematics, HandSpec
+from tensorsyn.hands.mjcf import joint_limits
+
+LABEL_COLUMNS = (S.GRASP_TYPE, S.OBJECT_SHAPE, S.OBJECT_SIZE)
+OPTIONAL_COLUMNS = (S.SIDE_SIZE, S.GRASP_SIZE)
+ANGLE_UNITS = ("rad", "deg")
+LIMIT_TOLERANCE = 1e-6  # rad: MJCF limits are float32 in the model, users write them in decimal
+
+
+@dataclass
+class _Table:
+    """A file's raw columns before any checking; the CSV and NPZ readers both produce one."""
+
+    path: Path
+    columns: dict[str, np.ndarray]  # name as in the file -> [n_rows] values (str for CSV)
+    n_rows: int
+    row_name: Callable[[int], str]  # 0-based row -> how the user finds it in the file
+
+    def error(self, problem: str, column: str | None = None, row: int | None = None) -> DatasetError:
+        where = [self.row_name(row)] if row is not None else []
+        where += [f"column {column!r}"] if column is not None else []
+        return DatasetError(f"{self.path}: {', '.join(where) + ': ' if where else ''}{problem}")
+
+
+def _read_csv(path: Path) -> _Table:
+    rows, lines = [], []
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as f:
+            reader = csv.reader(f)
+            header = next(reader, None)
+            for cells in reader:
+                if cells:  # blank lines carry no grasp
+                    rows.append([c.strip() for c in cells])
+                    lines.append(reader.line_num)
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise DatasetError(f"{path}: cannot read as UTF-8 CSV ({e})") from None
+    if not header:
+        raise DatasetError(f"{path}: empty file (no header row)")
+    header = [h.strip() for h in header]
+    table = _Table(path, {}, len(rows), lambda i: f"row {i + 1} (line {lines[i]})")
+    if len(set(header)) != len(header):
+        raise table.error(f"duplicate columns {sorted({h for h in header if header.count(h) > 1})}")
+    for i, cells in enumerate(rows):
+        if len(cells) != len(header):
+            raise table.error(f"{len(cells)} cells but the header has {len(header)} columns", row=i)
+    table.columns = {h: np.array([r[j] for r in rows], dtype=str) for j, h in enumerate(header)}
+    return table
+
+
+def _read_npz(path: Path) -> _Table:
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    except Exception as e:  # not a zip, pickled object arrays, truncated entries
+        raise DatasetError(f"{path}: cannot read as NPZ ({type(e).__name__}: {e})") from None
+    table = _Table(path, {}, 0, lambda i: f"index {i}")
+    if "posture" in arrays:
+        posture, names = arrays.pop("posture"), arrays.pop("joint_names", None)
+        if names is None:
+            raise table.error("array 'posture' needs an array 'joint_names' naming its columns")
+        if posture.ndim != 2 or names.shape != (posture.shape[1],):
+            raise table.error(f"array 'posture' {list(posture.shape)} and 'joint_names' {list(names.shape)} "
+                              "must be [N, n_joints] and [n_joints]")
+        for j, name in enumerate(names.astype(str).tolist()):
+            if name in arrays:
+                raise table.error("given both in 'posture' and as its own array", column=name)
+            arrays[name] = posture[:, j]
+    first = next(iter(arrays), None)
+    table.n_rows = len(arrays[first]) if first is not None and arrays[first].ndim else 0
+    for name, a in arrays.items():
+        if a.shape != (table.n_rows,):
+            raise table.error(f"array of shape {list(a.shape)}; expected [{table.n_rows}] like {first!r}", column=name)
+    table.columns = arrays
+    return table
+
+
+def _joint_aliases(hand: HandSpec) -> dict[str, str]:
+    """Accepted column name -> joint: the full name, and the name after its prefix when unambiguous."""
+    short = [j.split(":", 1)[-1] for j in hand.joints]
+    aliases = {s: j for s, j in zip(short, hand.joints) if short.count(s) == 1}
+    return {**aliases, **{j: j for j in hand.joints}}
+
+
+def _numbers(table: _Table, column: str, named: dict[str, float] | None = None) -> np.ndarray:
+    """The column as float64 (``named`` maps words to numbers); a non-numeric or non-finite cell fails."""
+    values = np.empty(table.n_rows)
+    for i, cell in enumerate(table.columns[column].tolist()):
+        cell = cell.strip() if isinstance(cell, str) else cell
+        try:
+            values[i] = named[cell] if named and cell in named else float(cell)
+        except (TypeError, ValueError):
+            words = f" or one of {', '.join(named)}" if named else ""
+            raise table.error(f"{cell!r} is not a number{words}", column, i) from None
+    _reject(table, column, values, ~np.isfinite(values), "not a finite number")
+    return values
+
+
+def _reject(table: _Table, column: str, values: np.ndarray, bad: np.ndarray, problem: str) -> None:
+    """Fail naming the first row where ``bad`` holds."""
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise table.error(f"{values[i]:g} is {problem}", column, i)
+
+
+def _labels(table: _Table, column: str, vocabulary) -> np.ndarray:
+    """Indices into ``vocabulary`` of the column's strings; an unknown one fails listing the valid ones."""
+    cells = [c.strip() for c in table.columns[column].astype(str).tolist()]
+    index = {name: i for i, name in enumerate(vocabulary)}
+    for i, cell in enumerate(cells):
+        if cell not in index:
+            raise table.error(f"unknown label {cell!r}; valid: {', '.join(vocabulary)}", column, i)
+    return np.array([index[c] for c in cells], dtype=np.int64)
+
+
+def _object_size(table: _Table) -> np.ndarray:
+    values = _numbers(table, S.OBJECT_SIZE, named=S.SIZE_LABELS)
+    _reject(table, S.OBJECT_SIZE, values, (values < 0) | (values > 1), "outside [0, 1]")
+    return values
+
+
+def _posture(table: _Table, hand: HandSpec, columns: dict[str, str], angle_unit: str, clip: bool) -> np.ndarray:
+    """[N, n_joints] radians in the hand's joint order, checked against (or clipped to) the joint limits."""
+    to_rad = math.pi / 180 if angle_unit == "deg" else 1.0
+    limits = joint_limits(hand).double().numpy()
+    posture = np.stack([_numbers(table, columns[j]) * to_rad for j in hand.joints], axis=1)
+    low, high = limits[:, 0] - LIMIT_TOLERANCE, limits[:, 1] + LIMIT_TOLERANCE
+    bad = (posture < low) | (posture > high)
+    if bad.any() and clip:
+        warnings.warn(f"{table.path}: clipped {int(bad.sum())} joint angles in {int(bad.any(1).sum())} grasps "
+                      f"to the joint limits of hand {hand.name!r}", stacklevel=3)
+    elif bad.any():
+        i, j = (int(x) for x in np.argwhere(bad)[0])
+        lo, hi = limits[j] / to_rad
+        raise table.error(f"{posture[i, j] / to_rad:g} {angle_unit} is outside the joint limits "
+                          f"[{lo:g}, {hi:g}] {angle_unit} of hand {hand.name!r} (pass clip=True to clip)",
+                          columns[hand.joints[j]], i)
+    return np.clip(posture, limits[:, 0], limits[:, 1])
+
+
+def _match_columns(table: _Table, hand: HandSpec) -> dict[str, str]:
+    """Joint -> the file's column for it; fails on missing, duplicated or unknown columns."""
+    aliases = _joint_aliases(hand)
+    known = set(LABEL_COLUMNS) | set(OPTIONAL_COLUMNS)
+    unknown = [c for c in table.columns if c not in aliases and c not in known]
+    if unknown:
+        raise table.error(f"unknown columns {unknown}; expected the joints of hand {hand.name!r} "
+                          f"({', '.join(j.split(':', 1)[-1] for j in hand.joints)}, optionally "
+                          f"prefixed as in {hand.joints[0]!r}) and {', '.join(LABEL_COLUMNS + OPTIONAL_COLUMNS)}")
+    columns: dict[str, str] = {}
+    for c in table.columns:
+        if c in aliases:
+            joint = aliases[c]
+            if joint in columns:
+                raise table.error(f"joint {joint!r} given twice, as {columns[joint]!r} and {c!r}")
+            columns[joint] = c
+    missing = [j for j in hand.joints if j not in columns] + [c for c in LABEL_COLUMNS if c not in table.columns]
+    if missing:
+        raise table.error(f"missing columns {missing}")
+    return columns
+
+
+def load_grasps(path: str | Path, hand: HandSpec, *, angle_unit: str = "rad", clip: bool = False) -> TensorDict:
+    """Read a CSV or NPZ grasp file (schema in this module's docstring) as a schema TensorDict."""
+    path = Path(path)
+    if angle_unit not in ANGLE_UNITS:
+        raise ValueError(f"angle_unit must be one of {ANGLE_UNITS}, got {angle_unit!r}")
+    readers = {".csv": _read_csv, ".npz": _read_npz}
+    if path.suffix.lower() not in readers:
+        raise DatasetError(f"{path}: unsupported file type {path.suffix!r}; use .csv or .npz")
+    if path.stat().st_size == 0:
+        raise DatasetError(f"{path}: empty file")
+    table = readers[path.suffix.lower()](path)
+    columns = _match_columns(table, hand)
+    if table.n_rows == 0:
+        raise DatasetError(f"{path}: no grasps (header or arrays only)")
+    posture = torch.as_tensor(_posture(table, hand, columns, angle_unit, clip))
+    n = table.n_rows
+    td = TensorDict({
+        S.POSTURE: posture.float(),
+        S.GRASP_TYPE: torch.eye(len(S.GRASP_TYPES))[_labels(table, S.GRASP_TYPE, S.GRASP_TYPES)],
+        S.OBJECT_SHAPE: torch.eye(len(S.OBJECT_SHAPES))[_labels(table, S.OBJECT_SHAPE, S.OBJECT_SHAPES)],
+        S.OBJECT_SIZE: torch.as_tensor(_object_size(table), dtype=torch.float32),
+    }, batch_size=[n])
+    for key in OPTIONAL_COLUMNS:
+        if key in table.columns:
+            values = _numbers(table, key)
+            _reject(table, key, values, (values < 0) | (values >= 1), "outside [0, 1) m; sizes are in metres")
+            td[key] = torch.as_tensor(values, dtype=torch.float32)
+    if S.GRASP_SIZE not in td.keys():
+        with torch.no_grad():  # from the stored float32 posture, so it matches a recomputation from the dataset
+            td[S.GRASP_SIZE] = HandKinematics(hand).grasp_size(td[S.POSTURE].double()).float()
+    check_tensors(td, hand.n_joints, path)
+    return td
+
+
+def write_grasps_csv(td: TensorDictBase, path: str | Path, hand: HandSpec, angle_unit: str = "rad") -> Path:
+    """Write ``td``'s posture (in ``hand``'s joint order) and labels in the format :func:`load_grasps`
+    reads: full joint names, label names, sizes in metres; other keys are dropped. Values round-trip exactly."""
+    path = Path(path)
+    if angle_unit not in ANGLE_UNITS:
+        raise ValueError(f"angle_unit must be one of {ANGLE_UNITS}, got {angle_unit!r}")
+    check_tensors(td, hand.n_joints, f"grasps to write to {path}")
+    posture = td[S.POSTURE].double().numpy() * (180 / math.pi if angle_unit == "deg" else 1.0)
+    optional = [k for k in OPTIONAL_COLUMNS if k in td.keys()]
+    columns = [
+        *posture.T.tolist(),
+        [S.GRASP_TYPES[i] for i in td[S.GRASP_TYPE].argmax(-1).tolist()],
+        [S.OBJECT_SHAPES[i] for i in td[S.OBJECT_SHAPE].argmax(-1).tolist()],
+        *(td[k].double().tolist() for k in (S.OBJECT_SIZE, *optional)),
+    ]
+    tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex}")
+    try:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow([*hand.joints, S.GRASP_TYPE, S.OBJECT_SHAPE, S.OBJECT_SIZE, *optional])
+            writer.writerows(zip(*columns))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path

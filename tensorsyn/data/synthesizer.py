@@ -1,0 +1,142 @@
+"""The precision-grasp dataset synthesizer (replaces the thesis' teleoperated datasets).
+
+For every grasp type x object x graspable side (a "cell") it solves batched grasp IK
+(:mod:`tensorsyn.data.grasp_ik`) several times with different per-grasp noise, keeps up to
+``grasps_per_cell`` solutions that meet the IK tolerances, and checks each of them in MuJoCo physics
+(:mod:`tensorsyn.data.verify`). Cells where no attempt meets the tolerances (a type the hand cannot
+form on that object) are reported and skipped, never forced. Same seed -> bit-identical dataset.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import torch
+from tensordict import TensorDict
+from tqdm.auto import tqdm
+
+from tensorsyn.data import schema
+from tensorsyn.data.grasp_ik import GraspIK, IKConfig, IKProblem
+from tensorsyn.data.verify import GraspVerifier, VerifyConfig
+from tensorsyn.hands import HandKinematics, HandSpec
+from tensorsyn.objects import ObjectSet, ObjectSpec
+from tensorsyn.physics import PhysicsOptions
+
+GENERATOR_VERSION = "precision-synth-1"
+
+
+@dataclass
+class SynthesisConfig:
+    """What to generate. ``attempts_per_grasp`` IK tries are made for every wanted grasp."""
+
+    grasps_per_cell: int = 6
+    attempts_per_grasp: int = 2
+    grasp_types: list[str] | None = None
+    ik_batch: int = 512
+    ik: IKConfig = field(default_factory=IKConfig)
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.ik, dict) or hasattr(self.ik, "keys"):
+            self.ik = IKConfig(**dict(self.ik))
+        if isinstance(self.verify, dict) or hasattr(self.verify, "keys"):
+            self.verify = VerifyConfig(**dict(self.verify))
+        if self.grasps_per_cell < 1 or self.attempts_per_grasp < 1:
+            raise ValueError("dataset.grasps_per_cell and dataset.attempts_per_grasp must be >= 1")
+
+
+@dataclass
+class Cell:
+    grasp_type: str
+    obj: ObjectSpec
+    side: str
+
+
+@dataclass
+class SynthesisReport:
+    """What happened: per-cell candidate and verified counts, infeasible cells."""
+
+    cells: list[tuple[str, str, str, int, int]]  # type, object, side, candidates, verified
+    infeasible: list[tuple[str, str, str]]
+
+    @property
+    def n_candidates(self) -> int:
+        return sum(c[3] for c in self.cells)
+
+    @property
+    def n_verified(self) -> int:
+        return sum(c[4] for c in self.cells)
+
+
+def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] | None = None) -> list[Cell]:
+    types = grasp_types or list(schema.GRASP_TYPES)
+    unknown = [t for t in types if t not in hand.grasp_type_specs]
+    if unknown:
+        raise ValueError(f"dataset.grasp_types: {unknown} not defined for hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
+    return [Cell(t, o, s) for t in types for o in objects.dataset_objects() for s in o.sides]
+
+
+def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) with w >= 0 from rotation matrices [B, 3, 3]."""
+    out = np.zeros((rot.shape[0], 4))
+    for i, r in enumerate(rot.astype(np.float64)):
+        mujoco.mju_mat2Quat(out[i], r.reshape(-1))
+    return out * np.where(out[:, :1] < 0, -1.0, 1.0)
+
+
+def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig, seed: int,
+               progress: bool = True, scene_builder=None) -> tuple[TensorDict, SynthesisReport]:
+    """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags)."""
+    torch.set_num_threads(1)  # bit-for-bit reproducible reductions
+    generator = torch.Generator().manual_seed(seed)
+    cells = enumerate_cells(hand, objects, config.grasp_types)
+    ik = GraspIK(hand, config.ik)
+    tries = config.grasps_per_cell * config.attempts_per_grasp
+    rows = [(c, k) for c, cell in enumerate(cells) for k in range(tries)]
+    solutions = []
+    for start in tqdm(range(0, len(rows), config.ik_batch), desc="grasp IK", disable=not progress):
+        batch = [cells[c] for c, _ in rows[start:start + config.ik_batch]]
+        solutions.append(ik.solve(IKProblem([b.grasp_type for b in batch], [b.obj for b in batch], [b.side for b in batch]), generator))
+    feasible = torch.cat([s.feasible for s in solutions])
+    cell_of_row = torch.tensor([c for c, _ in rows])
+    chosen, infeasible = [], []
+    for c, cell in enumerate(cells):
+        ok = torch.nonzero((cell_of_row == c) & feasible).flatten()[: config.grasps_per_cell]
+        if len(ok) == 0:
+            infeasible.append((cell.grasp_type, cell.obj.name, cell.side))
+        chosen.extend(ok.tolist())
+    if not chosen:
+        raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
+    idx = torch.tensor(chosen)
+    cat = lambda name: torch.cat([getattr(s, name) for s in solutions])[idx]
+    posture, command, position, rotation = cat("posture"), cat("command"), cat("position"), cat("rotation")
+    quat = _matrix_to_quat(rotation.numpy())
+    chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
+    with GraspVerifier(hand, physics, config.verify, scene_builder) as verifier:
+        result = verifier.verify([c.obj for c in chosen_cells], [c.grasp_type for c in chosen_cells],
+                                 posture.double().numpy(), command.double().numpy(), position.double().numpy(), quat)
+    fk = HandKinematics(hand)
+    measured = torch.as_tensor(result.measured_posture)
+    object_names = objects.names()
+    td = TensorDict({
+        schema.POSTURE: command.float(),
+        schema.MEASURED_POSTURE: measured.float(),
+        schema.GRASP_TYPE: torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(c.grasp_type) for c in chosen_cells]), len(schema.GRASP_TYPES)).float(),
+        schema.OBJECT_SHAPE: torch.nn.functional.one_hot(torch.tensor([c.obj.shape_index for c in chosen_cells]), len(schema.OBJECT_SHAPES)).float(),
+        schema.OBJECT_SIZE: torch.tensor([c.obj.size_value for c in chosen_cells], dtype=torch.float32),
+        schema.SIDE_SIZE: torch.tensor([c.obj.side_width(c.side) for c in chosen_cells], dtype=torch.float32),
+        schema.GRASP_SIZE: fk.grasp_size(command.double()).float(),
+        schema.OBJECT_GRASP_SIZE: fk.grasp_size(measured.double()).float(),
+        schema.POSITION: position.float(),
+        schema.ROTATION: torch.as_tensor(quat, dtype=torch.float32),
+        schema.OBJECT_ID: torch.tensor([object_names.index(c.obj.name) for c in chosen_cells]),
+        schema.SIDE_ID: torch.tensor([c.obj.sides.index(c.side) for c in chosen_cells]),
+        schema.VERIFIED: torch.as_tensor(result.held),
+    }, batch_size=[len(chosen)])
+    counts = []
+    for c, cell in enumerate(cells):
+        members = [k for k, i in enumerate(chosen) if int(cell_of_row[i]) == c]
+        counts.append((cell.grasp_type, cell.obj.name, cell.side, len(members), int(result.held[members].sum()) if members else 0))
+    return td, SynthesisReport(counts, infeasible)

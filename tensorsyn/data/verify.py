@@ -1,0 +1,129 @@
+"""Physics verification of candidate grasps: close the fingers, switch gravity on, hold.
+
+A grasp counts as verified only if, after ``close_time`` s of the position actuators pressing the
+pads into the object (gravity off) and ``hold_time`` s with gravity on, the object has moved less
+than ``max_drift`` relative to the hand and every designated contact segment of its grasp type is
+still touching it. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
+gravity is a model option, so each phase uses its own model copy (``../shared/SIM_NOTES.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from tensorsyn.hands import HandSpec
+from tensorsyn.objects import ObjectSpec
+from tensorsyn.physics import PhysicsOptions
+
+
+@dataclass
+class VerifyConfig:
+    close_time: float = 0.3
+    hold_time: float = 2.0
+    max_drift: float = 0.02
+    max_rotation: float = 0.6
+    nthread: int = 2
+    chunk: int = 64
+    segment_steps: int = 250
+
+
+@dataclass
+class VerifyResult:
+    held: np.ndarray  # [B] bool: verified
+    drift: np.ndarray  # [B] object displacement relative to the hand during the hold (m)
+    rotation: np.ndarray  # [B] object rotation during the hold (rad)
+    contacts_ok: np.ndarray  # [B] bool: every designated contact segment touches the object
+    measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
+
+
+class GraspVerifier:
+    """Runs the close / gravity / hold test for batches of grasps of one hand."""
+
+    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: VerifyConfig | None = None, scene_builder=None):
+        if scene_builder is None:
+            from tasks.scene import build_grasp_scene as scene_builder  # the world composer tasks use too
+
+        self.hand, self.physics, self.cfg = hand, physics, config or VerifyConfig()
+        self._build = scene_builder
+        self._scenes: dict[str, object] = {}
+        self._runner = rollout.Rollout(nthread=self.cfg.nthread)
+
+    def close(self) -> None:
+        self._runner.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def scene(self, obj: ObjectSpec):
+        if obj.name not in self._scenes:
+            self._scenes[obj.name] = self._build(self.hand, obj, self.physics)
+        return self._scenes[obj.name]
+
+    def verify(self, objects: list[ObjectSpec], grasp_types: list[str], posture: np.ndarray, command: np.ndarray,
+               position: np.ndarray, quaternion: np.ndarray) -> VerifyResult:
+        """Verify B grasps; arrays are [B, ...] in the hand frame (quaternions w, x, y, z)."""
+        B = len(objects)
+        out = VerifyResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros(B, bool),
+                           np.zeros((B, self.hand.n_joints)))
+        for start in range(0, B, self.cfg.chunk):
+            idx = np.arange(start, min(B, start + self.cfg.chunk))
+            self._verify_chunk(idx, objects, grasp_types, posture, command, position, quaternion, out)
+        return out
+
+    def _verify_chunk(self, idx, objects, grasp_types, posture, command, position, quaternion, out) -> None:
+        scenes = [self.scene(objects[i]) for i in idx]
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        states, ctrls = [], []
+        for s, i in zip(scenes, idx):
+            data = mujoco.MjData(s.model)
+            s.set_state(data, posture[i], position[i], quaternion[i])
+            mujoco.mj_forward(s.model, data)
+            state = np.empty(mujoco.mj_stateSize(s.model, spec))
+            mujoco.mj_getState(s.model, data, state, spec)
+            states.append(state)
+            ctrls.append(s.posture_to_ctrl(command[i]))
+        state = np.stack(states)
+        control = np.stack(ctrls)[:, None, :]
+        weightless = [s.weightless_model for s in scenes]
+        models = [s.model for s in scenes]
+        datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
+        dt = self.physics.timestep
+        state = self._run(weightless, datas, state, control, int(round(self.cfg.close_time / dt)))
+        start_pose = [self._object_pose(s, st) for s, st in zip(scenes, state)]
+        state = self._run(models, datas, state, control, int(round(self.cfg.hold_time / dt)))
+        for k, (s, i) in enumerate(zip(scenes, idx)):
+            data = mujoco.MjData(s.model)
+            mujoco.mj_setState(s.model, data, state[k], spec)
+            mujoco.mj_forward(s.model, data)
+            p0, q0 = start_pose[k]
+            p1, q1 = self._object_pose(s, state[k])
+            dq = np.zeros(3)
+            mujoco.mju_subQuat(dq, q1, q0)
+            touching = s.touching_geoms(data)
+            needed = {s.point_geom_ids[p] for p in self.hand.grasp_type_specs[grasp_types[i]].contacts}
+            out.drift[i] = np.linalg.norm(p1 - p0)
+            out.rotation[i] = np.linalg.norm(dq)
+            out.contacts_ok[i] = needed <= touching
+            out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
+            out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
+
+    def _run(self, models, datas, state, control, nstep):
+        for done in range(0, nstep, self.cfg.segment_steps):
+            n = min(self.cfg.segment_steps, nstep - done)
+            traj, _ = self._runner.rollout(models, datas, state, control, nstep=n)
+            state = traj[:, -1, :].copy()
+        return state
+
+    @staticmethod
+    def _object_pose(scene, state):
+        """Object position and quaternion in the hand frame from a full-physics state vector."""
+        qpos = state[1:1 + scene.model.nq]
+        adr = scene.object_qpos_adr
+        return scene.world_to_hand(qpos[adr:adr + 3], qpos[adr + 3:adr + 7])

@@ -1,0 +1,287 @@
+"""The interface every synergy model shares.
+
+A synergy model maps a posture (radians, the hand's joint order) and optionally a condition vector
+to a latent point and back. Subclasses implement four hooks on *normalised* postures
+(``_build``, ``_fit``, ``_encode``, ``_decode``); this class owns everything else, so every model
+validates its data, normalises, seeds, checkpoints and exposes TensorDict modules the same way.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import InteractionType, TensorDictModule, interaction_type
+from torch import nn
+
+from tensorsyn.synergy._io import CHECKPOINT_NAME, atomic_torch_save
+from tensorsyn.synergy.conditioner import Conditioner, check_keys, condition_sizes, condition_tensor
+from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
+
+CHECKPOINT_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class JointLayout:
+    """What a synergy model needs from a hand: its name and joint order (no MJCF, no kinematics)."""
+
+    name: str
+    joints: tuple[str, ...]
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joints)
+
+    @classmethod
+    def of(cls, hand) -> "JointLayout":
+        """From a :class:`~tensorsyn.hands.HandSpec` (or anything with ``name`` and ``joints``)."""
+        return cls(str(hand.name), tuple(str(j) for j in hand.joints))
+
+
+class SynergyModel(nn.Module):
+    """Base class: ``fit``, tensor ``encode``/``decode``, TensorDict ``encoder``/``decoder``, ``save``.
+
+    Constructor arguments other than ``hand`` are stored under their own names; ``config`` reads
+    them back, so a checkpoint can rebuild the model without Hydra's config tree.
+    """
+
+    name = "synergy"
+
+    def __init__(self, hand, latent_dim: int, condition_keys: Sequence[str] = ()):
+        super().__init__()
+        self.hand = JointLayout.of(hand)
+        n_joints = self.hand.n_joints
+        if not 1 <= int(latent_dim) <= n_joints:
+            raise ValueError(
+                f"latent_dim must be between 1 and the {n_joints} joints of hand {self.hand.name!r}; got {latent_dim}"
+            )
+        self.latent_dim = int(latent_dim)
+        self.condition_keys = [str(k) for k in condition_keys]
+        self.dims: dict[str, Any] | None = None  # shapes of the trained tensors; set by fit() / load()
+        self.register_buffer("posture_mean", torch.zeros(n_joints))
+        self.register_buffer("posture_std", torch.ones(n_joints))
+        self.register_buffer("latent_low", torch.zeros(self.latent_dim))  # bounding box of the
+        self.register_buffer("latent_high", torch.zeros(self.latent_dim))  # encoded training set
+        self.register_buffer("condition_values", torch.zeros(0, 0))  # distinct training conditions
+
+    # ---- hooks for subclasses, all on normalised postures y = (posture - mean) / std ----------
+    def _build(self, n_train: int, condition_dim: int) -> None:
+        """Create the trained tensors, whose shapes depend on the data (called by fit and load)."""
+
+    def _fit(self, y: torch.Tensor, c: torch.Tensor | None, *, logger, progress: bool) -> None:
+        raise NotImplementedError
+
+    def _encode(self, y: torch.Tensor, c: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(loc, scale); scale None for a deterministic encoder."""
+        raise NotImplementedError
+
+    def _decode(self, z: torch.Tensor, c: torch.Tensor | None) -> torch.Tensor:
+        raise NotImplementedError
+
+    # ---- properties ----------------------------------------------------------------------------
+    @property
+    def conditioned(self) -> bool:
+        return bool(self.condition_keys)
+
+    @property
+    def fitted(self) -> bool:
+        return self.dims is not None
+
+    @property
+    def condition_slices(self) -> dict[str, slice]:
+        """Where each condition key sits in the condition vector."""
+        self._require_fitted()
+        slices, start = {}, 0
+        for key, width in self.dims["condition_sizes"].items():
+            slices[key] = slice(start, start + width)
+            start += width
+        return slices
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """Plain-dict config with ``_target_``: ``hydra.utils.instantiate(config, hand=hand)`` rebuilds it."""
+        cls = type(self)
+        config: dict[str, Any] = {"_target_": f"{cls.__module__}.{cls.__qualname__}"}
+        for name in _init_arg_names(cls):
+            config[name] = _plain(getattr(self, name))
+        return config
+
+    # ---- training ------------------------------------------------------------------------------
+    def fit(self, td: TensorDictBase, *, seed: int, logger=None, progress: bool = True) -> "SynergyModel":
+        """Train on a grasp dataset (``posture`` + the condition keys); every check runs before training."""
+        posture, condition, dims = self._check_dataset(td)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self._setup(dims)
+            mean = posture.mean(0)
+            # One scale for all joints keeps the joint-space metric the thesis evaluates (and makes
+            # PCA the classical covariance PCA); per-joint standardisation would blow up the noise of
+            # nearly constant joints such as the Shadow hand's fixed wrist.
+            scale = (posture - mean).pow(2).mean().sqrt().clamp_min(1e-6)
+            self.posture_mean.copy_(mean)
+            self.posture_std.fill_(scale)
+            if self.conditioned:
+                self.condition_values.copy_(torch.unique(condition, dim=0))
+            self.train()
+            self._fit((posture - mean) / scale, condition if self.conditioned else None, logger=logger, progress=progress)
+        self.eval()
+        with torch.no_grad():
+            loc = self.encode(posture, condition)[0]
+        self.latent_low.copy_(loc.min(0).values)
+        self.latent_high.copy_(loc.max(0).values)
+        return self
+
+    def _check_dataset(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any]]:
+        if not isinstance(td, TensorDictBase):
+            raise TypeError(f"fit() takes a TensorDict grasp dataset, got {type(td).__name__}")
+        check_keys(td, [POSTURE], what="key")
+        check_keys(td, self.condition_keys)
+        if td.batch_dims != 1:
+            raise ValueError(f"the dataset must have batch size [n_grasps]; got {list(td.batch_size)}")
+        if td.batch_size[0] == 0:
+            raise ValueError("the dataset is empty: there is nothing to fit")
+        posture = td.get(POSTURE).to(torch.float32)
+        if posture.shape[-1] != self.hand.n_joints:
+            raise ValueError(
+                f"posture has {posture.shape[-1]} joints but hand {self.hand.name!r} has {self.hand.n_joints}"
+            )
+        condition = condition_tensor(td, self.condition_keys)
+        for key, value in ((POSTURE, posture), (CONDITION, condition)):
+            if not torch.isfinite(value).all():
+                raise ValueError(f"the dataset's {key} has non-finite values")
+        n_conditions = len(torch.unique(condition, dim=0)) if self.conditioned else 0
+        dims = {
+            "n_train": int(td.batch_size[0]),
+            "condition_sizes": condition_sizes(td, self.condition_keys),
+            "n_conditions": n_conditions,
+        }
+        return posture, condition, dims
+
+    def _setup(self, dims: dict[str, Any]) -> None:
+        self.dims = {"n_train": int(dims["n_train"]), "condition_sizes": dict(dims["condition_sizes"]),
+                     "n_conditions": int(dims["n_conditions"])}
+        condition_dim = sum(self.dims["condition_sizes"].values())
+        self.condition_values = torch.zeros(self.dims["n_conditions"], condition_dim)
+        self._build(self.dims["n_train"], condition_dim)
+
+    def _require_fitted(self) -> None:
+        if not self.fitted:
+            raise RuntimeError(f"{self.name} is not trained: call fit() or tensorsyn.synergy.load()")
+
+    # ---- tensor interface (radians in, radians out) --------------------------------------------
+    def encode(
+        self, posture: torch.Tensor, condition: torch.Tensor | None = None, *, sample: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(loc, scale, z) of ``posture`` [..., n_joints]; z = loc unless ``sample`` (and the model is stochastic)."""
+        self._require_fitted()
+        c = self._condition(condition, posture.shape[:-1])
+        loc, scale = self._encode((posture - self.posture_mean) / self.posture_std, c)
+        if scale is None:
+            return loc, torch.zeros_like(loc), loc
+        return loc, scale, loc + scale * torch.randn_like(loc) if sample else loc
+
+    def decode(self, z: torch.Tensor, condition: torch.Tensor | None = None) -> torch.Tensor:
+        """Posture [..., n_joints] (radians) decoded from latent points ``z`` [..., latent_dim]."""
+        self._require_fitted()
+        return self._decode(z, self._condition(condition, z.shape[:-1])) * self.posture_std + self.posture_mean
+
+    def condition_of(self, td: TensorDictBase, offset: dict[str, float] | None = None) -> torch.Tensor | None:
+        """The condition vector of each row of ``td`` (None for an unconditioned model)."""
+        return condition_tensor(td, self.condition_keys, offset) if self.conditioned else None
+
+    def _condition(self, condition: torch.Tensor | None, batch_shape: torch.Size) -> torch.Tensor | None:
+        if not self.conditioned:
+            return None
+        if condition is None:
+            raise ValueError(f"{self.name} is conditioned on {self.condition_keys}: pass a condition")
+        return condition.expand(*batch_shape, condition.shape[-1])
+
+    # ---- TensorDict interface ------------------------------------------------------------------
+    @property
+    def conditioner(self) -> Conditioner:
+        """Writes the ``condition`` this model reads, from the keys it was configured with."""
+        return Conditioner(self.condition_keys)
+
+    @property
+    def encoder(self) -> TensorDictModule:
+        """posture, condition -> (synergy, loc/scale/z); z is sampled under ``set_interaction_type(RANDOM)``."""
+        self._require_fitted()
+        in_keys = [POSTURE, CONDITION] if self.conditioned else [POSTURE]
+        return TensorDictModule(_Encode(self), in_keys=in_keys, out_keys=[SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z])
+
+    @property
+    def decoder(self) -> TensorDictModule:
+        """(synergy, z), condition -> posture."""
+        self._require_fitted()
+        in_keys = [SYNERGY_Z, CONDITION] if self.conditioned else [SYNERGY_Z]
+        return TensorDictModule(_Decode(self), in_keys=in_keys, out_keys=[POSTURE])
+
+    # ---- checkpoint ----------------------------------------------------------------------------
+    def checkpoint(self) -> dict[str, Any]:
+        """Everything ``load`` needs, as tensors and plain containers only (``weights_only`` loadable).
+
+        ``state_dict`` holds the normalisation (``posture_mean``, ``posture_std``), the distinct
+        training conditions (``condition_values``) and the training latent box (``latent_low/high``).
+        """
+        self._require_fitted()
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "config": self.config,
+            "hand": self.hand.name,
+            "joints": list(self.hand.joints),
+            "dims": {**self.dims, "condition_sizes": dict(self.dims["condition_sizes"])},
+            "state_dict": {k: v.detach().cpu().clone() for k, v in self.state_dict().items()},
+        }
+
+    def save(self, run_dir: str | Path) -> Path:
+        """Write ``<run_dir>/model.pt`` atomically; returns its path."""
+        return atomic_torch_save(self.checkpoint(), Path(run_dir) / CHECKPOINT_NAME)
+
+
+class _Encode(nn.Module):
+    """Tensor adapter so the model's encode fits a TensorDictModule."""
+
+    def __init__(self, model: SynergyModel):
+        super().__init__()
+        self.model = model
+
+    def forward(self, posture, condition=None):
+        return self.model.encode(posture, condition, sample=interaction_type() == InteractionType.RANDOM)
+
+
+class _Decode(nn.Module):
+    """Tensor adapter so the model's decode fits a TensorDictModule."""
+
+    def __init__(self, model: SynergyModel):
+        super().__init__()
+        self.model = model
+
+    def forward(self, z, condition=None):
+        return self.model.decode(z, condition)
+
+
+def _init_arg_names(cls: type) -> list[str]:
+    """Constructor argument names, minus ``hand``; followed up the MRO while an ``__init__`` forwards ``**kwargs``."""
+    names: list[str] = []
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(klass.__init__).parameters.values()
+        for p in params:
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in ("self", "hand", *names):
+                names.append(p.name)
+        if not any(p.kind == p.VAR_KEYWORD for p in params):
+            return names
+    return names
+
+
+def _plain(value):
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    return value

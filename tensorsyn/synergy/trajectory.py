@@ -1,0 +1,99 @@
+"""Regrasp trajectories by linear interpolation in the synergy space (thesis 3.1.4, 3.2.3).
+
+The tensor functions are the fast path (a 10-step trajectory is a handful of small tensor ops);
+``RegraspTrajectory`` wraps them for TensorDict pipelines and batches over pairs of grasps.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+
+from tensorsyn.synergy.base import SynergyModel
+from tensorsyn.synergy.conditioner import condition_tensor
+from tensorsyn.synergy.keys import POSTURE, TRAJECTORY
+
+STEPS = 10  # thesis 3.2.3
+
+
+def _lerp(start: torch.Tensor, goal: torch.Tensor, steps: int) -> torch.Tensor:
+    """[..., steps, d]: ``steps`` evenly spaced points from start to goal, both included."""
+    w = torch.linspace(0.0, 1.0, steps, dtype=start.dtype).unsqueeze(-1)
+    start = start.unsqueeze(-2)
+    return start + w * (goal.unsqueeze(-2) - start)
+
+
+def joint_interpolation(start: torch.Tensor, goal: torch.Tensor, steps: int = STEPS) -> torch.Tensor:
+    """The baseline: interpolate the joint angles directly. [..., steps, n_joints]."""
+    return _lerp(start, goal, steps)
+
+
+@torch.no_grad()
+def interpolate(
+    model: SynergyModel,
+    start: torch.Tensor,
+    goal: torch.Tensor,
+    start_condition: torch.Tensor | None = None,
+    goal_condition: torch.Tensor | None = None,
+    *,
+    steps: int = STEPS,
+    condition: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Regrasp trajectory [..., steps, n_joints] from posture ``start`` to ``goal`` (radians).
+
+    Each endpoint is encoded with its own condition (mean latent point), the latent segment is
+    sampled at ``steps`` points including both ends, and every point is decoded with
+    ``condition`` (default ``start_condition``; e.g. the start's with a smaller object size).
+    Conditions are ignored by unconditioned models.
+    """
+    pair_condition = None
+    if model.conditioned and start_condition is not None and goal_condition is not None:
+        pair_condition = torch.stack((start_condition, goal_condition))
+    z = model.encode(torch.stack((start, goal)), pair_condition)[0]
+    condition = start_condition if condition is None else condition
+    return model.decode(_lerp(z[0], z[1], steps), None if condition is None else condition.unsqueeze(-2))
+
+
+class RegraspTrajectory(TensorDictModuleBase):
+    """TensorDict module: ("start", posture/condition keys), ("goal", ...) -> ``trajectory``.
+
+    ``start`` and ``goal`` are dataset rows (batch [B]); ``trajectory`` is [B, steps, n_joints].
+    The decode condition is the start grasp's, with ``condition_offset`` added per condition key
+    (``{"object_size": -0.5}`` reproduces the firmer regrasps of thesis 3.2.3). ``model=None``
+    gives the joint-space interpolation baseline.
+    """
+
+    def __init__(
+        self, model: SynergyModel | None, steps: int = STEPS, condition_offset: Mapping[str, float] | None = None
+    ):
+        super().__init__()
+        self.model = model
+        self.steps = int(steps)
+        self.condition_offset = dict(condition_offset or {})
+        keys = [POSTURE] + (model.condition_keys if model is not None else [])
+        if self.condition_offset and (model is None or not model.conditioned):
+            raise ValueError("condition_offset needs a conditioned model")
+        self.in_keys = [(end, key) for end in ("start", "goal") for key in keys]
+        self.out_keys = [TRAJECTORY]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        start, goal = tensordict.get("start"), tensordict.get("goal")
+        if self.model is None:
+            trajectory = joint_interpolation(start.get(POSTURE), goal.get(POSTURE), self.steps)
+        elif not self.model.conditioned:
+            trajectory = interpolate(self.model, start.get(POSTURE), goal.get(POSTURE), steps=self.steps)
+        else:
+            keys = self.model.condition_keys
+            trajectory = interpolate(
+                self.model,
+                start.get(POSTURE),
+                goal.get(POSTURE),
+                condition_tensor(start, keys),
+                condition_tensor(goal, keys),
+                steps=self.steps,
+                condition=condition_tensor(start, keys, self.condition_offset),
+            )
+        return tensordict.set(TRAJECTORY, trajectory)
