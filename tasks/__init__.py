@@ -1,0 +1,2 @@
+"""dm-control composer worlds: the hand and prop entities, the arena, the grasp scene, tasks, and
+the adapter that turns composer environments into TorchRL environments."""

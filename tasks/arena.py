@@ -1,4 +1,4 @@
-"""A bare arena for grasping: lights, a look-at camera, optionally a floor; no gravity surprises."""
+"""A bare arena for grasping: lights, look-at cameras, optionally a floor."""
 
 from __future__ import annotations
 

@@ -68,7 +68,7 @@ class HandEntity(composer.Entity):
         elif self._mount == "slides":
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=float) / np.linalg.norm(quat))
-            world_axes = rot.reshape(3, 3).T  # row i: world axis i in the frame's coordinates
+            world_axes = rot.reshape(3, 3)  # row i of R = R^T e_i: world axis i in frame coordinates
             actuator = frame.root.actuator
             r = self._slide["range"]
             for axis_name, axis in zip("xyz", world_axes):

@@ -72,6 +72,11 @@ class HoldTask(composer.Task):
         return self._scene
 
     @property
+    def posture(self) -> np.ndarray:
+        """The grasp posture [n_joints] each episode starts in."""
+        return self._posture
+
+    @property
     def root_entity(self):
         return self._scene.arena
 

@@ -142,8 +142,9 @@ class GraspScene:
     def object_variant(self, obj: ObjectSpec) -> mujoco.MjModel:
         """A copy of ``model`` holding ``obj`` instead (same shape): new size, mass, friction, rgba.
 
-        Only arrays are edited (then ``mj_setConst``), so it costs about a millisecond and keeps the
-        size signature: a list of variants can go to one ``mujoco.rollout`` call with shared ids.
+        Only arrays are edited (then ``mj_setConst``): about 10 ms against 0.3 s for a rebuild, and
+        the size signature stays, so a list of variants can go to one ``mujoco.rollout`` call and
+        every id of this scene holds for all of them.
         """
         if self.obj is None or obj.shape != self.obj.shape:
             raise ValueError(f"object_variant needs an object of shape {getattr(self.obj, 'shape', None)!r}")
@@ -163,7 +164,7 @@ def _prop_model(obj: ObjectSpec, condim: int) -> mujoco.MjModel:
     """A world with only the free prop, compiled under the same compiler settings as the scene."""
     arena = composer.Arena()
     arena.add_free_entity(Prop(obj, condim=condim))
-    return mjcf.Physics.from_mjcf_model(arena.mjcf_model).model.ptr
+    return mujoco.MjModel.from_xml_string(arena.mjcf_model.to_xml_string())
 
 
 def _hand_centre(hand: HandSpec) -> np.ndarray:

@@ -30,7 +30,7 @@ class IKConfig:
     lr_posture: float = 0.08
     lr_position: float = 0.004
     lr_rotation: float = 0.05
-    squeeze: float = 0.008
+    squeeze: float = 0.012
     w_surface: float = 1.0e4
     w_normal: float = 2.0
     w_side: float = 1.0e4

@@ -140,3 +140,35 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
         members = [k for k, i in enumerate(chosen) if int(cell_of_row[i]) == c]
         counts.append((cell.grasp_type, cell.obj.name, cell.side, len(members), int(result.held[members].sum()) if members else 0))
     return td, SynthesisReport(counts, infeasible)
+
+
+def format_report(report: SynthesisReport) -> str:
+    """Candidates, verified fraction, and the cells the hand cannot form."""
+    lines = [f"physics verification: {report.n_verified}/{report.n_candidates} candidate grasps held "
+             f"({100.0 * report.n_verified / max(1, report.n_candidates):.1f}%)"]
+    if report.infeasible:
+        lines.append(f"{len(report.infeasible)} grasp type x object x side combinations the hand cannot form "
+                     "(no IK solution within tolerance; skipped, not forced):")
+        lines += [f"  {t:20s} {o:16s} side {s}" for t, o, s in report.infeasible]
+    return "\n".join(lines)
+
+
+def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig,
+                     seed: int, report: SynthesisReport) -> dict:
+    """Everything needed to know what a generated dataset is and to regenerate it."""
+    from dataclasses import asdict
+
+    return {
+        "hand": hand.name,
+        "joints": list(hand.joints),
+        "seed": int(seed),
+        "generator_version": GENERATOR_VERSION,
+        "objects": [{"name": o.name, "shape": o.shape, "size": o.size, "size_label": o.size_label,
+                     "mass": o.mass, "sides": list(o.sides)} for o in objects],
+        "synthesis": asdict(config),
+        "physics": asdict(physics),
+        "candidates": report.n_candidates,
+        "verified": report.n_verified,
+        "infeasible_cells": [list(c) for c in report.infeasible],
+        "synthetic": True,
+    }

@@ -2,13 +2,14 @@
 
 A grasp counts as verified only if, after ``close_time`` s of the position actuators pressing the
 pads into the object (gravity off) and ``hold_time`` s with gravity on, the object has moved less
-than ``max_drift`` relative to the hand and every designated contact segment of its grasp type is
-still touching it. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
+than ``max_drift`` relative to the hand and both virtual fingers of its grasp type (the two sides of
+the opposition, GRASP taxonomy) still touch it through at least one of their designated segments. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
 gravity is a model option, so each phase uses its own model copy (``../shared/SIM_NOTES.md``).
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -36,7 +37,7 @@ class VerifyResult:
     held: np.ndarray  # [B] bool: verified
     drift: np.ndarray  # [B] object displacement relative to the hand during the hold (m)
     rotation: np.ndarray  # [B] object rotation during the hold (rad)
-    contacts_ok: np.ndarray  # [B] bool: every designated contact segment touches the object
+    contacts_ok: np.ndarray  # [B] bool: each virtual finger touches the object with a designated segment
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
 
 
@@ -49,7 +50,7 @@ class GraspVerifier:
 
         self.hand, self.physics, self.cfg = hand, physics, config or VerifyConfig()
         self._build = scene_builder
-        self._scenes: dict[str, object] = {}
+        self._scenes: dict[str, tuple] = {}
         self._runner = rollout.Rollout(nthread=self.cfg.nthread)
 
     def close(self) -> None:
@@ -62,8 +63,12 @@ class GraspVerifier:
         self.close()
 
     def scene(self, obj: ObjectSpec):
+        """The grasp scene for ``obj`` and a copy of its model with gravity off (the closing phase)."""
         if obj.name not in self._scenes:
-            self._scenes[obj.name] = self._build(self.hand, obj, self.physics)
+            scene = self._build(self.hand, obj, self.physics)
+            weightless = copy.copy(scene.model)
+            weightless.opt.gravity[:] = 0.0
+            self._scenes[obj.name] = (scene, weightless)
         return self._scenes[obj.name]
 
     def verify(self, objects: list[ObjectSpec], grasp_types: list[str], posture: np.ndarray, command: np.ndarray,
@@ -78,7 +83,8 @@ class GraspVerifier:
         return out
 
     def _verify_chunk(self, idx, objects, grasp_types, posture, command, position, quaternion, out) -> None:
-        scenes = [self.scene(objects[i]) for i in idx]
+        pairs = [self.scene(objects[i]) for i in idx]
+        scenes = [p[0] for p in pairs]
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         states, ctrls = [], []
         for s, i in zip(scenes, idx):
@@ -91,7 +97,7 @@ class GraspVerifier:
             ctrls.append(s.posture_to_ctrl(command[i]))
         state = np.stack(states)
         control = np.stack(ctrls)[:, None, :]
-        weightless = [s.weightless_model for s in scenes]
+        weightless = [p[1] for p in pairs]
         models = [s.model for s in scenes]
         datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
         dt = self.physics.timestep
@@ -103,14 +109,15 @@ class GraspVerifier:
             mujoco.mj_setState(s.model, data, state[k], spec)
             mujoco.mj_forward(s.model, data)
             p0, q0 = start_pose[k]
-            p1, q1 = self._object_pose(s, state[k])
+            p1, q1 = s.object_pose_in_hand(data)
             dq = np.zeros(3)
             mujoco.mju_subQuat(dq, q1, q0)
-            touching = s.touching_geoms(data)
-            needed = {s.point_geom_ids[p] for p in self.hand.grasp_type_specs[grasp_types[i]].contacts}
+            touching = self._touching(s, data)
+            contacts = self.hand.grasp_type_specs[grasp_types[i]].contacts
+            virtual_fingers = [{s.point_geom_ids[p] for p, side in contacts.items() if side == vf} for vf in (-1, 1)]
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(dq)
-            out.contacts_ok[i] = needed <= touching
+            out.contacts_ok[i] = all(vf & touching for vf in virtual_fingers)
             out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
 
@@ -123,7 +130,17 @@ class GraspVerifier:
 
     @staticmethod
     def _object_pose(scene, state):
-        """Object position and quaternion in the hand frame from a full-physics state vector."""
-        qpos = state[1:1 + scene.model.nq]
-        adr = scene.object_qpos_adr
-        return scene.world_to_hand(qpos[adr:adr + 3], qpos[adr + 3:adr + 7])
+        """Object pose in the hand frame from a full-physics state vector."""
+        data = mujoco.MjData(scene.model)
+        mujoco.mj_setState(scene.model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_kinematics(scene.model, data)
+        return scene.object_pose_in_hand(data)
+
+    @staticmethod
+    def _touching(scene, data) -> set[int]:
+        """Ids of the geoms in contact with the object."""
+        g, out = scene.object_geom_id, set()
+        for c in data.contact[: data.ncon]:
+            if g in (c.geom1, c.geom2):
+                out.add(int(c.geom2 if c.geom1 == g else c.geom1))
+        return out

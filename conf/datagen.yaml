@@ -1,0 +1,25 @@
+# Generate (or load) the precision-grasp dataset and print its summary.
+#   python launchers/datagen.py dataset.grasps_per_cell=3 seed=3
+#   python launchers/datagen.py use_bundled=true         # just summarise the shipped dataset
+defaults:
+  - hand: shadow
+  - objects: thesis
+  - physics: grasp
+  - dataset: precision
+  - logger: csv
+  - _self_
+
+seed: 0
+use_bundled: false     # load the dataset shipped in the package instead of generating
+write_bundled: false   # also install the generated dataset as the package's bundled one
+check_bundled: false   # regenerate and compare fingerprints with the bundled dataset
+progress: true
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}
+  job:
+    chdir: false

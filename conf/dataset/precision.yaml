@@ -1,0 +1,20 @@
+# Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): 8 grasp types x objects x sides.
+_target_: tensorsyn.data.synthesizer.SynthesisConfig
+grasps_per_cell: 5
+attempts_per_grasp: 2
+grasp_types: null        # null = all eight; e.g. [tripod,tip_pinch]
+ik_batch: 512
+ik:
+  iterations: 300
+  squeeze_iterations: 120
+  squeeze: 0.012         # m the commanded pads press into the object
+  rest_noise: 0.15       # rad of per-grasp ("operator") noise on the idle fingers' pose
+  tol_surface: 0.002
+  tol_normal: 0.6
+  tol_penetration: 0.003
+verify:
+  close_time: 0.3        # s, gravity off, actuators press
+  hold_time: 2.0         # s, gravity on
+  max_drift: 0.02        # m, object motion relative to the hand during the hold
+  max_rotation: 0.6      # rad
+  nthread: 2
