@@ -198,15 +198,18 @@ def test_every_config_instantiates_with_latent_dim_2(name):
 
 
 # ---- BC-GP-LVM -----------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def arc():
-    """Postures on a 3/4 circle (plus a ripple) in a random 3-D subspace: 1-D latent, folded for PCA."""
-    g = torch.Generator().manual_seed(0)
-    u = torch.rand(150, generator=g)
-    basis = torch.linalg.qr(torch.randn(HAND.n_joints, 3, generator=g))[0]
+def arc_grasps(n: int, seed: int) -> TensorDict:
+    """Postures on a 3/4 circle (plus a ripple) in a fixed random 3-D subspace: a 1-D latent that PCA folds."""
+    basis = torch.linalg.qr(torch.randn(HAND.n_joints, 3, generator=torch.Generator().manual_seed(0)))[0]
+    u = torch.rand(n, generator=torch.Generator().manual_seed(seed))
     theta = 1.5 * torch.pi * u
     points = 0.5 * torch.stack([theta.cos(), theta.sin(), 0.3 * (2 * theta).sin()], -1)
-    return TensorDict(posture=points @ basis.T + 0.5, latent=u, batch_size=[150])
+    return TensorDict(posture=points @ basis.T + 0.5, latent=u, batch_size=[n])
+
+
+@pytest.fixture(scope="module")
+def arc():
+    return arc_grasps(150, seed=1)
 
 
 @pytest.mark.parametrize("kind", ["mlp", "rbf"])
@@ -216,12 +219,15 @@ def test_bcgplvm_recovers_a_nonlinear_1d_latent(kind, arc):
     error = reconstruction_error(model, arc)
     assert error.mse < 0.01 * pca.mse
     assert abs(spearman(arc["latent"], model.encode(arc["posture"])[0][:, 0])) > 0.99
-    # decode is the GP posterior mean: a new latent point between two neighbours decodes between them
-    order = model.train_latent[:, 0].argsort()
-    i, j = order[70], order[71]
-    mid = model.decode(((model.train_latent[i] + model.train_latent[j]) / 2).float())
-    gap = (arc["posture"][i] - arc["posture"][j]).norm()
-    assert (mid - (arc["posture"][i] + arc["posture"][j]) / 2).norm() < 0.1 * gap + 1e-3
+    held_out = arc_grasps(50, seed=2)  # new postures on the same curve: encode and decode generalise
+    assert reconstruction_error(model, held_out).mse < 0.01 * pca.mse
+    # decode is the GP posterior mean k(z, X) (K(X, X) + noise I)^-1 Y, with Y the normalised postures
+    x = model.train_latent
+    y = ((arc["posture"] - model.posture_mean) / model.posture_std).double()
+    z = torch.linspace(float(x.min()), float(x.max()), 7, dtype=torch.float64)[:, None]
+    mean = model._kernel(z, x) @ torch.linalg.solve(model._kernel(x, x) + model._noise() * torch.eye(len(x)), y)
+    expected = mean.float() * model.posture_std + model.posture_mean
+    assert torch.allclose(model.decode(z.float()), expected, atol=1e-4)
 
 
 def test_bcgplvm_linear_back_constraint_beats_pca_on_a_curve(arc):

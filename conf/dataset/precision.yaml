@@ -1,8 +1,9 @@
 # Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): 8 grasp types x objects x sides.
 _target_: tensorsyn.data.synthesizer.SynthesisConfig
-grasps_per_cell: 5
+grasps_per_cell: 8
 attempts_per_grasp: 2
 grasp_types: null        # null = all eight; e.g. [tripod,tip_pinch]
+objects: null            # null = every object of the `objects` group with in_dataset: true
 ik_batch: 512
 ik:
   iterations: 300

@@ -34,6 +34,7 @@ class SynthesisConfig:
     grasps_per_cell: int = 6
     attempts_per_grasp: int = 2
     grasp_types: list[str] | None = None
+    objects: list[str] | None = None
     ik_batch: int = 512
     ik: IKConfig = field(default_factory=IKConfig)
     verify: VerifyConfig = field(default_factory=VerifyConfig)
@@ -70,12 +71,15 @@ class SynthesisReport:
         return sum(c[4] for c in self.cells)
 
 
-def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] | None = None) -> list[Cell]:
-    types = grasp_types or list(schema.GRASP_TYPES)
+def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] | None = None,
+                    object_names: list[str] | None = None) -> list[Cell]:
+    """Every grasp type x dataset object x side, optionally restricted to the named types/objects."""
+    types = list(grasp_types or schema.GRASP_TYPES)
     unknown = [t for t in types if t not in hand.grasp_type_specs]
     if unknown:
         raise ValueError(f"dataset.grasp_types: {unknown} not defined for hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
-    return [Cell(t, o, s) for t in types for o in objects.dataset_objects() for s in o.sides]
+    chosen = [objects[n] for n in object_names] if object_names else objects.dataset_objects()
+    return [Cell(t, o, s) for t in types for o in chosen for s in o.sides]
 
 
 def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
@@ -91,7 +95,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags)."""
     torch.set_num_threads(1)  # bit-for-bit reproducible reductions
     generator = torch.Generator().manual_seed(seed)
-    cells = enumerate_cells(hand, objects, config.grasp_types)
+    cells = enumerate_cells(hand, objects, config.grasp_types, config.objects)
     ik = GraspIK(hand, config.ik)
     tries = config.grasps_per_cell * config.attempts_per_grasp
     rows = [(c, k) for c, cell in enumerate(cells) for k in range(tries)]

@@ -76,6 +76,9 @@ class RegraspTrajectory(TensorDictModuleBase):
         keys = [POSTURE] + (model.condition_keys if model is not None else [])
         if self.condition_offset and (model is None or not model.conditioned):
             raise ValueError("condition_offset needs a conditioned model")
+        unknown = sorted(set(self.condition_offset) - set(keys))
+        if unknown:
+            raise ValueError(f"condition offsets {unknown} are not condition keys {model.condition_keys}")
         self.in_keys = [(end, key) for end in ("start", "goal") for key in keys]
         self.out_keys = [TRAJECTORY]
 

@@ -1,0 +1,66 @@
+"""Torch forward kinematics agrees with MuJoCo's and the hand description behaves."""
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from tensorsyn.hands import HandKinematics, hand_model
+from tensorsyn.hands.mjcf import joint_limits
+
+
+def _random_postures(hand, n, seed=0):
+    lim = joint_limits(hand).double()
+    g = torch.Generator().manual_seed(seed)
+    return lim[:, 0] + torch.rand(n, hand.n_joints, generator=g, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])
+
+
+def test_fingertips_match_mujoco(shadow):
+    fk, model = HandKinematics(shadow), hand_model(shadow)
+    data = mujoco.MjData(model)
+    q = _random_postures(shadow, 64)
+    tips = fk.fingertips(q).numpy()
+    qadr = model.jnt_qposadr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in shadow.joints]]
+    sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in shadow.fingertips.values()]
+    for i in range(len(q)):
+        data.qpos[qadr] = q[i].numpy()
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(tips[i], data.site_xpos[sites], atol=1e-6)
+
+
+def test_contact_points_follow_their_bodies(shadow):
+    """A contact point moves rigidly with its body: its distance to the body origin is constant."""
+    fk = HandKinematics(shadow)
+    q = _random_postures(shadow, 16, seed=1)
+    rot, pos = fk.body_frames(q)
+    pts, normals = fk.points_from_frames(rot, pos)
+    local = torch.tensor([p.pos for p in shadow.contact_points.values()], dtype=torch.float64)
+    dist = (pts - pos[:, fk.point_body]).norm(dim=-1)
+    torch.testing.assert_close(dist, local.norm(dim=-1).expand_as(dist))
+    torch.testing.assert_close(normals.norm(dim=-1), torch.ones_like(dist))
+
+
+def test_grasp_size_is_thumb_index_distance(shadow):
+    fk = HandKinematics(shadow)
+    q = _random_postures(shadow, 8, seed=2)
+    tips = fk.fingertips(q)
+    names = list(shadow.fingertips)
+    expected = (tips[:, names.index("th")] - tips[:, names.index("ff")]).norm(dim=-1)
+    torch.testing.assert_close(fk.grasp_size(q), expected)
+
+
+def test_coupling_sets_distal_from_middle_joint(shadow):
+    q = torch.zeros(2, shadow.n_joints)
+    q[:, shadow.joint_index("robot0:FFJ1")] = 0.5
+    out = shadow.apply_coupling(q)
+    assert out[0, shadow.joint_index("robot0:FFJ0")] == pytest.approx(0.5 * 1.1418)
+
+
+def test_unknown_joint_in_config_is_rejected(shadow):
+    from tensorsyn.hands import HandSpec
+
+    cfg = dict(name="bad", mjcf=shadow.mjcf, root_body=shadow.root_body, frame_body=shadow.frame_body,
+               joints=list(shadow.joints), fingertips=dict(shadow.fingertips), grasp_size_tips=["th", "xx"],
+               points=dict(shadow.points), grasp_types=dict(shadow.grasp_types))
+    with pytest.raises(ValueError, match="unknown fingertip 'xx'"):
+        HandSpec(**cfg)

@@ -1,0 +1,116 @@
+"""Regrasp trajectories: latent interpolation (thesis 3.1.4), condition offsets, the joint baseline."""
+
+from pathlib import Path
+
+import pytest
+import torch
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+
+from tensorsyn.synergy import AE, CVAE, PCA, TRAJECTORY, RegraspTrajectory, interpolate, joint_interpolation
+from tensorsyn.synergy.synthetic import synthetic_grasps
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+HAND = instantiate(OmegaConf.load(CONF / "hand/shadow.yaml"))
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture(scope="module")
+def data():
+    return synthetic_grasps(HAND.n_joints, 150)
+
+
+@pytest.fixture(scope="module")
+def cvae(data):
+    return CVAE(HAND, 2, epochs=10).fit(data, seed=0, progress=False)
+
+
+def pairs(data, n):
+    return TensorDict(start=data[:n], goal=data[n : 2 * n], batch_size=[n])
+
+
+def test_joint_interpolation_is_linear_and_inclusive(data):
+    start, goal = data["posture"][0], data["posture"][1]
+    trajectory = joint_interpolation(start, goal)
+    assert trajectory.shape == (10, HAND.n_joints)
+    assert torch.equal(trajectory[0], start) and torch.allclose(trajectory[-1], goal)
+    steps = trajectory.diff(dim=0)
+    assert torch.allclose(steps, (goal - start).expand_as(steps) / 9, atol=1e-6)
+
+
+def test_full_rank_pca_trajectory_is_the_joint_trajectory(data):
+    """PCA at full latent dimension is a rotation: interpolating its latents interpolates joints."""
+    model = PCA(HAND, HAND.n_joints).fit(data, seed=0)
+    start, goal = data["posture"][:3], data["posture"][3:6]
+    assert torch.allclose(interpolate(model, start, goal), joint_interpolation(start, goal), atol=1e-5)
+
+
+def test_latent_trajectory_decodes_evenly_spaced_latents_between_the_encodings(data):
+    model = AE(HAND, 2, epochs=10).fit(data, seed=0, progress=False)
+    start, goal = data["posture"][0], data["posture"][1]
+    trajectory = interpolate(model, start, goal, steps=7)
+    z0, z1 = model.encode(start)[0], model.encode(goal)[0]
+    expected = model.decode(torch.stack([z0 + t * (z1 - z0) for t in torch.linspace(0, 1, 7)]))
+    assert trajectory.shape == (7, HAND.n_joints)
+    assert torch.allclose(trajectory, expected, atol=1e-6)
+
+
+def test_batched_pairs_match_single_pairs(cvae, data):
+    c = cvae.condition_of(data)
+    batched = interpolate(cvae, data["posture"][:4], data["posture"][4:8], c[:4], c[4:8])
+    assert batched.shape == (4, 10, HAND.n_joints)
+    for i in range(4):
+        single = interpolate(cvae, data["posture"][i], data["posture"][4 + i], c[i], c[4 + i])
+        assert torch.allclose(batched[i], single, atol=1e-6)
+
+
+def test_cvae_trajectory_encodes_each_end_with_its_condition_and_decodes_with_the_starts(cvae, data):
+    c = cvae.condition_of(data)
+    start, goal = data["posture"][0], data["posture"][1]
+    trajectory = interpolate(cvae, start, goal, c[0], c[1])
+    z_goal = cvae.encode(goal, c[1])[0]
+    assert torch.allclose(trajectory[-1], cvae.decode(z_goal, c[0]), atol=1e-6)
+    assert torch.allclose(trajectory[0], cvae.decode(cvae.encode(start, c[0])[0], c[0]), atol=1e-6)
+
+
+def test_module_applies_condition_offset_to_the_decode_condition_only(cvae, data):
+    td = pairs(data, 5)
+    firm = RegraspTrajectory(cvae, condition_offset={"object_size": -0.5})(td.clone())[TRAJECTORY]
+    plain = RegraspTrajectory(cvae)(td.clone())[TRAJECTORY]
+    c_start, c_goal = cvae.condition_of(td["start"]), cvae.condition_of(td["goal"])
+    lowered = c_start.clone()
+    lowered[:, cvae.condition_slices["object_size"]] -= 0.5
+    expected = interpolate(cvae, td["start", "posture"], td["goal", "posture"], c_start, c_goal, condition=lowered)
+    assert firm.shape == (5, 10, HAND.n_joints)
+    assert torch.allclose(firm, expected, atol=1e-6)
+    assert torch.allclose(plain, interpolate(cvae, td["start", "posture"], td["goal", "posture"], c_start, c_goal))
+    assert not torch.allclose(firm, plain)
+
+
+def test_module_keys_and_joint_baseline(cvae, data):
+    module = RegraspTrajectory(cvae)
+    assert module.in_keys == [("start", "posture"), ("start", "object_shape"), ("start", "object_size"),
+                              ("goal", "posture"), ("goal", "object_shape"), ("goal", "object_size")]
+    assert module.out_keys == [TRAJECTORY]
+    baseline = RegraspTrajectory(None, steps=4)
+    assert baseline.in_keys == [("start", "posture"), ("goal", "posture")]
+    td = pairs(data, 3)
+    out = baseline(td.clone())[TRAJECTORY]
+    assert torch.equal(out, joint_interpolation(td["start", "posture"], td["goal", "posture"], 4))
+
+
+def test_bad_condition_offsets(cvae, data):
+    with pytest.raises(ValueError, match="needs a conditioned model"):
+        RegraspTrajectory(None, condition_offset={"object_size": -0.5})
+    with pytest.raises(ValueError, match=r"condition offsets \['grasp_size'\] are not condition keys"):
+        RegraspTrajectory(cvae, condition_offset={"grasp_size": -0.01})
+    with pytest.raises(ValueError, match="pass a condition"):
+        interpolate(cvae, data["posture"][0], data["posture"][1])

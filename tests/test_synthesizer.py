@@ -1,0 +1,98 @@
+"""Grasp synthesis and its physics verification (MuJoCo rollouts with gravity and contacts)."""
+
+import numpy as np
+import pytest
+import torch
+
+from tensorsyn.data import dataset_fingerprint, load_dataset, save_dataset
+from tensorsyn.data import schema
+from tensorsyn.data.synthesizer import SynthesisConfig, _matrix_to_quat, dataset_manifest, synthesize
+from tensorsyn.data.verify import GraspVerifier, VerifyConfig
+from tensorsyn.objects import ObjectSet
+
+SMALL = dict(grasps_per_cell=2, attempts_per_grasp=2, grasp_types=["tip_pinch", "lateral"], objects=["box_small", "cylinder_small"])
+
+
+@pytest.fixture(scope="module")
+def small_run(shadow, thesis_objects, grasp_physics):
+    cfg = SynthesisConfig(**SMALL)
+    return synthesize(shadow, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
+
+
+def _held_grasp(td):
+    assert td[schema.VERIFIED].any(), "the small synthesis run produced no verified grasp"
+    return td[td[schema.VERIFIED]][0]
+
+
+def _verify(shadow, objects, physics, grasp, posture, command, position):
+    spec = objects[objects.names()[int(grasp[schema.OBJECT_ID])]]
+    gtype = schema.GRASP_TYPES[int(grasp[schema.GRASP_TYPE].argmax())]
+    with GraspVerifier(shadow, physics, VerifyConfig()) as verifier:
+        return verifier.verify([spec], [gtype], posture[None].double().numpy(), command[None].double().numpy(),
+                               position[None].double().numpy(), grasp[schema.ROTATION][None].double().numpy())
+
+
+def test_small_synthesis_mostly_verifies(small_run):
+    td, report = small_run
+    assert report.n_candidates == len(td) > 0
+    assert report.n_verified == int(td[schema.VERIFIED].sum())
+    assert report.n_verified >= 0.5 * report.n_candidates
+
+
+def test_recorded_fields_are_consistent(small_run, shadow):
+    from tensorsyn.hands import HandKinematics
+
+    td, _ = small_run
+    fk = HandKinematics(shadow)
+    torch.testing.assert_close(td[schema.GRASP_SIZE], fk.grasp_size(td[schema.POSTURE].double()).float())
+    torch.testing.assert_close(td[schema.ROTATION].norm(dim=-1), torch.ones(len(td)), atol=1e-5, rtol=0)
+    assert set(td[schema.OBJECT_SIZE].tolist()) == {0.0}  # both objects are the small ones
+
+
+def test_verification_keeps_a_held_grasp(small_run, shadow, thesis_objects, grasp_physics):
+    g = _held_grasp(small_run[0])
+    # Start in the measured (touching) posture and command the recorded (squeezing) one.
+    result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], g[schema.POSITION])
+    assert result.held[0] and result.drift[0] < 0.02
+
+
+def test_verification_rejects_an_open_hand(small_run, shadow, thesis_objects, grasp_physics):
+    g = _held_grasp(small_run[0])
+    open_hand = torch.zeros(shadow.n_joints)
+    result = _verify(shadow, thesis_objects, grasp_physics, g, open_hand, open_hand, g[schema.POSITION])
+    assert not result.held[0]
+    assert result.drift[0] > 0.02  # it fell
+
+
+def test_verification_rejects_grasp_whose_contact_segments_miss(small_run, shadow, thesis_objects, grasp_physics):
+    """Object moved 4 cm towards the palm: the fingers close on air, the designated pads never touch."""
+    g = _held_grasp(small_run[0])
+    shifted = g[schema.POSITION] + torch.tensor([0.0, -0.04, -0.02])
+    result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], shifted)
+    assert not result.held[0]
+    assert not result.contacts_ok[0]
+
+
+def test_same_seed_regenerates_bit_for_bit(small_run, shadow, thesis_objects, grasp_physics, tmp_path):
+    td, report = small_run
+    again, _ = synthesize(shadow, thesis_objects, grasp_physics, SynthesisConfig(**SMALL), seed=0, progress=False)
+    assert dataset_fingerprint(again) == dataset_fingerprint(td)
+    other, _ = synthesize(shadow, thesis_objects, grasp_physics, SynthesisConfig(**SMALL), seed=1, progress=False)
+    assert dataset_fingerprint(other) != dataset_fingerprint(td)
+    manifest = dataset_manifest(shadow, thesis_objects, grasp_physics, SynthesisConfig(**SMALL), 0, report)
+    loaded, m = load_dataset(save_dataset(td, tmp_path / "ds", manifest), shadow)
+    assert dataset_fingerprint(loaded) == dataset_fingerprint(td) and m["seed"] == 0
+
+
+def test_impossible_combination_is_reported_not_forced(shadow, grasp_physics):
+    """An adduction grip (object between index and middle finger) on a 14 cm ball cannot be formed."""
+    objects = ObjectSet({"huge_ball": {"shape": "sphere", "size": [0.07], "size_label": "large"}})
+    cfg = SynthesisConfig(grasps_per_cell=1, attempts_per_grasp=1, grasp_types=["adduction_grip", "tip_pinch"])
+    with pytest.raises(RuntimeError, match="no cell produced a grasp"):
+        synthesize(shadow, objects, grasp_physics, cfg, seed=0, progress=False)
+
+
+def test_quaternions_are_in_the_upper_hemisphere():
+    rot = torch.tensor([[[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]]]).numpy()
+    q = _matrix_to_quat(rot)
+    assert q[0, 0] >= 0 and np.isclose(np.linalg.norm(q), 1.0)
