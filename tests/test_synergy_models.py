@@ -54,6 +54,12 @@ def test_conditioner_concatenates_in_config_order_and_unsqueezes_scalars(data):
     assert torch.equal(out[CONDITION], expected)
 
 
+def test_conditioner_offset_shifts_one_label(data):
+    out = Conditioner(["object_shape", "object_size"], offset={"object_size": -0.5})(data.clone())
+    assert torch.equal(out[CONDITION][:, 3], data["object_size"] - 0.5)
+    assert torch.equal(out[CONDITION][:, :3], data["object_shape"])
+
+
 def test_conditioner_missing_key_names_key_and_available_keys(data):
     with pytest.raises(ValueError, match=r"'object_colour'.*available keys: \[.*'object_shape'"):
         Conditioner(["object_colour"])(data.clone())

@@ -44,6 +44,8 @@ class SynthesisConfig:
             self.ik = IKConfig(**dict(self.ik))
         if isinstance(self.verify, dict) or hasattr(self.verify, "keys"):
             self.verify = VerifyConfig(**dict(self.verify))
+        self.grasp_types = list(self.grasp_types) if self.grasp_types is not None else None
+        self.objects = list(self.objects) if self.objects is not None else None
         if self.grasps_per_cell < 1 or self.attempts_per_grasp < 1:
             raise ValueError("dataset.grasps_per_cell and dataset.attempts_per_grasp must be >= 1")
 

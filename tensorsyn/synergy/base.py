@@ -113,7 +113,7 @@ class SynergyModel(nn.Module):
     # ---- training ------------------------------------------------------------------------------
     def fit(self, td: TensorDictBase, *, seed: int, logger=None, progress: bool = True) -> "SynergyModel":
         """Train on a grasp dataset (``posture`` + the condition keys); every check runs before training."""
-        posture, condition, dims = self._check_dataset(td)
+        posture, condition, conditions, dims = self._check_dataset(td)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             self._setup(dims)
@@ -124,10 +124,13 @@ class SynergyModel(nn.Module):
             scale = (posture - mean).pow(2).mean().sqrt().clamp_min(1e-6)
             self.posture_mean.copy_(mean)
             self.posture_std.fill_(scale)
-            if self.conditioned:
-                self.condition_values.copy_(torch.unique(condition, dim=0))
+            self.condition_values.copy_(conditions)
             self.train()
-            self._fit((posture - mean) / scale, condition if self.conditioned else None, logger=logger, progress=progress)
+            try:
+                self._fit((posture - mean) / scale, condition if self.conditioned else None, logger=logger, progress=progress)
+            except BaseException:
+                self.dims = None  # a half-trained model must not pass for a trained one
+                raise
         self.eval()
         with torch.no_grad():
             loc = self.encode(posture, condition)[0]
@@ -135,7 +138,8 @@ class SynergyModel(nn.Module):
         self.latent_high.copy_(loc.max(0).values)
         return self
 
-    def _check_dataset(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, dict[str, Any]]:
+    def _check_dataset(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict[str, Any]]:
+        """(postures, conditions, distinct conditions, tensor shapes), or a clear error."""
         if not isinstance(td, TensorDictBase):
             raise TypeError(f"fit() takes a TensorDict grasp dataset, got {type(td).__name__}")
         check_keys(td, [POSTURE], what="key")
@@ -153,13 +157,13 @@ class SynergyModel(nn.Module):
         for key, value in ((POSTURE, posture), (CONDITION, condition)):
             if not torch.isfinite(value).all():
                 raise ValueError(f"the dataset's {key} has non-finite values")
-        n_conditions = len(torch.unique(condition, dim=0)) if self.conditioned else 0
+        conditions = torch.unique(condition, dim=0) if self.conditioned else torch.zeros(0, 0)
         dims = {
             "n_train": int(td.batch_size[0]),
             "condition_sizes": condition_sizes(td, self.condition_keys),
-            "n_conditions": n_conditions,
+            "n_conditions": len(conditions),
         }
-        return posture, condition, dims
+        return posture, condition, conditions, dims
 
     def _setup(self, dims: dict[str, Any]) -> None:
         self.dims = {"n_train": int(dims["n_train"]), "condition_sizes": dict(dims["condition_sizes"]),
