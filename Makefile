@@ -23,7 +23,7 @@ sysdeps:
 setup: $(STAMP) sysdeps
 
 demo: setup
-	$(PY) launchers/datagen.py dataset.use_bundled=true
+	$(PY) launchers/datagen.py use_bundled=true
 
 test: setup
 	$(PY) -m pytest
