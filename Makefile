@@ -1,4 +1,5 @@
 # Two user-facing targets: `make demo` (the main job) and `make test` (the whole suite).
+# `make bench` runs the pytest-benchmark timings (trajectory generation per model).
 # Both create .venv on first use; nothing is fetched at run time afterwards.
 PY      := .venv/bin/python
 STAMP   := .venv/.installed
@@ -22,8 +23,15 @@ sysdeps:
 
 setup: $(STAMP) sysdeps
 
+# The main job: Chapter 3 on the bundled dataset (dataset summary, the seven synergy models with
+# latent dim 2, smoothness table, decoded grids, latent scatters), then where the results went.
+SWEEP  := outputs/multirun/synergy/demo_$(shell date +%Y-%m-%d_%H-%M-%S)
+MODELS := pca,ae,vae,cvae,bcgplvm_linear,bcgplvm_mlp,bcgplvm_rbf
 demo: setup
 	$(PY) launchers/datagen.py use_bundled=true
+	$(PY) launchers/synergy.py --multirun model=$(MODELS) progress=false hydra.sweep.dir=$(SWEEP)
+	$(PY) launchers/report.py sweep_dir=$(SWEEP)
+	@echo "results: $(SWEEP) (per model: metrics.json, decoded_grid.png, latent_scatter.png, model.pt)"
 
 test: setup
 	$(PY) -m pytest
