@@ -20,6 +20,17 @@ def load_conf(group: str, name: str):
     return instantiate(OmegaConf.load(CONF / group / f"{name}.yaml"))
 
 
+@pytest.fixture(scope="module")
+def one_thread():
+    """Small models and timings: one torch thread is faster here and reproducible."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
 @pytest.fixture(scope="session")
 def shadow():
     return load_conf("hand", "shadow")

@@ -16,12 +16,7 @@ MODEL_NAMES = ["pca", "ae", "vae", "cvae", "bcgplvm_linear", "bcgplvm_mlp", "bcg
 FEW_EPOCHS = {"pca": {}, "bcgplvm": dict(epochs=3, pretrain_epochs=3)}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

@@ -17,12 +17,7 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 HAND = instantiate(OmegaConf.load(CONF / "hand/shadow.yaml"))
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

@@ -22,12 +22,7 @@ THESIS_MS = {"joint": 0.35, "pca": 0.42, "ae": 3.87, "vae": 3.85, "cvae": 4.32,
 FEW_EPOCHS = {"pca": {}, "bcgplvm": dict(epochs=2, pretrain_epochs=2)}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")
