@@ -60,7 +60,6 @@ class HandKinematics(nn.Module):
         self._model = model
         self.nbody = model.nbody
         self.parent = [int(p) for p in model.body_parentid]
-        qadr = {int(model.jnt_qposadr[j]): j for j in range(model.njnt)}
         if any(model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE for j in range(model.njnt)):
             raise ValueError(f"hand {hand.name!r}: only hinge joints are supported by HandKinematics")
         # Index into the posture vector for each MuJoCo joint.
@@ -69,7 +68,6 @@ class HandKinematics(nn.Module):
             posture_of_joint[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)] = i
         if len(posture_of_joint) != model.njnt:
             raise ValueError(f"hand {hand.name!r}: `joints` must list all {model.njnt} joints of the MJCF")
-        del qadr
         self.body_joints = [
             [(posture_of_joint[j], j) for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])]
             for b in range(model.nbody)
