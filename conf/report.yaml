@@ -1,6 +1,10 @@
-# python launchers/report.py sweep_dir=outputs/multirun/synergy/<date>
+# python launchers/report.py sweep_dir=outputs/multirun/synergy/<date>              (chapter 3)
+# python launchers/report.py report=<regrasp|sampler|tog|...> sweep_dir=<multirun dir>
+defaults:
+  - report: synergy
+  - _self_
+
 sweep_dir: ???
-smoothness_grids: [5, 15, 25]
 hydra:
   run:
     dir: ${sweep_dir}/report

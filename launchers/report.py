@@ -1,25 +1,27 @@
-"""Tables and plots from a synergy sweep: reconstruction error vs latent dim (Figure 3.5) and the
-smoothness table (Tables 3.1/3.2), from the ``metrics.json`` of every run under ``sweep_dir``."""
+"""Tables and plots from a multirun sweep. ``report=`` picks the chapter's report writer
+(``conf/report/*.yaml``: a ``write_report(sweep_dir, **params) -> {name: path}`` callable);
+the default is the chapter-3 synergy report (smoothness table, Figure 3.5)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import hydra
+from hydra.utils import instantiate
 from omegaconf import DictConfig
-
-from tensorsyn.synergy.report import collect_metrics, reconstruction_plot, smoothness_table
 
 
 @hydra.main(config_path="../conf", config_name="report", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     sweep = Path(cfg.sweep_dir)
-    rows = collect_metrics(sweep)
-    table = smoothness_table(rows, cfg.smoothness_grids)
-    (sweep / "smoothness_table.md").write_text(table + "\n")
-    print(table)
-    plot = reconstruction_plot(rows, sweep / "reconstruction_error.png")
-    print(f"reconstruction plot: {plot}\nsmoothness table: {sweep / 'smoothness_table.md'}")
+    if not sweep.is_dir():
+        raise FileNotFoundError(f"sweep_dir={sweep}: no such directory")
+    outputs = instantiate(cfg.report, sweep_dir=sweep)
+    for name, path in outputs.items():
+        if Path(path).suffix == ".md":
+            print(Path(path).read_text())
+    for name, path in outputs.items():
+        print(f"{name}: {path}")
 
 
 if __name__ == "__main__":

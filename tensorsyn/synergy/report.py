@@ -45,3 +45,12 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Path]:
+    """The chapter-3 report of a synergy sweep: smoothness table (markdown) and Figure 3.5 plot."""
+    sweep_dir = Path(sweep_dir)
+    rows = collect_metrics(sweep_dir)
+    table = sweep_dir / "smoothness_table.md"
+    table.write_text(smoothness_table(rows, smoothness_grids) + "\n")
+    return {"smoothness table": table, "reconstruction plot": reconstruction_plot(rows, sweep_dir / "reconstruction_error.png")}
