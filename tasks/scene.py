@@ -179,18 +179,19 @@ def _hand_centre(hand: HandSpec) -> np.ndarray:
 def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOptions,
                       mount: str = "fixed", hand_pose=((0.0, 0.0, 0.0), PALM_DOWN), *,
                       condim: int = 4, floor_z: float | None = None,
-                      camera_offset=(0.0, -0.35, 0.1)) -> GraspScene:
+                      camera_offset=(0.0, -0.35, 0.1), arena: GraspArena | None = None) -> GraspScene:
     """Assemble arena, hand (mounted at ``hand_pose`` = (pos, quat)) and ``obj``, and compile.
 
     The object starts between the fingertips of the reference posture; :meth:`GraspScene.set_state`
     places it. A ``camera`` named "hand" looks at that point from ``camera_offset`` (world frame).
+    ``arena``: a caller-built arena (e.g. with support surfaces) used instead of a new one.
     """
     if hand.frame_body != hand.root_body:
         raise ValueError(f"hand {hand.name!r}: the scene's hand frame is the mount; frame_body must be root_body")
     pos = np.asarray(hand_pose[0], dtype=float)
     quat = np.asarray(hand_pose[1], dtype=float)
     quat = quat / np.linalg.norm(quat)
-    arena = GraspArena(floor_z=floor_z)
+    arena = arena if arena is not None else GraspArena(floor_z=floor_z)
     hand_entity = HandEntity(hand, mount=mount)
     hand_frame = hand_entity.attach_to(arena, pos, quat)
     centre = pos + _rotate(quat, _hand_centre(hand))

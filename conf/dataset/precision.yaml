@@ -1,7 +1,7 @@
 # Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): 8 grasp types x objects x sides.
 _target_: tensorsyn.data.synthesizer.SynthesisConfig
 grasps_per_cell: 8
-attempts_per_grasp: 2
+attempts_per_grasp: 4
 grasp_types: null        # null = all eight; e.g. [tripod,tip_pinch]
 objects: null            # null = every object of the `objects` group with in_dataset: true
 ik_batch: 512
@@ -12,7 +12,11 @@ ik:
   rest_noise: 0.15       # rad of per-grasp ("operator") noise on the idle fingers' pose
   tol_surface: 0.002
   tol_normal: 0.6
-  tol_penetration: 0.003
+  tol_penetration: 0.003 # m, deepest collision-capsule penetration at the contact posture
+  contact_slack: 0.003   # m, how far the contact segments may sink in at the contact posture
+  tol_imbalance: 0.3    # |sum of the two sides' mean pad normals| (net force of a unit squeeze)
+  tol_torque: 0.006     # m, net torque of a unit squeeze about the object centre (twist)
+  w_torque: 5000.0      # weight of the torque term in the IK energy
 verify:
   close_time: 0.3        # s, gravity off, actuators press
   hold_time: 2.0         # s, gravity on

@@ -37,14 +37,14 @@ grasp_size_tips: [th, ff]
 # The synthesizer puts these on the object surface; physics verification checks the named geoms touch it.
 points:
   th_pad:    {body: robot0:thdistal, geom: robot0:C_thdistal, pos: [-0.0092, 0, 0.015], normal: [-1, 0, 0]}
-  th_tip:    {body: robot0:thdistal, geom: robot0:C_thdistal, pos: [-0.0065, 0, 0.022], normal: [-0.707, 0, 0.707]}
+  th_tip:    {body: robot0:thdistal, geom: robot0:C_thdistal, pos: [-0.0065, 0, 0.0325], normal: [-0.707, 0, 0.707]}
   ff_pad:    {body: robot0:ffdistal, geom: robot0:C_ffdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
-  ff_tip:    {body: robot0:ffdistal, geom: robot0:C_ffdistal, pos: [0, -0.005, 0.021], normal: [0, -0.707, 0.707]}
+  ff_tip:    {body: robot0:ffdistal, geom: robot0:C_ffdistal, pos: [0, -0.00495, 0.02895], normal: [0, -0.707, 0.707]}
   ff_mid:    {body: robot0:ffmiddle, geom: robot0:C_ffmiddle, pos: [0, -0.008, 0.0125], normal: [0, -1, 0]}
   ff_radial: {body: robot0:ffmiddle, geom: robot0:C_ffmiddle, pos: [0.008, 0, 0.0125], normal: [1, 0, 0]}
   ff_ulnar:  {body: robot0:ffdistal, geom: robot0:C_ffdistal, pos: [-0.0071, 0, 0.012], normal: [-1, 0, 0]}
   mf_pad:    {body: robot0:mfdistal, geom: robot0:C_mfdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
-  mf_tip:    {body: robot0:mfdistal, geom: robot0:C_mfdistal, pos: [0, -0.005, 0.021], normal: [0, -0.707, 0.707]}
+  mf_tip:    {body: robot0:mfdistal, geom: robot0:C_mfdistal, pos: [0, -0.00495, 0.02895], normal: [0, -0.707, 0.707]}
   mf_radial: {body: robot0:mfdistal, geom: robot0:C_mfdistal, pos: [0.0071, 0, 0.012], normal: [1, 0, 0]}
   rf_pad:    {body: robot0:rfdistal, geom: robot0:C_rfdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
   lf_pad:    {body: robot0:lfdistal, geom: robot0:C_lfdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
@@ -64,10 +64,13 @@ grasp_types:
     contacts: {th_pad: -1, ff_radial: 1}
     opposition: [th_tip, ff_radial]
     rest: {robot0:FFJ2: 1.2, robot0:FFJ1: 1.3, robot0:MFJ2: 1.4, robot0:MFJ1: 1.4, robot0:RFJ2: 1.4, robot0:RFJ1: 1.4, robot0:LFJ2: 1.4, robot0:LFJ1: 1.4, robot0:LFJ4: 0.4}
+  # Writing and lateral tripod share their virtual fingers (thumb pad against index pad + middle
+  # distal radial side); the taxonomy tells them apart by the thumb: abducted/opposed (THJ4 high)
+  # for the writing tripod, adducted along the index for the lateral tripod.
   writing_tripod:
-    contacts: {th_pad: -1, ff_pad: -1, mf_radial: 1}
+    contacts: {th_pad: -1, ff_pad: 1, mf_radial: 1}
     opposition: [th_tip, ff_tip]
-    rest: {robot0:RFJ2: 1.3, robot0:RFJ1: 1.3, robot0:LFJ2: 1.3, robot0:LFJ1: 1.3, robot0:LFJ4: 0.3}
+    rest: {robot0:THJ4: 1.1, robot0:RFJ2: 1.3, robot0:RFJ1: 1.3, robot0:LFJ2: 1.3, robot0:LFJ1: 1.3, robot0:LFJ4: 0.3}
   parallel_extension:
     contacts: {th_pad: -1, ff_pad: 1, mf_pad: 1, rf_pad: 1, lf_pad: 1}
     opposition: [th_tip, ff_mid]
@@ -83,6 +86,6 @@ grasp_types:
   lateral_tripod:
     contacts: {th_pad: -1, mf_radial: 1, ff_pad: 1}
     opposition: [th_tip, ff_tip]
-    rest: {robot0:RFJ2: 1.3, robot0:RFJ1: 1.3, robot0:LFJ2: 1.3, robot0:LFJ1: 1.3, robot0:LFJ4: 0.3}
+    rest: {robot0:THJ4: 0.3, robot0:RFJ2: 1.3, robot0:RFJ1: 1.3, robot0:LFJ2: 1.3, robot0:LFJ1: 1.3, robot0:LFJ4: 0.3}
 # Hand bodies get gravity compensation so the position-controlled hand does not sag.
 gravcomp: true

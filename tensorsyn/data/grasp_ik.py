@@ -35,6 +35,7 @@ class IKConfig:
     w_normal: float = 2.0
     w_side: float = 1.0e4
     w_balance: float = 2.0
+    w_torque: float = 5000.0
     w_penetration: float = 1.0e4
     w_rest: float = 0.05
     rest_noise: float = 0.15
@@ -42,7 +43,9 @@ class IKConfig:
     tol_surface: float = 0.002
     tol_normal: float = 0.6
     tol_penetration: float = 0.003
+    contact_slack: float = 0.003
     tol_imbalance: float = 0.3
+    tol_torque: float = 0.006
 
 
 @dataclass
@@ -63,6 +66,9 @@ class IKSolution:
     feasible: torch.Tensor  # [B] bool: all tolerances met
     surface_error: torch.Tensor  # [B] worst contact-point distance to the surface (m)
     normal_alignment: torch.Tensor  # [B] worst pad-normal alignment (-1 = facing the object)
+    imbalance: torch.Tensor  # [B] norm of the sum of the two sides' mean pad normals (0 = antipodal)
+    torque: torch.Tensor  # [B] net torque of a unit squeeze about the object centre (m)
+    penetration: torch.Tensor  # [B] deepest collision-capsule penetration at the contact posture (m)
 
 
 def _rotation_between(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -95,7 +101,8 @@ class GraspIK:
     def _collision_samples(self, hand: HandSpec) -> None:
         """Points on the axes of the hand's collision capsules (and box corners), with their radii.
 
-        These keep every segment that is not a designated contact out of the object."""
+        These keep every segment out of the object: the designated contact segments too at the
+        contact posture (they touch, within ``contact_slack``), all but those when squeezing."""
         import mujoco
         import numpy as np
 
@@ -112,7 +119,7 @@ class GraspIK:
             pos = torch.as_tensor(model.geom_pos[g], dtype=torch.float64)
             size = model.geom_size[g]
             if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                offsets = [(0, 0, t * size[1]) for t in (-1.0, 0.0, 1.0)]
+                offsets = [(0, 0, t * size[1]) for t in (-1.0, -0.5, 0.0, 0.5, 1.0)]
                 r = float(size[0])
             elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
                 offsets = [tuple(np.array(c) * size) for c in np.stack(np.meshgrid(*[[-1, 0, 1]] * 3), -1).reshape(-1, 3)]
@@ -147,7 +154,6 @@ class GraspIK:
         side = torch.zeros(B, P, dtype=torch.float64)
         rest = torch.zeros(B, self.hand.n_joints, dtype=torch.float64)
         rest_w = torch.zeros(B, self.hand.n_joints, dtype=torch.float64)
-        opp = torch.zeros(B, 2, dtype=torch.long)
         for b, (t, obj) in enumerate(zip(problem.grasp_types, problem.objects)):
             spec = self.hand.grasp_type_specs[t]
             for name, s in spec.contacts.items():
@@ -155,14 +161,13 @@ class GraspIK:
             for j, v in spec.rest.items():
                 rest[b, self.hand.joint_index(j)] = v
                 rest_w[b, self.hand.joint_index(j)] = 1.0
-            opp[b] = torch.tensor([self.point_names.index(n) for n in spec.opposition])
         rest = rest + self.cfg.rest_noise * torch.randn(rest.shape, generator=generator, dtype=torch.float64) * rest_w
         rest = torch.maximum(torch.minimum(rest, self.limits[:, 1]), self.limits[:, 0])
         shape = torch.tensor([o.shape_index for o in problem.objects])
         size = torch.stack([o.size_vector() for o in problem.objects])
         axis = torch.stack([o.side_axis(s) for o, s in zip(problem.objects, problem.sides)])
         width = torch.tensor([o.side_width(s) for o, s in zip(problem.objects, problem.sides)], dtype=torch.float64)
-        return side, rest, rest_w, opp, shape, size, axis, width
+        return side, rest, rest_w, shape, size, axis, width
 
     def _active_geoms(self, side: torch.Tensor) -> torch.Tensor:
         """[B, n_samples] True where a collision sample belongs to one of the candidate's contact geoms."""
@@ -170,7 +175,7 @@ class GraspIK:
         same = torch.tensor([[pg == sg for sg in self.sample_geom] for pg in point_geom], dtype=torch.float64)
         return ((side != 0).double() @ same) > 0
 
-    def _energy(self, q, pos, rot, side, rest, rest_w, shape, size, axis, width, inflate, active):
+    def _energy(self, q, pos, rot, side, rest, rest_w, shape, size, axis, width, inflate, active, squeezing):
         rot_b, pos_b = self.fk.body_frames(q)
         pts, normals = self.fk.points_from_frames(rot_b, pos_b)
         to_object = lambda x: ((x - pos[:, None, :]).unsqueeze(-2) @ rot.unsqueeze(1)).squeeze(-2)  # R^T (x - c)
@@ -185,12 +190,19 @@ class GraspIK:
         samples = pos_b[:, self.sample_body] + (rot_b[:, self.sample_body] @ self.sample_local.unsqueeze(-1)).squeeze(-1)
         s_local = to_object(samples)
         clearance = batched_sdf(shape[:, None].expand(s_local.shape[:2]), size[:, None, :].expand(s_local.shape), s_local) - self.sample_radius
-        clearance = torch.where(active, torch.full_like(clearance, 1.0), clearance)
-        # Antipodal balance: the mean pad normal on each side of the opposition cancels the other's.
-        per_side = lambda sgn: ((side == sgn)[..., None] * normals).sum(1) / (side == sgn).sum(1, keepdim=True).clamp(min=1)
-        imbalance = (per_side(1) + per_side(-1)).norm(dim=-1)
+        if squeezing:  # the contact segments press into the object by design
+            clearance = torch.where(active, torch.full_like(clearance, 1.0), clearance)
+        else:
+            clearance = clearance + self.cfg.contact_slack * active
+        # Wrench balance of a squeeze with equal shares per side (a unit push along each pad normal,
+        # split over the side's pads): no net force (antipodal normals) and no net torque about the
+        # object centre (the pushes are collinear), or the squeeze twists the object out of the grasp.
+        per_side = lambda sgn, x: ((side == sgn)[..., None] * x).sum(1) / (side == sgn).sum(1, keepdim=True).clamp(min=1)
+        imbalance = (per_side(1, normals) + per_side(-1, normals)).norm(dim=-1)
+        moment = torch.linalg.cross(pts - pos[:, None, :], normals, dim=-1)
+        torque = (per_side(1, moment) + per_side(-1, moment)).norm(dim=-1)
         c = self.cfg
-        energy = (c.w_balance * imbalance**2
+        energy = (c.w_balance * imbalance**2 + c.w_torque * torque**2
                   + c.w_surface * (contact * d**2).sum(-1)
                   + c.w_normal * (contact * (1 + (local_n * outward).sum(-1))).sum(-1)
                   + c.w_side * (contact * torch.relu(0.25 * width[:, None] - along) ** 2).sum(-1)
@@ -201,26 +213,26 @@ class GraspIK:
             "normal": torch.where(contact, (local_n * outward).sum(-1), torch.full_like(d, -1.0)).amax(-1),
             "penetration": torch.relu(-clearance).amax(-1),
             "imbalance": imbalance,
+            "torque": torque,
         }
         return energy, stats
 
     def solve(self, problem: IKProblem, generator: torch.Generator) -> IKSolution:
         cfg = self.cfg
-        side, rest, rest_w, opp, shape, size, axis, width = self._tables(problem, generator)
+        side, rest, rest_w, shape, size, axis, width = self._tables(problem, generator)
         B = side.shape[0]
         active = self._active_geoms(side)
-        # Start: the rest pose (contact fingers half closed), object at the opposition pair's midpoint
-        # with its side axis along the pair's direction and a random spin about that axis.
+        # Start: the rest pose (contact fingers half closed), object midway between the centroids of
+        # the two virtual fingers' contact points, its side axis along their direction, random spin.
         q0 = 0.5 * (self.limits[:, 0] + self.limits[:, 1]).expand(B, -1).clone()
         q0 = torch.where(rest_w > 0, rest, q0)
         q0 = self.hand.apply_coupling(q0)
         q0[:, [self.hand.joint_index(j) for j in self.hand.fixed_joints]] = 0.0
         with torch.no_grad():
             pts, _ = self.fk.points(q0)
-            a, b = pts[torch.arange(B), opp[:, 0]], pts[torch.arange(B), opp[:, 1]]
-            sign = side[torch.arange(B), opp[:, 1]] - side[torch.arange(B), opp[:, 0]]
-            direction = (b - a) * torch.where(sign < 0, -1.0, 1.0)[:, None]
-            direction = direction / direction.norm(dim=-1, keepdim=True)
+            centroid = lambda sgn: ((side == sgn)[..., None] * pts).sum(1) / (side == sgn).sum(1, keepdim=True)
+            a, b = centroid(-1), centroid(1)
+            direction = (b - a) / (b - a).norm(dim=-1, keepdim=True)
             rot0 = _rotation_between(axis, direction)
             spin = cfg.spin_noise * (2 * torch.rand(B, generator=generator, dtype=torch.float64) - 1)
             rot0 = rot0 @ rotvec_to_matrix(axis * spin[:, None])
@@ -237,24 +249,25 @@ class GraspIK:
         for _ in range(cfg.iterations):
             opt.zero_grad()
             pos, rot = pose()
-            energy, _ = self._energy(self._posture(u), pos, rot, side, rest, rest_w, shape, size, axis, width, 0.0, active)
+            energy, _ = self._energy(self._posture(u), pos, rot, side, rest, rest_w, shape, size, axis, width, 0.0, active, False)
             energy.sum().backward()
             opt.step()
         with torch.no_grad():
             pos, rot = pose()
             q_contact = self._posture(u)
-            _, stats = self._energy(q_contact, pos, rot, side, rest, rest_w, shape, size, axis, width, 0.0, active)
+            _, stats = self._energy(q_contact, pos, rot, side, rest, rest_w, shape, size, axis, width, 0.0, active, False)
         # Squeeze: same object pose, surface moved inward by `squeeze`.
         u2 = u.detach().clone().requires_grad_(True)
         opt2 = torch.optim.Adam([u2], lr=cfg.lr_posture * 0.5)
         for _ in range(cfg.squeeze_iterations):
             opt2.zero_grad()
-            energy, _ = self._energy(self._posture(u2), pos, rot, side, rest, rest_w, shape, size, axis, width, cfg.squeeze, active)
+            energy, _ = self._energy(self._posture(u2), pos, rot, side, rest, rest_w, shape, size, axis, width, cfg.squeeze, active, True)
             energy.sum().backward()
             opt2.step()
         with torch.no_grad():
             q_command = self._posture(u2)
         feasible = ((stats["surface"] < cfg.tol_surface) & (stats["normal"] < -cfg.tol_normal) & (stats["penetration"] < cfg.tol_penetration)
-                    & (stats["imbalance"] < cfg.tol_imbalance))
+                    & (stats["imbalance"] < cfg.tol_imbalance) & (stats["torque"] < cfg.tol_torque))
         return IKSolution(q_contact.float(), q_command.float(), pos.float(), rot.float(), feasible,
-                          stats["surface"].float(), stats["normal"].float())
+                          stats["surface"].float(), stats["normal"].float(), stats["imbalance"].float(),
+                          stats["torque"].float(), stats["penetration"].float())

@@ -24,7 +24,7 @@ from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 
-GENERATOR_VERSION = "precision-synth-1"
+GENERATOR_VERSION = "precision-synth-2"
 
 
 @dataclass
@@ -32,7 +32,7 @@ class SynthesisConfig:
     """What to generate. ``attempts_per_grasp`` IK tries are made for every wanted grasp."""
 
     grasps_per_cell: int = 6
-    attempts_per_grasp: int = 2
+    attempts_per_grasp: int = 4
     grasp_types: list[str] | None = None
     objects: list[str] | None = None
     ik_batch: int = 512

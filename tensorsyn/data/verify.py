@@ -112,12 +112,9 @@ class GraspVerifier:
             p1, q1 = s.object_pose_in_hand(data)
             dq = np.zeros(3)
             mujoco.mju_subQuat(dq, q1, q0)
-            touching = self._touching(s, data)
-            contacts = self.hand.grasp_type_specs[grasp_types[i]].contacts
-            virtual_fingers = [{s.point_geom_ids[p] for p, side in contacts.items() if side == vf} for vf in (-1, 1)]
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(dq)
-            out.contacts_ok[i] = all(vf & touching for vf in virtual_fingers)
+            out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
             out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
 
@@ -136,11 +133,20 @@ class GraspVerifier:
         mujoco.mj_kinematics(scene.model, data)
         return scene.object_pose_in_hand(data)
 
-    @staticmethod
-    def _touching(scene, data) -> set[int]:
-        """Ids of the geoms in contact with the object."""
-        g, out = scene.object_geom_id, set()
-        for c in data.contact[: data.ncon]:
-            if g in (c.geom1, c.geom2):
-                out.add(int(c.geom2 if c.geom1 == g else c.geom1))
-        return out
+
+def touching_geoms(scene, data) -> set[int]:
+    """Ids of the geoms in contact with the scene's object (shared with the 6-DoF grasp executor)."""
+    g, out = scene.object_geom_id, set()
+    for c in data.contact[: data.ncon]:
+        if g in (c.geom1, c.geom2):
+            out.add(int(c.geom2 if c.geom1 == g else c.geom1))
+    return out
+
+
+def virtual_fingers_touch(scene, data, grasp_type: str) -> bool:
+    """Both virtual fingers of ``grasp_type`` (the two sides of its opposition) touch the object
+    through at least one designated segment: the held test of this verification, shared with the
+    regrasp experiment (``tensorsyn.regrasp``). Needs collision (``mj_forward`` or a step)."""
+    touching = touching_geoms(scene, data)
+    contacts = scene.hand.grasp_type_specs[grasp_type].contacts
+    return all({scene.point_geom_ids[p] for p, side in contacts.items() if side == vf} & touching for vf in (-1, 1))
