@@ -1,0 +1,62 @@
+# Thesis 3.2.3: regrasp trajectories interpolated in every synergy model's 2-D latent space (and in
+# joint space), executed by the Shadow hand in MuJoCo, 5 perturbed runs each.
+#   python launchers/regrasp.py                                  # the whole experiment (~20 min on 2 cores)
+#   python launchers/regrasp.py regrasp.pairs=6 regrasp.models=[pca,cvae,joint]   # ~1-minute smoke run
+#   python launchers/regrasp.py regrasp.condition_shift.object_size=-0.5          # + cVAE with firmer grip
+#   python launchers/report.py report=regrasp sweep_dir=<run or multirun dir>
+# Models are trained here, in-process, from the model group's configs placed under `models.<name>`
+# (so `models.cvae.kl_weight=0.1` tunes one); `regrasp.models` picks which run ("joint" = the
+# joint-space interpolation baseline).
+defaults:
+  - hand: shadow
+  - objects: thesis
+  - physics: grasp
+  - logger: csv
+  - model@models.pca: pca
+  - model@models.ae: ae
+  - model@models.vae: vae
+  - model@models.cvae: cvae
+  - model@models.bcgplvm_linear: bcgplvm_linear
+  - model@models.bcgplvm_mlp: bcgplvm_mlp
+  - model@models.bcgplvm_rbf: bcgplvm_rbf
+  - _self_
+
+seed: 0
+dataset: null            # path of a dataset dir; null = the bundled one for this hand
+progress: true
+
+regrasp:
+  models: [pca, ae, vae, cvae, bcgplvm_linear, bcgplvm_mlp, bcgplvm_rbf, joint]
+  object: box_large      # the thesis' box, grasped on its large side: side x = the opposition
+  side: x                # across its 3 cm width, fingers on its two largest faces (5 x 8 cm)
+  n_grasps: 16
+  pairs: null            # null: all ordered pairs (240 for 16 grasps); an int: that many, spread out
+  steps: 10              # waypoints per trajectory (thesis: 10)
+  runs: 5                # perturbed executions per trajectory
+  condition_shift:       # offsets of condition labels while decoding; a non-zero one adds a variant
+    object_size: 0.0     # -0.5: the thesis' firmer-grip cVAE (`cvae@object_size-0.5`) beside plain cvae
+  hand_quat: [0.5, 0.5, 0.5, 0.5]  # palm down, fingers along world +x (tasks/scene.py)
+  nthread: 2             # mujoco.rollout threads
+  chunk: 120             # executions per rollout call
+  smoothness_grids: [5, 15, 25]
+  protocol:
+    _target_: tensorsyn.regrasp.RegraspConfig
+    steps_per_waypoint: 50   # control steps per waypoint (0.1 s at dt 0.002)
+    close_time: 0.3          # s, settle: gravity off, actuators press the start grasp
+    settle_time: 0.5         # s, settle: gravity on; a start grasp that drops is excluded and counted
+    hold_time: 1.0           # s at the goal
+    max_drift: 0.03          # m, object motion relative to the palm for a success
+    max_rotation: 0.785      # rad (45 deg)
+    friction: 0.1            # +-10% on every geom's friction
+    position_noise: 0.001    # m per axis on the object's start position
+    rotation_noise: 0.02     # rad per axis on its start orientation
+    actuator_noise: 0.01     # rad, Gaussian offset per actuator target and waypoint
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}
+  job:
+    chdir: false
