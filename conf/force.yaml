@@ -1,0 +1,52 @@
+# Chapter 4: the tactile grasp-size controller on conditional synergies, in the five experiments
+# of section 4.3.3, against open-loop and no-release baselines.
+#   python launchers/force.py                                  # all experiments, all methods
+#   python launchers/force.py smoke=true                       # one prop, ~1 minute
+#   python launchers/force.py synergy_run=outputs/synergy/<run> # reuse a trained cVAE
+defaults:
+  - hand: shadow
+  - physics: grasp
+  - objects@props: household
+  - controller: grasp_size
+  - model: cvae
+  - task@experiments.pick_place: force_pick_place
+  - task@experiments.rotate_place: force_rotate_place
+  - task@experiments.rotate_handover: force_rotate_handover
+  - task@experiments.pinch_handover: force_pinch_handover
+  - task@experiments.coins: force_coins
+  - logger: csv
+  - _self_
+
+model:
+  condition_keys: [grasp_type, grasp_size]   # the controller's decoder (thesis 4.3.1)
+seed: 0
+dataset: null             # dataset dir; null = the bundled one for this hand
+synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
+methods: [feedback, no_release, open_loop]
+latent: prior             # prior: one N(0, I) sample per episode (thesis); dataset: posterior mean of the recorded grasp
+only: null                # a list of experiment names to run; null = all
+smoke: false              # true: pick_place with one prop, feedback and open loop
+smoke_prop: bottle
+sensor:
+  noise_std: 0.002        # N per axis, Gaussian
+  tips: [th, ff, mf, rf, lf]
+control_timestep: 0.02    # s: the FTS-3 sensors' 50 Hz (physics at physics.timestep)
+episode:
+  open_margin: 0.01       # m: g_max = contact grasp size + this (the open pre-grasp)
+  squeeze_range: 0.05     # m: g_min = contact grasp size - this
+  released_force: 0.01    # N: filtered normal force below which the object counts as released
+  released_steps: 5
+  release_timeout: 3.0    # s: give up releasing and retreat
+  drop_slip: 0.02         # m of slip in the hand that counts as a drop
+  place_tolerance: 0.015  # m from the placing target
+  handover_tolerance: 0.03
+plots: true
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}
+  job:
+    chdir: false

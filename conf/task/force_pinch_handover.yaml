@@ -1,0 +1,9 @@
+# Thesis 4.3.3 (4): pinch a foam brick (thumb and index only), turn it 180 degrees about the
+# vertical (it stays below the palm, so a person can take it from below), hand it over.
+_target_: tasks.force.ForceExperiment
+name: pinch_handover
+props: [foam_brick]
+grasp_type: palmar_pinch
+rotation: vertical
+rotation_deg: 180.0
+ending: handover

@@ -1,0 +1,9 @@
+# Thesis 4.3.3 (2): pick a chips can, rotate it 90 degrees about the grasp axis, place it on a box.
+_target_: tasks.force.ForceExperiment
+name: rotate_place
+props: [chips_can]
+grasp_type: tripod
+rotation: grasp_axis
+rotation_deg: 90.0
+support_height: 0.12           # a taller support than the pick pedestal (the "box")
+ending: place

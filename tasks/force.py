@@ -1,0 +1,389 @@
+"""The manipulation experiments of thesis 4.3.3 as composer tasks: a hand on a mocap wrist follows a
+pre-recorded waypoint trajectory while the force controller (outside the task) drives its fingers.
+
+Experiments (``conf/task/force_*.yaml``): pick and place (tripod, every household prop), pick a
+chips can, rotate 90 degrees about the grasp axis and place it on a box, the same then hand it to
+a simulated person (:class:`tasks.person.Person`: an external wrench from below, pushing up),
+pinch a foam brick, turn it 180 degrees about the vertical and hand it over, and a cup held in the
+air whose mass grows in steps (coins) up to the heaviest prop before it is handed back.
+
+The task knows nothing about the controller: the action is the hand's actuator targets, and the
+driver (:mod:`tasks.force_episode`) calls :meth:`ForceTask.pause` while releasing (the arm stops,
+thesis 4.2.3) and :meth:`ForceTask.retreat` once the object is free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import mujoco
+import numpy as np
+import torch
+from dm_control import composer
+from dm_control.composer.observation import observable
+from dm_env import specs
+
+from tasks.arena import GraspArena
+from tasks.person import Person
+from tasks.scene import build_grasp_scene
+from tasks.sensors import FingertipForceSensors
+from tasks.waypoints import WristTrajectory
+from tensorsyn.hands import HandKinematics, HandSpec
+from tensorsyn.objects import ObjectSpec
+from tensorsyn.physics import PhysicsOptions
+
+ENDINGS = ("place", "handover")
+STARTS = ("table", "person")
+ROTATIONS = ("none", "grasp_axis", "vertical")
+
+
+@dataclass
+class ForceExperiment:
+    """One experiment of 4.3.3; durations in seconds, lengths in metres, masses in kg."""
+
+    name: str
+    props: Sequence[str]
+    grasp_type: str = "tripod"
+    start: str = "table"                 # table: pick from the table; person: handed over in the air
+    ending: str = "place"                # place on the support | hand over to the person
+    rotation: str = "none"               # about the grasp (thumb-finger) axis or the vertical
+    rotation_deg: float = 0.0
+    pick_height: float = 0.08            # the prop starts on a narrow pedestal this tall (fingers clear the table)
+    support_height: float = 0.08         # a narrow pedestal this tall under the place point; 0: the table
+    place_offset: Sequence[float] = (0.0, 0.15, 0.0)
+    air_height: float = 0.25             # grasp height for start=person
+    lift_height: float = 0.08
+    press_depth: float = 0.015           # the recorded descent ends this far below first contact
+    retreat_height: float = 0.08
+    mass_steps: Sequence[float] = ()     # start=person: object mass after each coin drop
+    touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
+    durations: dict = field(default_factory=lambda: dict(close=2.5, lift=2.5, transport=1.5, hold=0.5, place=2.0,
+                                                         handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=1.0,
+                                                         pour=0.3))
+
+    def __post_init__(self) -> None:
+        for value, allowed, key in ((self.start, STARTS, "start"), (self.ending, ENDINGS, "ending"),
+                                    (self.rotation, ROTATIONS, "rotation")):
+            if value not in allowed:
+                raise ValueError(f"experiment {self.name!r}: {key}={value!r}, expected one of {allowed}")
+        if self.mass_steps and self.start != "person":
+            raise ValueError(f"experiment {self.name!r}: mass_steps need start=person (the cup held in the air)")
+        self.props = list(self.props)
+        self.durations = dict(self.durations)
+
+
+def _rot(axis: np.ndarray, deg: float) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, np.asarray(axis, dtype=float), np.deg2rad(deg))
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, q)
+    return m.reshape(3, 3)
+
+
+def _quat(mat: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(mat).ravel())
+    return q
+
+
+def grasp_tips(hand: HandSpec, grasp_type: str, tips: Sequence[str]) -> list[int]:
+    """Indices into ``tips`` of the fingertips whose segments the grasp type's contact points lie on."""
+    bodies = {hand.contact_points[p].body for p in hand.grasp_types[grasp_type].contacts}
+    used = [i for i, t in enumerate(tips) if hand.contact_points.get(f"{t}_pad") and hand.contact_points[f"{t}_pad"].body in bodies]
+    if not used:
+        raise ValueError(f"grasp type {grasp_type!r}: none of the sensed fingertips {list(tips)} touches the object")
+    return used
+
+
+def grasp_frame(hand: HandSpec, posture: torch.Tensor, grasp_type: str) -> tuple[np.ndarray, np.ndarray]:
+    """(grasp centre, unit opposition axis thumb -> fingers), hand frame, from the type's contact points."""
+    contacts = hand.grasp_types[grasp_type].contacts
+    pts, _ = HandKinematics(hand).points(posture.to(torch.float64), list(contacts))
+    sides = torch.tensor(list(contacts.values()), dtype=torch.float64)
+    neg, pos = pts[sides < 0].mean(0), pts[sides > 0].mean(0)
+    axis = (pos - neg) / (pos - neg).norm()
+    return ((neg + pos) / 2).numpy(), axis.numpy()
+
+
+def contact_grasp_size(hand: HandSpec, postures: torch.Tensor, sizes: torch.Tensor, tip_distance: float) -> float:
+    """The grasp-size condition whose decoded posture puts the grasp-size fingertips ``tip_distance``
+    apart, interpolated over decoded ``postures`` [n, n_joints] at ``sizes`` [n]."""
+    gap = HandKinematics(hand).grasp_size(postures.to(torch.float64)).numpy()
+    order = np.argsort(gap)
+    return float(np.interp(tip_distance, gap[order], sizes.numpy()[order]))
+
+
+def lowest_point(obj: ObjectSpec, rot: np.ndarray) -> float:
+    """How far the object reaches below its centre (m) when its frame has world rotation ``rot``."""
+    up = rot[2]  # world z in the object frame
+    if obj.shape == "sphere":
+        return obj.size[0]
+    if obj.shape == "box":
+        return float(np.abs(up) @ np.asarray(obj.size))
+    r, h = obj.size
+    return float(abs(up[2]) * h + r * np.sqrt(max(0.0, 1 - up[2] ** 2)))
+
+
+class ForceTask(composer.Task):
+    """Hand on a mocap wrist, one prop, a table (floor at z = 0), optionally a box, a simulated person.
+
+    Call :meth:`set_grasp` with a recorded grasp before each reset: the prop rests on its pedestal in
+    the pose that puts the wrist highest above it, and the wrist holds it at the recorded pose.
+    Observables: ``fingertip_force`` [n_tips, 3] (sensor frames, noisy), ``fingertip_rotation``.
+
+    With ``touch_only_grasp_fingers`` the prop collides with the world and with the distal segments
+    (the sensed fingertips) of the fingers the grasp type uses, nothing else of the hand: a
+    precision grasp held only at the sensors. Otherwise the decoded postures (learnt on the
+    dataset's objects) press the props with middle segments, palm or resting fingers, forces the
+    fingertip sensors cannot see, and the resting fingers jam against the props.
+    """
+
+    def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, experiment: ForceExperiment, *,
+                 sensor_tips: Sequence[str] = ("th", "ff", "mf", "rf", "lf"), noise_std: float = 0.002,
+                 sensor_frame: str = "contact",
+                 person: Person | None = None, control_timestep: float = 0.02, condim: int = 4):
+        self.experiment, self.obj = experiment, obj
+        arena = GraspArena(floor_z=0.0)
+        place = np.asarray(experiment.place_offset, dtype=float)
+        for name, xy, height in (("pedestal", (0.0, 0.0), experiment.pick_height if experiment.start == "table" else 0.0),
+                                 ("support", place[:2], experiment.support_height if experiment.ending == "place" else 0.0)):
+            if height > 0:
+                arena.mjcf_model.worldbody.add("geom", name=name, type="cylinder", size=[0.012, height / 2],
+                                               pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1])
+        arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
+        self.scene = build_grasp_scene(hand, obj, physics, "mocap", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
+                                       condim=condim, arena=arena)
+        self.scene.prop.geom.priority = 1  # contacts use the prop's friction, not max(hand, prop)
+        self._hand = self.scene.hand_entity
+        self.sensors = FingertipForceSensors(self.scene.model, hand, sensor_tips,
+                                             body_prefix=self._hand.mjcf_model.model + "/", noise_std=noise_std,
+                                             frame=sensor_frame)
+        self.grasp_tips = grasp_tips(hand, experiment.grasp_type, self.sensors.tips)
+        self.person = person or Person()
+        n_sub = int(round(control_timestep / physics.timestep))
+        if n_sub < 1 or abs(n_sub * physics.timestep - control_timestep) > 1e-9:
+            raise ValueError(f"control_timestep={control_timestep} must be a multiple of physics.timestep={physics.timestep}")
+        self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics.timestep)
+        self._n_sub = n_sub
+        b = self.scene.object_body_id
+        self.obj_mass0, self._inertia0 = float(self.scene.model.body_mass[b]), self.scene.model.body_inertia[b].copy()
+        self._random = np.random.RandomState(0)
+        self._reading = None
+        self._grasp = None
+        self.trajectory: WristTrajectory | None = None
+        self._tau, self._paused, self._time = 0.0, False, 0.0
+        self.place_target = None
+
+        def force(physics):
+            self._reading = self.sensors.read(physics.data.ptr, self._random)
+            return self._reading[0]
+
+        self._task_observables = {
+            "fingertip_force": observable.Generic(force, update_interval=n_sub),
+            "fingertip_rotation": observable.Generic(lambda p: self._reading[1] if self._reading is not None
+                                                     else self.sensors.world_rotations(p.data.ptr), update_interval=n_sub),
+        }
+        for obs in self._task_observables.values():
+            obs.enabled = True
+
+    # ---- episode set-up -------------------------------------------------------------------------
+    @property
+    def root_entity(self):
+        return self.scene.arena
+
+    @property
+    def task_observables(self):
+        return self._task_observables
+
+    @property
+    def n_substeps(self) -> int:
+        return self._n_sub
+
+    def set_grasp(self, posture: torch.Tensor, grasp_type: str, obj_quat, start_posture: torch.Tensor) -> None:
+        """The grasp of the next episode: ``posture``, where the fingers meet the object, and the
+        object's recorded orientation in the hand frame (dataset). The object is centred between the
+        posture's contact points with its graspable side turned (minimally) onto their axis. The
+        joints start at the model's reference (flat) posture, commanded towards ``start_posture``:
+        decoded postures can self-intersect slightly, and starting inside them makes the solver blow up."""
+        self._start_posture = start_posture.double().numpy()
+        centre, axis = grasp_frame(self.scene.hand, posture, grasp_type)
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(obj_quat, dtype=float) / np.linalg.norm(obj_quat))
+        rot = rot.reshape(3, 3)
+        side = rot @ self.obj.side_axis(self.obj.sides[0]).numpy()
+        side = side if side @ axis >= 0 else -side
+        cross, dot = np.cross(side, axis), float(np.clip(side @ axis, -1.0, 1.0))
+        if np.linalg.norm(cross) > 1e-9:
+            rot = _rot(cross / np.linalg.norm(cross), np.rad2deg(np.arccos(dot))) @ rot
+        self._grasp = (centre, rot, axis)
+
+    def _wrist_for(self, centre_world: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wrist (mount) position and quaternion putting the object centre at ``centre_world`` with hand rotation ``rot``."""
+        return centre_world - rot @ self._grasp[0], _quat(rot)
+
+    def _resting_rotation(self) -> tuple[np.ndarray, np.ndarray]:
+        """(object world rotation, hand world rotation): the prop rests on a face (a cylinder on an end)
+        and, among those poses and 30-degree turns about the vertical, the wrist is highest above it."""
+        c, rot_ho, _ = self._grasp
+        faces = [np.eye(3), _rot([1, 0, 0], 180)]
+        if self.obj.shape != "cylinder":
+            faces += [_rot([1, 0, 0], 90), _rot([1, 0, 0], -90), _rot([0, 1, 0], 90), _rot([0, 1, 0], -90)]
+        best = None
+        for face in faces:
+            for yaw in range(0, 360, 30):
+                rot_wo = _rot([0, 0, 1], yaw) @ face
+                rot_wh = rot_wo @ rot_ho.T
+                height = float((rot_wh @ -c)[2]) / np.linalg.norm(c)
+                if best is None or height > best[0] + 1e-9:
+                    best = (height, rot_wo, rot_wh)
+        return best[1], best[2]
+
+    def _build_trajectory(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pre-record the wrist waypoints; returns the object's start position and rotation (world)."""
+        exp, d, obj = self.experiment, self.experiment.durations, self.obj
+        obj_rot, rot0 = self._resting_rotation()
+        axis_world = rot0 @ self._grasp[2]
+        bottom = lowest_point(obj, obj_rot)
+        if exp.start == "table":
+            centre = np.array([0.0, 0.0, exp.pick_height + bottom])
+        else:
+            centre = np.array([0.0, 0.0, exp.air_height])
+        grasp = centre  # the wrist waypoints place the object centre
+        turn = {"none": np.eye(3), "grasp_axis": _rot(axis_world, exp.rotation_deg),
+                "vertical": _rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
+        traj = WristTrajectory()
+        traj.add(0.0, *self._wrist_for(grasp, rot0), "close").add(d["close"], *self._wrist_for(grasp, rot0), "close")
+        if exp.start == "person":
+            traj.add(d["let_go"], *self._wrist_for(grasp, rot0), "let_go")
+            for i, _ in enumerate(exp.mass_steps):
+                traj.add(d["coin"], *self._wrist_for(grasp, rot0), f"coin_{i + 1}")
+            carried = grasp
+        else:
+            lifted = grasp + [0.0, 0.0, exp.lift_height]
+            carried = lifted + np.asarray(exp.place_offset, dtype=float)
+            traj.add(d["lift"], *self._wrist_for(lifted, rot0), "lift")
+            traj.add(d["transport"], *self._wrist_for(carried, turn @ rot0), "transport")
+        traj.add(d["hold"], *self._wrist_for(carried, turn @ rot0), "hold")
+        if exp.ending == "place":
+            carried_obj_rot = turn @ obj_rot
+            obj_centre = carried
+            drop = obj_centre[2] - lowest_point(obj, carried_obj_rot) - exp.support_height + exp.press_depth
+            end = carried - [0.0, 0.0, drop]
+            self.place_target = obj_centre - [0.0, 0.0, drop - exp.press_depth]
+            traj.add(d["place"], *self._wrist_for(end, turn @ rot0), "place")
+        else:
+            end = carried
+            traj.add(d["handover"], *self._wrist_for(end, turn @ rot0), "handover")
+        traj.add(d["open"], *self._wrist_for(end, turn @ rot0), "open")
+        traj.add(d["retreat"], *self._wrist_for(end + [0.0, 0.0, exp.retreat_height], turn @ rot0), "retreat")
+        self.trajectory = traj
+        return centre, obj_rot
+
+    def initialize_episode(self, physics, random_state):
+        if self._grasp is None:
+            raise RuntimeError("ForceTask.set_grasp(...) must be called before reset")
+        self._random = random_state
+        self._reading = None
+        data, model = physics.data.ptr, physics.model.ptr
+        b = self.scene.object_body_id
+        model.body_mass[b], model.body_inertia[b] = self.obj_mass0, self._inertia0  # undo the coins
+        centre, obj_rot = self._build_trajectory()
+        pos, quat, _ = self.trajectory.pose(0.0)
+        data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+        data.qpos[self.scene.object_qpos_adr] = np.concatenate([centre, _quat(obj_rot)])
+        data.qvel[self.scene.object_dof_adr] = 0.0
+        data.ctrl[self.scene.actuator_ids] = self.scene.posture_to_ctrl(self._start_posture)[self.scene.actuator_ids]
+        self._tau, self._paused, self._time = 0.0, False, 0.0
+        self.person.reset()
+        if self.experiment.start == "person":
+            self.person.hold(centre)
+        if self.experiment.touch_only_grasp_fingers:
+            self._restrict_contacts(model)
+        mujoco.mj_forward(model, data)
+
+    def _restrict_contacts(self, model) -> None:
+        """Collision bit 2 on the prop, the world's geoms and the grasp fingers' distal segments only."""
+        g = self.scene.object_geom_id
+        hand_root = model.body_rootid[self.sensors.body_ids[0]]
+        fingers = {int(self.sensors.body_ids[i]) for i in self.grasp_tips}
+        for geom in range(model.ngeom):
+            body = model.geom_bodyid[geom]
+            if geom == g:
+                model.geom_contype[geom], model.geom_conaffinity[geom] = 2, 2
+            elif model.body_rootid[body] != hand_root or body in fingers:
+                model.geom_conaffinity[geom] |= 2
+
+    # ---- driver hooks ---------------------------------------------------------------------------
+    def pause(self, paused: bool) -> None:
+        """Stop (or resume) the wrist on its trajectory: the arm halts while the hand releases."""
+        self._paused = bool(paused)
+
+    def retreat(self, physics) -> None:
+        """The object is free: replace the rest of the trajectory by a move straight up from here."""
+        d = self.experiment.durations
+        pos, quat = physics.data.mocap_pos[self.scene.mocap_id].copy(), physics.data.mocap_quat[self.scene.mocap_id].copy()
+        traj = WristTrajectory().add(0.0, pos, quat, "retreat")
+        traj.add(d["retreat"], pos + [0.0, 0.0, self.experiment.retreat_height], quat, "retreat")
+        self.trajectory, self._tau, self._paused = traj, 0.0, False
+
+    @property
+    def phase(self) -> str:
+        return self.trajectory.pose(self._tau)[2]
+
+    @property
+    def clock(self) -> float:
+        return self._tau
+
+    @property
+    def time(self) -> float:
+        return self._time
+
+    def open_time(self) -> float:
+        """Trajectory time at which an open-loop hand opens (the recorded ``open`` segment)."""
+        return self.trajectory.phase_start("open")
+
+    def done(self) -> bool:
+        return self._tau >= self.trajectory.duration
+
+    # ---- physics hooks --------------------------------------------------------------------------
+    def action_spec(self, physics):
+        lo, hi = self.scene.ctrl_range.T
+        return specs.BoundedArray(shape=lo.shape, dtype=np.float64, minimum=lo, maximum=hi, name="hand_ctrl")
+
+    def before_step(self, physics, action, random_state):
+        action = np.asarray(action, dtype=float)
+        if not np.all(np.isfinite(action)):
+            raise ValueError("ForceTask: the hand action has non-finite entries")
+        physics.data.ctrl[self.scene.actuator_ids] = action
+
+    def before_substep(self, physics, action, random_state):
+        data, model, exp = physics.data.ptr, physics.model.ptr, self.experiment
+        dt = model.opt.timestep
+        self._time += dt
+        if not self._paused:
+            self._tau += dt
+        pos, quat, phase = self.trajectory.pose(self._tau)
+        data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+        b = self.scene.object_body_id
+        if phase == "let_go":
+            self.person.let_go(self._time)
+        if phase.startswith("coin_"):  # a handful of coins poured in over `pour` seconds
+            k = int(phase.split("_")[1])
+            before = self.obj_mass0 if k == 1 else float(exp.mass_steps[k - 2])
+            share = min(1.0, (self._tau - self.trajectory.phase_start(phase)) / exp.durations["pour"])
+            mass = before + share * (float(exp.mass_steps[k - 1]) - before)
+            model.body_inertia[b] = self._inertia0 * mass / self.obj_mass0
+            model.body_mass[b] = mass
+        if phase == "handover":
+            self.person.engage(self._time, data.xpos[b].copy())
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+        data.xfrc_applied[b] = self.person.wrench(self._time, float(model.body_mass[b]), float(model.body_inertia[b].mean()),
+                                                  model.opt.gravity, data.xpos[b], vel[3:], vel[:3])
+
+    def get_reward(self, physics):
+        return 0.0
+
+    def should_terminate_episode(self, physics):
+        return self.done()

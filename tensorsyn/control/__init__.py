@@ -1,0 +1,11 @@
+"""Tactile force control on conditional synergies (thesis chapter 4).
+
+:class:`GraspSizeController` turns fingertip forces into a target grasp size (eqs. 4.1-4.3, the
+GRASP / RELEASE logic of 4.2.2); :class:`SynergyForcePolicy` decodes that size and the grasp type
+into a posture with a cVAE, keeping one prior latent sample for the episode.
+"""
+
+from tensorsyn.control.grasp_size import GRASP, RELEASE, GraspSizeController, angle_to_gravity
+from tensorsyn.control.policy import SynergyForcePolicy
+
+__all__ = ["GRASP", "RELEASE", "GraspSizeController", "SynergyForcePolicy", "angle_to_gravity"]

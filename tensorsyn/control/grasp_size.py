@@ -1,0 +1,173 @@
+"""The tactile grasp-size controller of thesis chapter 4 (equations 4.1-4.3, section 4.2.2).
+
+The controlled variable is the *grasp size* (thumb-tip to index-tip distance, metres); the
+synergy decoder turns it into a posture. Per 50 Hz sensor sample:
+
+* filters (4.3.2): f'(n) = a f(n) + (1 - a) f'(n-1), a = ``alpha_tangential`` on the tangential
+  force (the fingertip x, y components; their norm, averaged over the grasp type's fingertips) and
+  a = ``alpha_normal`` on the normal force (z, same average); the world-frame net tangential force
+  used for the release test gets the tangential filter too.
+* GRASP: f_des = G f_t + f_offset (4.1), thresholds f_low = f_des, f_high = f_des + w, and
+  (4.2 as the text and Figure 4.3 describe it) g <- g - K [f_low - f_n]_+ + K [f_n - f_high]_+ :
+  close while the force is below f_low, open while it is above f_high, hold in between.
+  Eq. 4.2 as printed, K (1[df_low>0] df_low - 1[df_high>0] df_high) with df = f_thr - f_n,
+  would open when the force is too low and never open when it is too high; the thesis' own text
+  ("decrease the grasp size to apply greater force") fixes the signs used here.
+* RELEASE (4.2.2): entered once the angle between the net world-frame tangential force on the
+  fingertips and gravity exceeds 90 degrees (strictly); then g <- g + K f_n (4.3). The test is
+  armed only after the fingertips have carried a load along gravity (angle < 90 degrees, net force
+  above ``release_min_force``), so squeezing an object that still rests on the table, or sensor
+  noise on an empty hand, cannot trigger a release; the caller can also gate the test off with
+  ``controller.release_enabled`` (the experiments do while the hand first closes). There is no way
+  back to GRASP.
+* g is clamped to [g_min, g_max] after every update; an episode starts at g_max in GRASP.
+
+A reading with NaN/inf (or the wrong number of fingertips) raises a ``ValueError`` naming the
+fingertips, or with ``on_fault="hold"`` freezes the grasp size and state and sets ``fault``, so
+the policy keeps sending the last good posture.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+
+from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, F_WORLD, FAULT, FINGERTIP_FORCE,
+                                    FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE, LOAD_COUNT, RELEASE_ENABLED)
+
+GRASP, RELEASE = 0, 1
+FAULT_POLICIES = ("error", "hold")
+
+
+class GraspSizeController(TensorDictModuleBase):
+    """fingertip_force [*B, n_tips, 3] (+ fingertip_rotation [*B, n_tips, 3, 3]) -> grasp_size, grasp_state.
+
+    ``fingertip_rotation`` maps each fingertip frame to the world; ``tips`` are the indices of the
+    fingertips the grasp type uses (the others are ignored). Filter and arming state travel in
+    the TensorDict (``controller`` sub-keys), so the module itself is stateless and batched:
+    call :meth:`reset` for the initial TensorDict, then feed each output back with a new reading.
+    Units: newtons, metres; ``K`` is metres of grasp size per newton per sample.
+    """
+
+    def __init__(self, *, n_tips: int, tips: Sequence[int], f_offset: float = 0.05, gain: float = 2.0,
+                 K: float = 0.004, width: float = 0.1, alpha_tangential: float = 0.7, alpha_normal: float = 0.5,
+                 g_min: float = 0.0, g_max: float = 0.1, release: bool = True, release_min_force: float = 0.005, arm_samples: int = 10,
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error"):
+        super().__init__()
+        tips = [int(t) for t in tips]
+        if not tips or min(tips) < 0 or max(tips) >= n_tips:
+            raise ValueError(f"controller.tips={tips}: need indices into the {n_tips} fingertips")
+        if not 0.0 < alpha_tangential <= 1.0 or not 0.0 < alpha_normal <= 1.0:
+            raise ValueError(f"controller alphas must lie in (0, 1]; got {alpha_tangential}, {alpha_normal}")
+        if not g_min < g_max:
+            raise ValueError(f"controller.g_min={g_min} must be below g_max={g_max}")
+        if K <= 0 or width < 0 or f_offset < 0:
+            raise ValueError(f"controller: K={K} must be positive, width={width} and f_offset={f_offset} non-negative")
+        if on_fault not in FAULT_POLICIES:
+            raise ValueError(f"controller.on_fault={on_fault!r}: expected one of {FAULT_POLICIES}")
+        g = torch.as_tensor(gravity, dtype=torch.float64)
+        if g.shape != (3,) or g.norm() == 0:
+            raise ValueError(f"controller.gravity={list(gravity)}: need a non-zero 3-vector")
+        self.n_tips, self.tips = int(n_tips), tips
+        self.f_offset, self.gain, self.K, self.width = float(f_offset), float(gain), float(K), float(width)
+        self.alpha_t, self.alpha_n = float(alpha_tangential), float(alpha_normal)
+        self.g_min, self.g_max = float(g_min), float(g_max)
+        if arm_samples < 1:
+            raise ValueError(f"controller.arm_samples={arm_samples} must be at least 1")
+        self.release, self.release_min_force, self.on_fault = bool(release), float(release_min_force), on_fault
+        self.arm_samples = int(arm_samples)
+        self.register_buffer("gravity_dir", g / g.norm())
+        self.in_keys = [FINGERTIP_FORCE, FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE, F_TANGENTIAL, F_NORMAL, F_WORLD, ARMED, LOAD_COUNT, RELEASE_ENABLED]
+        self.out_keys = [GRASP_SIZE, GRASP_STATE, F_TANGENTIAL, F_NORMAL, F_WORLD, ARMED, LOAD_COUNT, F_LOW, F_HIGH, FAULT]
+
+    def set_limits(self, g_min: float, g_max: float) -> None:
+        """New clamp bounds (m), e.g. per object: g_max is where an episode starts."""
+        if not g_min < g_max:
+            raise ValueError(f"controller.g_min={g_min} must be below g_max={g_max}")
+        self.g_min, self.g_max = float(g_min), float(g_max)
+
+    def reset(self, batch_size: Sequence[int] = (), grasp_size: float | None = None) -> TensorDict:
+        """Initial state: GRASP at ``grasp_size`` (default g_max), filters at zero, release not armed."""
+        b = tuple(batch_size)
+        g = self.g_max if grasp_size is None else float(grasp_size)
+        return TensorDict({
+            GRASP_SIZE: torch.full(b, min(max(g, self.g_min), self.g_max), dtype=torch.float64),
+            GRASP_STATE: torch.full(b, GRASP, dtype=torch.int64),
+            F_TANGENTIAL: torch.zeros(b, dtype=torch.float64), F_NORMAL: torch.zeros(b, dtype=torch.float64),
+            F_WORLD: torch.zeros(*b, 3, dtype=torch.float64), ARMED: torch.zeros(b, dtype=torch.bool),
+            LOAD_COUNT: torch.zeros(b, dtype=torch.int64), RELEASE_ENABLED: torch.ones(b, dtype=torch.bool),
+            F_LOW: torch.zeros(b, dtype=torch.float64), F_HIGH: torch.zeros(b, dtype=torch.float64),
+            FAULT: torch.zeros(b, dtype=torch.bool),
+        }, batch_size=b)
+
+    def _reading(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(forces, rotations, per-row finite mask), after the shape checks."""
+        f = td.get(FINGERTIP_FORCE).to(torch.float64)
+        r = td.get(FINGERTIP_ROTATION).to(torch.float64)
+        batch = tuple(td.batch_size)
+        if f.shape != (*batch, self.n_tips, 3):
+            raise ValueError(f"{FINGERTIP_FORCE} has shape {list(f.shape)}; expected {[*batch, self.n_tips, 3]} "
+                             f"(a fingertip is missing or extra)")
+        if r.shape != (*batch, self.n_tips, 3, 3):
+            raise ValueError(f"{FINGERTIP_ROTATION} has shape {list(r.shape)}; expected {[*batch, self.n_tips, 3, 3]}")
+        used = f[..., self.tips, :]
+        finite = torch.isfinite(used).all(-1).all(-1) & torch.isfinite(r[..., self.tips, :, :]).flatten(-3).all(-1)
+        if not bool(finite.all()) and self.on_fault == "error":
+            bad = sorted({self.tips[i] for i in torch.nonzero(~torch.isfinite(used).all(-1))[:, -1].tolist()})
+            raise ValueError(f"{FINGERTIP_FORCE}: non-finite reading at fingertip indices {bad or 'rotation'}; "
+                             f"set controller.on_fault=hold to hold the last posture instead")
+        return torch.nan_to_num(f), torch.nan_to_num(r), finite
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        f, rot, finite = self._reading(td)
+        f, rot = f[..., self.tips, :], rot[..., self.tips, :, :]
+        f_t_raw = f[..., :2].norm(dim=-1).mean(-1)
+        f_n_raw = f[..., 2].mean(-1)
+        tangential = f.clone()
+        tangential[..., 2] = 0.0
+        f_world_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2)  # net tangential force, world
+
+        f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(F_TANGENTIAL)
+        f_n = self.alpha_n * f_n_raw + (1 - self.alpha_n) * td.get(F_NORMAL)
+        f_world = self.alpha_t * f_world_raw + (1 - self.alpha_t) * td.get(F_WORLD)
+
+        f_low = self.gain * f_t + self.f_offset                        # eq. 4.1
+        f_high = f_low + self.width
+        dg_grasp = -self.K * (f_low - f_n).clamp_min(0) + self.K * (f_n - f_high).clamp_min(0)  # eq. 4.2
+        dg_release = self.K * f_n                                        # eq. 4.3
+
+        state = td.get(GRASP_STATE)
+        armed, count = td.get(ARMED), td.get(LOAD_COUNT)
+        if self.release:
+            magnitude = f_world.norm(dim=-1)
+            cos = (f_world @ self.gravity_dir) / magnitude.clamp_min(1e-12)
+            loaded = (magnitude > self.release_min_force) & td.get(RELEASE_ENABLED)
+            count = torch.where(loaded & (cos > 0), count + 1, torch.zeros_like(count))
+            armed = armed | (count >= self.arm_samples)
+            upward = loaded & (cos < 0) & armed                          # angle > 90 degrees, strictly
+            state = torch.where((state == GRASP) & upward, torch.full_like(state, RELEASE), state)
+        g_old = td.get(GRASP_SIZE)
+        g = g_old + torch.where(state == RELEASE, dg_release, dg_grasp)
+        g = g.clamp(self.g_min, self.g_max)
+
+        keep = ~finite  # a faulty reading freezes everything
+        out = {GRASP_SIZE: torch.where(keep, g_old, g), GRASP_STATE: torch.where(keep, td.get(GRASP_STATE), state),
+               F_TANGENTIAL: torch.where(keep, td.get(F_TANGENTIAL), f_t), F_NORMAL: torch.where(keep, td.get(F_NORMAL), f_n),
+               F_WORLD: torch.where(keep.unsqueeze(-1), td.get(F_WORLD), f_world),
+               ARMED: torch.where(keep, td.get(ARMED), armed), LOAD_COUNT: torch.where(keep, td.get(LOAD_COUNT), count), F_LOW: f_low, F_HIGH: f_high, FAULT: keep}
+        for key, value in out.items():
+            td.set(key, value)
+        return td
+
+
+def angle_to_gravity(f_world: torch.Tensor, gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> torch.Tensor:
+    """Angle (degrees) between force vectors [..., 3] and gravity, for logs and plots."""
+    g = torch.as_tensor(gravity, dtype=f_world.dtype)
+    cos = (f_world @ g) / (f_world.norm(dim=-1) * g.norm()).clamp_min(1e-12)
+    return torch.rad2deg(torch.arccos(cos.clamp(-1.0, 1.0)))
+
+
+__all__ = ["GRASP", "RELEASE", "GraspSizeController", "angle_to_gravity"]

@@ -1,0 +1,19 @@
+"""TensorDict keys of the force controller (DESIGN.md: controller reads fingertip_force, writes grasp_size)."""
+
+from tensorsyn.data.schema import GRASP_SIZE, GRASP_TYPE, POSTURE
+
+FINGERTIP_FORCE = "fingertip_force"          # [.., n_tips, 3] N, each fingertip's frame, z = normal (pressing > 0)
+FINGERTIP_ROTATION = "fingertip_rotation"    # [.., n_tips, 3, 3] fingertip frame -> world
+GRASP_STATE = "grasp_state"                  # [..] int64: GRASP 0, RELEASE 1
+F_TANGENTIAL = ("controller", "f_t")         # filtered mean tangential force (N)
+F_NORMAL = ("controller", "f_n")             # filtered mean normal force (N)
+F_WORLD = ("controller", "f_world")          # filtered net tangential force, world frame (N)
+ARMED = ("controller", "armed")              # the release test is active
+LOAD_COUNT = ("controller", "load_count")    # consecutive samples with a load along gravity
+RELEASE_ENABLED = ("controller", "release_enabled")  # the caller may gate the release test (e.g. while closing)
+F_LOW = ("controller", "f_low")              # thresholds of eq. 4.1 (N)
+F_HIGH = ("controller", "f_high")
+FAULT = ("controller", "fault")              # this step's reading was not finite: outputs held
+
+__all__ = ["FINGERTIP_FORCE", "FINGERTIP_ROTATION", "GRASP_SIZE", "GRASP_STATE", "GRASP_TYPE", "POSTURE",
+           "F_TANGENTIAL", "F_NORMAL", "F_WORLD", "ARMED", "LOAD_COUNT", "RELEASE_ENABLED", "F_LOW", "F_HIGH", "FAULT"]

@@ -1,0 +1,54 @@
+"""Controller signal plots like thesis Figures 4.7 / 4.9: normal force with its two thresholds,
+tangential force and grasp size over time, the background coloured by trajectory phase."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t, phase = signals["time"], signals["phase"]
+    fig, (ax_f, ax_g) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    names = list(dict.fromkeys(phase.tolist()))
+    colours = plt.cm.Pastel1(np.linspace(0, 1, max(len(names), 2)))
+    for name, colour in zip(names, colours):
+        idx = np.flatnonzero(phase == name)
+        for ax in (ax_f, ax_g):
+            ax.axvspan(t[idx[0]], t[idx[-1]], color=colour, alpha=0.6, lw=0, label=name if ax is ax_f else None)
+    release = np.flatnonzero(signals["state"] > 0)
+    if len(release):
+        for ax in (ax_f, ax_g):
+            ax.axvline(t[release[0]], color="k", ls=":", lw=1)
+    if not np.all(np.isnan(signals["f_n_filtered"])):
+        ax_f.plot(t, signals["f_n_filtered"], color="tab:blue", label="normal (filtered)")
+        ax_f.plot(t, signals["f_high"], color="tab:purple", ls="--", label="high threshold")
+        ax_f.plot(t, signals["f_low"], color="goldenrod", ls="--", label="low threshold")
+        ax_f.plot(t, signals["f_t_filtered"], color="tab:green", label="tangential (filtered)")
+    else:  # open loop: no controller, show the true forces
+        ax_f.plot(t, signals["f_n"], color="tab:blue", label="normal (true)")
+        ax_f.plot(t, signals["f_t"], color="tab:green", label="tangential (true)")
+    finite = np.concatenate([signals["f_n"], signals["f_high"]])
+    finite = finite[np.isfinite(finite)]
+    ax_f.set_ylim(-0.1, max(0.5, min(np.percentile(finite, 99) * 1.2, 20.0)) if len(finite) else 1.0)
+    ax_f.set_ylabel("mean force per fingertip (N)")
+    ax_f.legend(loc="upper right", fontsize=7, ncol=3)
+    ax_f.set_title(title)
+    ax_g.plot(t, 100 * signals["grasp_size"], color="tab:red", label="grasp size")
+    ax_g.set_ylabel("grasp size (cm)")
+    ax_g.set_xlabel("time (s)")
+    ax2 = ax_g.twinx()
+    ax2.plot(t, signals["slip_mm"], color="0.3", lw=0.8, label="slip")
+    ax2.set_ylabel("slip (mm)")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

@@ -1,0 +1,225 @@
+"""The grasp-size controller against hand-computed equations 4.1-4.3 and the release logic of 4.2.2."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from tensorsyn.control import GRASP, RELEASE, GraspSizeController
+from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FAULT, FINGERTIP_FORCE,
+                                    FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE)
+
+N_TIPS, TIPS = 5, [0, 1, 2]
+PARAMS = dict(f_offset=0.05, gain=2.0, K=0.002, width=0.1, alpha_tangential=0.7, alpha_normal=0.5,
+              g_min=0.02, g_max=0.08, release_min_force=0.005, arm_samples=3)
+
+
+def controller(**kw) -> GraspSizeController:
+    return GraspSizeController(n_tips=N_TIPS, tips=TIPS, **{**PARAMS, **kw})
+
+
+def step(ctrl, td, forces, rot=None):
+    """Feed one reading: ``forces`` [n_tips, 3] in fingertip frames; fingertip frames = world unless ``rot``."""
+    td.set(FINGERTIP_FORCE, torch.as_tensor(forces, dtype=torch.float64))
+    td.set(FINGERTIP_ROTATION, torch.eye(3, dtype=torch.float64).expand(N_TIPS, 3, 3) if rot is None else rot)
+    return ctrl(td)
+
+
+def reading(normal: float, tangential=(0.0, 0.0)) -> torch.Tensor:
+    f = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    f[TIPS, 0], f[TIPS, 1], f[TIPS, 2] = tangential[0], tangential[1], normal
+    f[3:, :] = 7.0  # fingertips outside the grasp type must be ignored
+    return f
+
+
+def test_grasp_update_is_eqs_4_1_and_4_2_with_filters():
+    ctrl = controller(release=False)
+    td = ctrl.reset()
+    assert float(td[GRASP_SIZE]) == PARAMS["g_max"] and int(td[GRASP_STATE]) == GRASP
+    seq = [(0.0, (0.0, 0.0)), (0.02, (0.03, 0.04)), (0.4, (0.03, 0.04)), (0.3, (0.06, 0.08)), (0.9, (0.0, 0.1)),
+           (0.22, (0.06, 0.08)), (0.26, (0.06, 0.08))]
+    ft = fn = 0.0
+    g = PARAMS["g_max"]
+    for normal, tang in seq:
+        ft = 0.7 * math.hypot(*tang) + 0.3 * ft
+        fn = 0.5 * normal + 0.5 * fn
+        low = 2.0 * ft + 0.05
+        high = low + 0.1
+        if fn < low:
+            g -= 0.002 * (low - fn)
+        elif fn > high:
+            g += 0.002 * (fn - high)
+        g = min(max(g, 0.02), 0.08)
+        td = step(ctrl, td, reading(normal, tang))
+        assert float(td[F_TANGENTIAL]) == pytest.approx(ft, abs=1e-12)
+        assert float(td[F_NORMAL]) == pytest.approx(fn, abs=1e-12)
+        assert float(td[F_LOW]) == pytest.approx(low, abs=1e-12) and float(td[F_HIGH]) == pytest.approx(high, abs=1e-12)
+        assert float(td[GRASP_SIZE]) == pytest.approx(g, abs=1e-12)
+
+
+def test_dead_band_holds_the_grasp_size_and_the_sides_move_it():
+    ctrl = controller(release=False, alpha_normal=1.0, alpha_tangential=1.0)
+    for normal, sign in ((0.10, 0), (0.149, 0), (0.051, 0), (0.03, -1), (0.2, +1)):
+        td = ctrl.reset(grasp_size=0.05)
+        td = step(ctrl, td, reading(normal))  # f_t = 0: thresholds 0.05 and 0.15
+        dg = float(td[GRASP_SIZE]) - 0.05
+        assert math.copysign(1, dg) == sign if sign else dg == 0.0, (normal, dg)
+    td = step(ctrl, ctrl.reset(grasp_size=0.05), reading(0.03))
+    assert float(td[GRASP_SIZE]) == pytest.approx(0.05 - 0.002 * 0.02)  # proportional to df_low
+    td = step(ctrl, ctrl.reset(grasp_size=0.05), reading(0.2))
+    assert float(td[GRASP_SIZE]) == pytest.approx(0.05 + 0.002 * 0.05)  # proportional to f_n - f_high
+
+
+def test_clamping_holds_at_both_bounds():
+    ctrl = controller(release=False, K=1.0)
+    td = ctrl.reset()
+    for _ in range(5):
+        td = step(ctrl, td, reading(0.0, (1.0, 0.0)))  # far below the threshold: close hard
+        assert float(td[GRASP_SIZE]) == PARAMS["g_min"]
+    for _ in range(5):
+        td = step(ctrl, td, reading(50.0))  # far above: open hard
+        assert float(td[GRASP_SIZE]) == PARAMS["g_max"]
+
+
+def world_tangent(angle_deg: float, magnitude: float = 0.5) -> torch.Tensor:
+    """A reading whose net world tangential force makes ``angle_deg`` with gravity (-z), in the x-z plane."""
+    a = math.radians(angle_deg)
+    f = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    # fingertip frames rotated so their x axis is world z and y is world x: tangential (x, y) spans world z-x
+    f[TIPS, 0] = -magnitude * math.cos(a) / len(TIPS)
+    f[TIPS, 1] = magnitude * math.sin(a) / len(TIPS)
+    f[TIPS, 2] = 0.3
+    return f
+
+
+ROT = torch.tensor([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dtype=torch.float64).expand(N_TIPS, 3, 3)
+
+
+def test_release_switches_strictly_above_90_degrees_after_arming():
+    ctrl = controller(alpha_tangential=1.0)
+    td = ctrl.reset()
+    td = step(ctrl, td, world_tangent(120.0), ROT)  # upward but never loaded: not armed, stays in GRASP
+    assert int(td[GRASP_STATE]) == GRASP and not bool(td[ARMED])
+    for _ in range(3):
+        td = step(ctrl, td, world_tangent(10.0), ROT)  # carrying a load along gravity: arms
+    assert bool(td[ARMED]) and int(td[GRASP_STATE]) == GRASP
+    for angle in (60.0, 89.0, 89.99, 90.0):
+        td = step(ctrl, td, world_tangent(angle), ROT)
+        assert int(td[GRASP_STATE]) == GRASP, angle
+    td = step(ctrl, td, world_tangent(90.2), ROT)
+    assert int(td[GRASP_STATE]) == RELEASE
+    td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
+    assert int(td[GRASP_STATE]) == RELEASE
+
+
+def test_release_grows_the_grasp_size_by_eq_4_3_and_stops_at_zero_force():
+    ctrl = controller(alpha_tangential=1.0)
+    td = ctrl.reset(grasp_size=0.04)
+    for _ in range(3):
+        td = step(ctrl, td, world_tangent(0.0), ROT)
+    td = step(ctrl, td, world_tangent(150.0), ROT)
+    assert int(td[GRASP_STATE]) == RELEASE
+    g, fn = float(td[GRASP_SIZE]), float(td[F_NORMAL])
+    td = step(ctrl, td, world_tangent(150.0), ROT)
+    fn_next = 0.5 * 0.3 + 0.5 * fn
+    assert float(td[GRASP_SIZE]) == pytest.approx(g + 0.002 * fn_next, abs=1e-12)
+    free = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    for _ in range(60):
+        td = step(ctrl, td, free, ROT)
+    g_free = float(td[GRASP_SIZE])
+    td = step(ctrl, td, free, ROT)
+    assert float(td[GRASP_SIZE]) - g_free < 1e-15  # no normal force: the hand stops opening
+
+
+def test_nan_or_missing_fingertip_is_a_clear_error():
+    ctrl = controller()
+    bad = reading(0.2)
+    bad[1, 2] = float("nan")
+    with pytest.raises(ValueError, match=r"non-finite reading at fingertip indices \[1\]"):
+        step(ctrl, ctrl.reset(), bad)
+    with pytest.raises(ValueError, match="a fingertip is missing"):
+        step(ctrl, ctrl.reset(), reading(0.2)[:4])
+
+
+def test_nan_with_hold_policy_freezes_the_state():
+    ctrl = controller(on_fault="hold")
+    td = step(ctrl, ctrl.reset(), reading(0.01, (0.1, 0.0)))
+    before = {k: td[k].clone() for k in (GRASP_SIZE, GRASP_STATE, F_NORMAL, F_TANGENTIAL)}
+    bad = reading(0.2)
+    bad[0] = float("inf")
+    td = step(ctrl, td, bad)
+    assert bool(td[FAULT])
+    for k, v in before.items():
+        assert torch.equal(td[k], v), k
+    td = step(ctrl, td, reading(0.01, (0.1, 0.0)))
+    assert not bool(td[FAULT]) and float(td[GRASP_SIZE]) < float(before[GRASP_SIZE])
+
+
+def test_batched_rows_are_independent():
+    ctrl = controller(release=False)
+    td = ctrl.reset(batch_size=[2])
+    f = torch.stack([reading(0.0), reading(5.0)])
+    td.set(FINGERTIP_FORCE, f)
+    td.set(FINGERTIP_ROTATION, torch.eye(3, dtype=torch.float64).expand(2, N_TIPS, 3, 3))
+    td = ctrl(td)
+    g = td[GRASP_SIZE]
+    assert g[0] < PARAMS["g_max"] and g[1] == PARAMS["g_max"]
+
+
+@pytest.mark.parametrize("bad", [dict(tips=[7]), dict(g_min=0.1), dict(K=0.0), dict(on_fault="ignore"), dict(alpha_normal=0.0)])
+def test_bad_parameters_are_rejected(bad):
+    kw = {**PARAMS, **bad}
+    tips = kw.pop("tips", TIPS)
+    with pytest.raises(ValueError):
+        GraspSizeController(n_tips=N_TIPS, tips=tips, **kw)
+
+
+@pytest.fixture(scope="module")
+def policy_parts(shadow, one_thread):
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+    from tensorsyn.synergy import CVAE
+
+    td, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=3).fit(td, seed=0, progress=False)
+    return model
+
+
+@pytest.mark.parametrize("on_fault", ["error", "hold"])
+def test_policy_never_sends_a_nan_posture(policy_parts, on_fault):
+    from tensorsyn.control import SynergyForcePolicy
+    from tensorsyn.control.keys import POSTURE
+    from tensorsyn.data.schema import GRASP_TYPES
+
+    ctrl = controller(on_fault=on_fault)
+    policy = SynergyForcePolicy(policy_parts, ctrl, "tripod", GRASP_TYPES, on_fault=on_fault)
+    td = policy.reset(torch.Generator().manual_seed(0), 0.06)
+    td = policy(step_input(td, reading(0.01)))
+    good = td[POSTURE].clone()
+    assert torch.isfinite(good).all()
+    bad = reading(0.01)
+    bad[2, 0] = float("nan")
+    if on_fault == "error":
+        with pytest.raises(ValueError, match="non-finite"):
+            policy(step_input(td, bad))
+    else:
+        td = policy(step_input(td, bad))
+        assert torch.equal(td[POSTURE], good) and bool(td[FAULT])
+
+
+def step_input(td, forces):
+    td.set(FINGERTIP_FORCE, forces)
+    td.set(FINGERTIP_ROTATION, torch.eye(3, dtype=torch.float64).expand(N_TIPS, 3, 3))
+    return td
+
+
+def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
+    from tensorsyn.control import SynergyForcePolicy
+    from tensorsyn.data.schema import GRASP_TYPES
+    from tensorsyn.synergy import CVAE
+
+    with pytest.raises(ValueError, match="grasp_type,grasp_size"):
+        SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", GRASP_TYPES)
+    with pytest.raises(ValueError, match="grasp_type='grip'"):
+        SynergyForcePolicy(policy_parts, None, "grip", GRASP_TYPES)

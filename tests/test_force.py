@@ -1,0 +1,91 @@
+"""Fingertip force sensors in a held grasp, the wrist trajectory, the policy's posture guard, and a
+one-minute smoke run of the force launcher."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from tasks.scene import PALM_DOWN, build_grasp_scene
+from tasks.sensors import FingertipForceSensors, _sensor_frame
+from tasks.waypoints import WristTrajectory
+from tests.conftest import CONF
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_sensor_frame_is_right_handed_with_z_into_the_pad():
+    for normal in ([0, -1, 0], [-1, 0, 0], [0, -0.707, 0.707]):
+        f = _sensor_frame(normal)
+        assert np.allclose(f.T @ f, np.eye(3), atol=1e-9) and np.isclose(np.linalg.det(f), 1.0)
+        assert np.allclose(f[:, 2], -np.asarray(normal) / np.linalg.norm(normal))
+
+
+def test_sensors_in_a_held_pinch_match_mujocos_contact_wrenches(shadow, thesis_objects, grasp_physics):
+    """The palmar pinch of conf/task/hold.yaml holds box_small: thumb and index press (f_z > 0), and
+    the world-frame force on each distal segment is what MuJoCo's own ``cfrc_ext`` reports."""
+    hold = OmegaConf.load(CONF / "task" / "hold.yaml").task
+    obj = thesis_objects[hold.obj]
+    scene = build_grasp_scene(shadow, obj, grasp_physics, "fixed", ((0.0, 0.0, 0.0), PALM_DOWN))
+    q = torch.zeros(shadow.n_joints, dtype=torch.float64)
+    for name, angle in hold.posture.items():
+        q[shadow.joint_index(name)] = angle
+    q = shadow.apply_coupling(q).numpy()
+    data = mujoco.MjData(scene.model)
+    scene.set_state(data, q, hold.object_pos, hold.object_quat)
+    for _ in range(300):
+        mujoco.mj_step(scene.model, data)
+    sensors = FingertipForceSensors(scene.model, shadow, ["th", "ff", "mf", "rf", "lf"], body_prefix="shadow/", noise_std=0.0)
+    local, rot = sensors.read(data)
+    assert local[0, 2] > 0.05 and local[1, 2] > 0.05  # thumb and index press the box
+    assert np.allclose(np.einsum("tij,tj->ti", rot, local), sensors.world_forces(data), atol=1e-9)
+    mujoco.mj_rnePostConstraint(scene.model, data)
+    assert np.allclose(sensors.world_forces(data), data.cfrc_ext[sensors.body_ids, 3:], atol=1e-9)
+    assert sensors.world_forces(data)[:, 2].sum() < 0  # the fingertips carry (part of) the weight
+    noisy, _ = FingertipForceSensors(scene.model, shadow, ["th"], body_prefix="shadow/", noise_std=0.01).read(
+        data, np.random.RandomState(0))
+    assert not np.allclose(noisy[0], local[0])
+
+
+def test_sensors_reject_a_missing_fingertip(shadow, grasp_physics):
+    scene = build_grasp_scene(shadow, None, grasp_physics)
+    with pytest.raises(ValueError, match="'thumb' is not in hand"):
+        FingertipForceSensors(scene.model, shadow, ["thumb"], body_prefix="shadow/")
+
+
+def test_wrist_trajectory_interpolates_and_names_phases():
+    q0, q1 = np.array([1.0, 0, 0, 0]), np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0])
+    traj = WristTrajectory().add(0.0, [0, 0, 0], q0, "close").add(1.0, [0, 0, 0], q0, "close").add(2.0, [0, 0, 1], q1, "lift")
+    pos, quat, phase = traj.pose(2.0)
+    assert phase == "lift" and np.allclose(pos, [0, 0, 0.5])
+    assert np.isclose(2 * np.arccos(quat[0]), np.pi / 4)  # half of the 90 degree turn
+    assert traj.phase_start("lift") == 1.0 and traj.pose(9.0)[2] == "lift"
+    with pytest.raises(ValueError):
+        traj.add(0.0, [0, 0, 0], q0, "bad")
+
+
+def test_force_launcher_smoke(tmp_path):
+    """launchers/force.py smoke=true: trains a small cVAE, runs feedback + open loop on one prop."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "launchers" / "force.py"), "smoke=true", "model.epochs=40",
+           f"hydra.run.dir={out}"]
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=170,
+                         env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"})
+    assert res.returncode == 0, res.stderr[-3000:]
+    rows = json.loads((out / "results.json").read_text())
+    assert [r["method"] for r in rows] == ["feedback", "open_loop"]
+    for r in rows:
+        assert Path(r["plot"]).stat().st_size > 10_000
+        assert np.isfinite(r["slip_mm"]) and np.isfinite(r["peak_normal_n"])
+    assert (out / "results.md").read_text().startswith("| experiment |")
+    record = json.loads((out / "run.json").read_text())
+    assert record["seed"] == 0 and record["metrics"]["episodes"] == 2
+    assert list((out / "force").rglob("*.csv"))
