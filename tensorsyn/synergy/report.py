@@ -30,6 +30,20 @@ def smoothness_table(rows: list[dict], grids=(5, 15, 25)) -> str:
     return "\n".join(lines)
 
 
+def reconstruction_table(rows: list[dict]) -> str:
+    """Markdown table of reconstruction MSE (deg^2), one row per latent dim, one column per model;
+    the lowest error of each row in bold (the numbers behind Figure 3.5)."""
+    models = sorted({r["model"] for r in rows})
+    cell = {(r["model"], r["latent_dim"]): r["reconstruction_mse_deg2"] for r in rows}
+    lines = ["| latent dim | " + " | ".join(models) + " |", "|" + "---|" * (len(models) + 1)]
+    for d in sorted({r["latent_dim"] for r in rows}):
+        values = {m: cell[(m, d)] for m in models if (m, d) in cell}
+        best = min(values.values())
+        fmt = lambda m: "-" if m not in values else (f"**{values[m]:.1f}**" if values[m] == best else f"{values[m]:.1f}")
+        lines.append(f"| {d} | " + " | ".join(fmt(m) for m in models) + " |")
+    return "\n".join(lines)
+
+
 def reconstruction_plot(rows: list[dict], path: Path) -> Path:
     """Reconstruction error against latent dimension, one line per model (Figure 3.5)."""
     by_model = defaultdict(list)
@@ -48,9 +62,13 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
 
 
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Path]:
-    """The chapter-3 report of a synergy sweep: smoothness table (markdown) and Figure 3.5 plot."""
+    """The chapter-3 report of a synergy sweep: smoothness and reconstruction tables (markdown) and
+    the Figure 3.5 plot."""
     sweep_dir = Path(sweep_dir)
     rows = collect_metrics(sweep_dir)
-    table = sweep_dir / "smoothness_table.md"
-    table.write_text(smoothness_table(rows, smoothness_grids) + "\n")
-    return {"smoothness table": table, "reconstruction plot": reconstruction_plot(rows, sweep_dir / "reconstruction_error.png")}
+    outputs = {"smoothness table": sweep_dir / "smoothness_table.md",
+               "reconstruction table": sweep_dir / "reconstruction_table.md"}
+    outputs["smoothness table"].write_text(smoothness_table(rows, smoothness_grids) + "\n")
+    outputs["reconstruction table"].write_text(reconstruction_table(rows) + "\n")
+    outputs["reconstruction plot"] = reconstruction_plot(rows, sweep_dir / "reconstruction_error.png")
+    return outputs

@@ -1,0 +1,28 @@
+# Chapter-5 data generation (tensorsyn/sampling/generation.py): prior cVAE postures for the six
+# precision types, the opposition heuristic, close / shake / hold in MuJoCo. Sizes come from the
+# primary config's `scale` (small | paper).
+_target_: tensorsyn.sampling.generation.GenerationConfig
+grasp_types: [tripod, palmar_pinch, parallel_extension, writing_tripod, lateral_tripod, tip_pinch]
+objects: null            # null = the 9 dataset objects of `objects` (3 spheres, 3 boxes, 3 cylinders)
+per_cell: ${sizes.${scale}.per_cell}
+shard_size: ${sizes.${scale}.shard_size}
+prior:                   # the initial cVAE (posture | grasp type), used only here
+  latent_dim: 3
+  hidden: [64, 64]
+  epochs: 300
+  batch_size: 64
+  lr: 0.001
+  kl_weight: 0.05
+execution:
+  close_time: 0.5        # s, gravity off, finger targets ramp closed
+  shake_time: 1.0        # s, gravity off: forward-back, then left-right
+  shake_amplitude: 0.015 # m
+  shake_frequency: 3.0   # Hz
+  hold_time: 5.0         # s, gravity on (thesis: held 5 s)
+  open_fraction: 0.3     # the fingers start 30% opened
+  max_drift: 0.03        # m of object motion relative to the hand = dropped
+  timestep: 0.004        # s; agreement with dt 0.002 is measured by tests/benchmarks/test_graspgen_bench.py
+  segment_time: 0.5      # s between early-termination checks (dropped objects leave the batch)
+  early_stop: true
+  nthread: 2
+  chunk: 128

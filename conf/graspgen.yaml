@@ -1,0 +1,37 @@
+# Chapter 5 data generation: heuristic grasps executed in MuJoCo, stored as resumable shards.
+#   python launchers/graspgen.py                                   # small (2-6 min on 2 cores)
+#   python launchers/graspgen.py scale=paper out_dir=outputs/graspgen/paper          # 270,000 evaluations
+#   python launchers/graspgen.py -m scale=paper out_dir=outputs/graspgen/paper num_shards=4 \
+#       'shard_index=range(4)' hydra/launcher=local_pool generation.execution.nthread=1   # shards over jobs
+#   python launchers/graspgen.py scale=paper out_dir=outputs/graspgen/paper merge_only=true
+# A killed run resumes from its completed shards: rerun the same command with the same out_dir.
+defaults:
+  - hand: shadow
+  - objects: thesis
+  - physics: grasp
+  - generation: chapter5
+  - logger: csv
+  - _self_
+
+seed: 0
+scale: small
+sizes:
+  small: {per_cell: 48, shard_size: 48}      # 9 objects x 5 types x 48 = 2,160 evaluations
+  paper: {per_cell: 5000, shard_size: 250}   # thesis 5.2.1: 5000 per object and grasp type
+prior_dataset: null      # grasps for the posture prior; null = the bundled dataset
+out_dir: null            # shard folder; null = <run dir>/data (set it to share/resume)
+shard_index: 0           # this job does shards k with k % num_shards == shard_index
+num_shards: 1
+merge: true              # merge all completed shards into <out_dir>/dataset at the end (num_shards=1 only)
+merge_only: false
+figure_object: box_medium  # Figure 5.6: generated grasp poses around this object
+progress: true
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}
+  job:
+    chdir: false

@@ -1,0 +1,39 @@
+# Chapter 5: train a 6-DoF grasp sampler on the generated data and evaluate it in physics.
+#   python launchers/sampler.py                                 # the cascade (Model 3, vMF head)
+#   python launchers/sampler.py sampler=model1                  # Table 5.1 models: model1 | model2 | model3
+#   python launchers/sampler.py sampler.rotation_head=nn        # Table 5.3
+#   S=outputs/multirun/sampler/ch5                             # Tables 5.2, 5.3, 5.5 (11 runs)
+#   python launchers/sampler.py -m sampler=model1,model2,model3,variant2,variant3,variant4,variant5,variant6,variant7 hydra.sweep.dir=$S
+#   python launchers/sampler.py -m sampler=model3 sampler.rotation_head=nn hydra.sweep.dir=$S
+#   python launchers/report.py report=sampler sweep_dir=$S
+# The data come from launchers/graspgen.py's out_dir; if it has no merged dataset yet the same
+# generation runs here first (resumable shards, shared by every job of a sweep).
+defaults:
+  - hand: shadow
+  - objects: thesis
+  - physics: grasp
+  - generation: chapter5
+  - sampler: model3
+  - logger: csv
+  - _self_
+
+seed: 0
+data_seed: 0             # the generation's seed (shared by all sampler runs)
+scale: small
+sizes:
+  small: {per_cell: 48, shard_size: 48, eval_per_cell: 12}    # 2,160 generated, 540 evaluated per model
+  paper: {per_cell: 5000, shard_size: 250, eval_per_cell: 500}  # thesis: 270,000 and 27,000
+data_dir: outputs/graspgen/${scale}_n${generation.per_cell}_seed${data_seed}   # shared by every run of these sizes
+prior_dataset: null      # grasps for the generation's posture prior; null = the bundled dataset
+eval_per_cell: ${sizes.${scale}.eval_per_cell}   # sampled grasps per object and grasp type
+figure_object: box_medium
+progress: true
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.sampler}_${sampler.rotation_head}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:runtime.choices.sampler}_${sampler.rotation_head}
+  job:
+    chdir: false

@@ -1,0 +1,55 @@
+"""Success rates of sampled grasps in physics (thesis 5.2.3) and of the heuristic baseline.
+
+For every object and grasp type the sampler is asked for ``per_cell`` grasps, cycling over the
+object's canonical side widths as the side size s to grasp (test-time conditioning of 5.2.2); each
+grasp is executed with the same close / shake / hold test that generated the data. The heuristic
+baseline is the success rate of the generation run itself (prior posture + opposition heuristic).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from tensorsyn.data import schema
+from tensorsyn.objects import ObjectSet
+from tensorsyn.sampling.execution import GraspExecutor
+from tensorsyn.sampling.heuristic import side_width
+from tensorsyn.sampling.sampler import GraspSampler
+
+
+def success_table(held: np.ndarray, object_names: Sequence[str], objects: ObjectSet, grasp_types: Sequence[str]) -> dict:
+    """Success % per object, per object shape (sphere/box/cylinder), per grasp type and on average."""
+    held = np.asarray(held, dtype=float)
+    names, types = np.asarray(object_names), np.asarray(grasp_types)
+    shapes = np.asarray([objects[n].shape for n in object_names])
+    pct = lambda m: float(100 * held[m].mean()) if m.any() else float("nan")
+    return {"average": pct(np.ones(len(held), bool)), "n": int(len(held)),
+            "per_shape": {s: pct(shapes == s) for s in schema.OBJECT_SHAPES if (shapes == s).any()},
+            "per_object": {o: pct(names == o) for o in dict.fromkeys(object_names)},
+            "per_grasp_type": {t: pct(types == t) for t in dict.fromkeys(grasp_types)}}
+
+
+def heuristic_baseline(td: TensorDictBase, object_names: Sequence[str], objects: ObjectSet) -> dict:
+    """The generation data's success rates: every row is one heuristic candidate executed in physics."""
+    names = [object_names[i] for i in td[schema.OBJECT_ID].tolist()]
+    types = [schema.GRASP_TYPES[i] for i in td[schema.GRASP_TYPE].argmax(-1).tolist()]
+    return success_table(td[schema.VERIFIED].numpy(), names, objects, types)
+
+
+def evaluate_sampler(sampler: GraspSampler, executor: GraspExecutor, objects: ObjectSet, per_cell: int,
+                     seed: int, grasp_types: Sequence[str] | None = None) -> tuple[dict, TensorDictBase]:
+    """Sample ``per_cell`` grasps per trained object and grasp type, execute them, tabulate success."""
+    types = list(grasp_types or sampler.info["grasp_types"])
+    rows = [(o, t, side_width(objects[o], k % 3)) for o in sampler.info["objects"] for t in types for k in range(per_cell)]
+    cond = sampler.condition([r[1] for r in rows], [r[0] for r in rows], torch.tensor([r[2] for r in rows]))
+    grasps = sampler.sample(cond, torch.Generator().manual_seed(seed))
+    rotation = grasps[schema.ROTATION].double()
+    result = executor.execute([objects[r[0]] for r in rows], grasps[schema.POSTURE].double().numpy(),
+                              grasps[schema.POSITION].double().numpy(),
+                              (rotation / rotation.norm(dim=-1, keepdim=True)).numpy())
+    grasps.set(schema.VERIFIED, torch.as_tensor(result.held))
+    return success_table(result.held, [r[0] for r in rows], objects, [r[1] for r in rows]), grasps

@@ -1,0 +1,197 @@
+"""Physics evaluation of 6-DoF grasps (thesis 5.1.1): close, shake the wrist, gravity on, hold.
+
+The hand is mounted on the scene's three slide joints at the world origin (palm down); the object
+starts at its pose in the hand frame while the fingers start from a partly opened version of the
+grasp posture. Phases, all open-loop so they run in ``mujoco.rollout``:
+
+1. close (gravity off): the finger targets ramp from the open start to the grasp posture;
+2. shake (gravity off): the mount moves left-right, then forward-back (sinusoid);
+3. hold (gravity on, mount at rest): the grasp succeeds if the object never moves more than
+   ``max_drift`` from where it was when gravity came on and still touches the hand at the end.
+
+Throughput: the hold runs in segments; after each segment grasps whose object already drifted past
+``max_drift`` are failures whatever happens next, so they leave the batch (exact early termination:
+the criterion is the maximum drift over the checkpoints). Stopping objects that look settled early
+was measured too and dropped: some slip out late, and agreement with the full hold fell. Gravity is a model option, so the first
+two phases use a weightless copy of each model (../shared/SIM_NOTES.md). State buffers are
+preallocated once per chunk and segment length.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import rollout
+
+from tensorsyn.data.verify import touching_geoms
+from tensorsyn.hands import HandSpec
+from tensorsyn.objects import ObjectSpec
+from tensorsyn.physics import PhysicsOptions
+
+_FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+@dataclass
+class ExecutionConfig:
+    close_time: float = 0.5         # s, finger targets ramp from the open start to the posture
+    shake_time: float = 1.0         # s, half left-right, half forward-back
+    shake_amplitude: float = 0.015  # m
+    shake_frequency: float = 3.0    # Hz
+    hold_time: float = 5.0          # s with gravity on (thesis: held 5 s)
+    open_fraction: float = 0.3      # start posture = (1 - f) * posture: fingers partly opened
+    max_drift: float = 0.03         # m, object motion relative to the hand during the hold
+    timestep: float | None = None   # overrides physics.timestep (the throughput knob)
+    segment_time: float = 0.5       # s between early-termination checks in the hold
+    early_stop: bool = True
+    nthread: int = 2
+    chunk: int = 128
+
+
+@dataclass
+class ExecutionResult:
+    held: np.ndarray             # [B] bool
+    drift: np.ndarray            # [B] max object drift relative to the hand during the hold (m)
+    object_grasp_size: np.ndarray  # [B] thumb-index tip distance with the object, end of shake (m)
+    measured_posture: np.ndarray   # [B, n_joints] joint angles when gravity comes on
+    steps: int                     # mj_steps simulated in total (all grasps)
+
+
+class GraspExecutor:
+    """Runs the close / shake / hold test on batches of (object, posture, object pose) grasps."""
+
+    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: ExecutionConfig | None = None,
+                 scene_builder=None):
+        if scene_builder is None:
+            from tasks.scene import build_grasp_scene as scene_builder
+        self.cfg = config or ExecutionConfig()
+        if self.cfg.timestep is not None:
+            physics = dataclasses.replace(physics, timestep=float(self.cfg.timestep))
+        self.hand, self.physics, self._build = hand, physics, scene_builder
+        self.dt = physics.timestep
+        self._scenes: dict[str, tuple] = {}
+        self._runner = rollout.Rollout(nthread=self.cfg.nthread)
+        self._datas = None
+        self._buffers: dict[tuple, np.ndarray] = {}
+        a, b = hand.grasp_size_tips
+        self._tips = [list(hand.fingertips).index(a), list(hand.fingertips).index(b)]
+
+    def close(self) -> None:
+        self._runner.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def scene(self, obj: ObjectSpec):
+        """(scene with a slides mount, weightless model copy) for ``obj``, built once."""
+        if obj.name not in self._scenes:
+            scene = self._build(self.hand, obj, self.physics, mount="slides")
+            weightless = copy.copy(scene.model)
+            weightless.opt.gravity[:] = 0.0
+            self._scenes[obj.name] = (scene, weightless)
+        return self._scenes[obj.name]
+
+    def _steps(self, seconds: float) -> int:
+        return max(1, int(round(seconds / self.dt)))
+
+    def execute(self, objects: list[ObjectSpec], posture: np.ndarray, position: np.ndarray,
+                quaternion: np.ndarray) -> ExecutionResult:
+        """Evaluate B grasps: postures [B, n_joints] (radians), object poses in the hand frame."""
+        B = len(objects)
+        posture, position, quaternion = (np.asarray(a, dtype=float) for a in (posture, position, quaternion))
+        for name, a, width in (("posture", posture, self.hand.n_joints), ("position", position, 3), ("quaternion", quaternion, 4)):
+            if a.shape != (B, width):
+                raise ValueError(f"execute: {name} must be [{B}, {width}], got {list(a.shape)}")
+        out = ExecutionResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros((B, self.hand.n_joints)), 0)
+        for start in range(0, B, self.cfg.chunk):
+            idx = np.arange(start, min(B, start + self.cfg.chunk))
+            self._chunk(idx, objects, posture, position, quaternion, out)
+        return out
+
+    def _controls(self, scene, start_ctrl: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Close ramp [n_close, nu] and shake [n_shake, nu] controls for one grasp."""
+        n_close, n_shake = self._steps(self.cfg.close_time), self._steps(self.cfg.shake_time)
+        ramp = np.linspace(0.0, 1.0, n_close)[:, None]
+        close = start_ctrl + ramp * (ctrl - start_ctrl)
+        shake = np.repeat(ctrl[None], n_shake, axis=0)
+        t = np.arange(n_shake) * self.dt
+        wave = self.cfg.shake_amplitude * np.sin(2 * np.pi * self.cfg.shake_frequency * t)
+        half = n_shake // 2
+        x_act, y_act = scene.mount_actuator_ids[0], scene.mount_actuator_ids[1]
+        shake[:half, x_act] = wave[:half]   # along the fingers (forward-back)
+        shake[half:, y_act] = wave[half:]   # across the palm (left-right)
+        return close, shake
+
+    def _run(self, models, state, control, nstep):
+        """Final states after ``nstep`` steps; the [B, nstep, nstate] trajectory buffer is reused."""
+        if self._datas is None:
+            self._datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
+        shape = (len(state), nstep, state.shape[1])
+        if shape not in self._buffers:
+            self._buffers[shape] = np.empty(shape)
+        traj, _ = self._runner.rollout(models, self._datas, state, control, nstep=nstep, state=self._buffers[shape])
+        return traj[:, -1, :].copy()
+
+    def _chunk(self, idx, objects, posture, position, quaternion, out) -> None:
+        pairs = [self.scene(objects[i]) for i in idx]
+        scenes = [p[0] for p in pairs]
+        models, weightless = [s.model for s in scenes], [p[1] for p in pairs]
+        states, close, shake, hold = [], [], [], []
+        data = mujoco.MjData(models[0])
+        targets = self.hand.apply_coupling(torch.as_tensor(posture[idx])).numpy()
+        for s, i, target in zip(scenes, idx, targets):
+            start = (1.0 - self.cfg.open_fraction) * target
+            s.set_state(data, start, position[i], quaternion[i])
+            mujoco.mj_forward(s.model, data)
+            st = np.empty(mujoco.mj_stateSize(s.model, _FULL))
+            mujoco.mj_getState(s.model, data, st, _FULL)
+            states.append(st)
+            ctrl = s.posture_to_ctrl(target)
+            c, sh = self._controls(s, s.posture_to_ctrl(start), ctrl)
+            close.append(c), shake.append(sh), hold.append(ctrl)
+        state = np.stack(states)
+        state = self._run(weightless, state, np.stack(close), len(close[0]))
+        state = self._run(weightless, state, np.stack(shake), len(shake[0]))
+        steps = len(idx) * (len(close[0]) + len(shake[0]))
+        # Object pose relative to the (translating, non-rotating) mount, from qpos in the state.
+        s0 = scenes[0]
+        q0 = 1 + s0.object_qpos_adr[:3]
+        m0 = 1 + s0.mount_qpos_adr
+        rel = lambda st: st[:, q0] - st[:, m0]
+        for k, i in enumerate(idx):
+            s = scenes[k]
+            mujoco.mj_setState(s.model, data, state[k], _FULL)
+            mujoco.mj_kinematics(s.model, data)
+            tips = data.site_xpos[s.fingertip_site_ids[self._tips]]
+            out.object_grasp_size[i] = np.linalg.norm(tips[0] - tips[1])
+            out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
+        origin = rel(state)
+        drift = np.zeros(len(idx))
+        alive = np.arange(len(idx))
+        hold_ctrl = np.stack(hold)[:, None, :]
+        n_hold, n_seg = self._steps(self.cfg.hold_time), self._steps(self.cfg.segment_time)
+        if not self.cfg.early_stop:
+            n_seg = n_hold
+        done = 0
+        while done < n_hold and len(alive):
+            n = min(n_seg, n_hold - done)
+            state[alive] = self._run([models[k] for k in alive], state[alive], hold_ctrl[alive], n)
+            steps += len(alive) * n
+            done += n
+            drift[alive] = np.maximum(drift[alive], np.linalg.norm(rel(state[alive]) - origin[alive], axis=1))
+            alive = alive[drift[alive] < self.cfg.max_drift]
+        for k in alive:
+            s = scenes[k]
+            mujoco.mj_setState(s.model, data, state[k], _FULL)
+            mujoco.mj_forward(s.model, data)
+            if touching_geoms(s, data) & set(s.hand_geom_ids.tolist()):
+                out.held[idx[k]] = True
+        out.drift[idx] = drift
+        out.steps += steps

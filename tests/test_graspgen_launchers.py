@@ -1,0 +1,39 @@
+"""graspgen -> sampler -> report through Hydra at a tiny size: every run dir holds what it should."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["generation.objects=[ball_medium,box_small]", "generation.grasp_types=[tip_pinch,tripod]",
+        "sizes.small.per_cell=8", "sizes.small.shard_size=4", "generation.prior.epochs=5",
+        "generation.execution.close_time=0.3", "generation.execution.shake_time=0.1",
+        "generation.execution.hold_time=0.3", "generation.execution.nthread=1", "progress=false"]
+
+
+def _run(script, *overrides):
+    out = subprocess.run([sys.executable, str(ROOT / "launchers" / script), *overrides], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout
+
+
+def test_graspgen_sampler_and_report(tmp_path):
+    data = tmp_path / "data"
+    _run("graspgen.py", *TINY, f"out_dir={data}", f"hydra.run.dir={tmp_path / 'gen'}", "figure_object=box_small")
+    metrics = json.loads((tmp_path / "gen" / "metrics.json").read_text())
+    assert metrics["grasps"] == 32 and metrics["shards_total"] == 8 and metrics["held"] > 0
+    assert 0 <= metrics["heuristic"]["average"] <= 100
+    assert (data / "dataset" / "manifest.json").exists() and (tmp_path / "gen" / "run.json").exists()
+
+    run = tmp_path / "sweep" / "model3_vmf"
+    _run("sampler.py", *TINY, f"data_dir={data}", "sampler.epochs=3", "eval_per_cell=1", "figure_object=box_small",
+         f"hydra.run.dir={run}")
+    m = json.loads((run / "metrics.json").read_text())
+    # One grasp per object and trained grasp type (a type without any held grasp cannot be learnt).
+    assert m["sampler"] == "model3" and m["success"]["n"] == 2 * len(m["success"]["per_grasp_type"]) >= 2
+    for name in ("sampler.pt", "run.json", "sampled_poses.png"):
+        assert (run / name).exists(), name
+    stdout = _run("report.py", "report=sampler", f"sweep_dir={tmp_path / 'sweep'}")
+    assert "Table 5.2" in stdout and (tmp_path / "sweep" / "sampler_tables.md").exists()
