@@ -1,0 +1,5 @@
+# The hand on a 6-DoF floating base: a free joint welded to a mocap body that the end-effector
+# displacement moves. Same action and reward as the Jaco; the CPU default (faster, no arm dynamics).
+kind: floating
+weld_solref: [0.02, 1.0]
+max_lead: 0.05                  # m the base target may run ahead of the hand

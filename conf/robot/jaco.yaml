@@ -1,0 +1,14 @@
+# Kinova Jaco (dm_control.entities.manipulators.kinova) with the hand at its wrist: the thesis'
+# arm + hand. The palm is under operational space control (tensorsyn/rl/osc.py) through the
+# Jaco's velocity actuators. The base stands on the floor beside the table.
+kind: jaco
+base_pos: [0.0, 0.25, 0.0]
+hand_pos: [0.0, 0.0, 0.0]       # hand mount in the Jaco wrist-site frame
+hand_quat: [1.0, 0.0, 0.0, 0.0]
+ik_seed: [0.07, 1.39, 2.01, 0.87, 1.96, -1.6]   # arm joints the start-pose IK begins from
+osc:
+  gain: 10.0                    # 1/s: pose error -> end-effector velocity
+  null_gain: 1.0                # 1/s: pull towards the start posture in the null space
+  damping: 1.0e-3
+  max_lead: 0.05                # m
+  max_lead_rot: 0.5             # rad

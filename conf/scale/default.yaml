@@ -1,0 +1,1 @@
+# Small defaults: learn on 2 CPU cores in about 30 minutes.

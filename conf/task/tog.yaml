@@ -1,0 +1,26 @@
+# Task-oriented grasping (tasks/tog.py). Reward weights w1 (distance), w2 (lift), w3 (palm down).
+episode_steps: 40               # 40 x 8 x 5 ms = 1.6 s
+task:
+  robot: ${robot}
+  tools: [hammer]               # training tools (scale=paper: all three)
+  n_substeps: 8                 # frame skip
+  table_height: 0.3
+  table_size: [0.35, 0.45, 0.02]
+  table_pos: [0.55, 0.0]
+  tool_pos: [0.55, 0.0]
+  position_noise: 0.02          # m, Gaussian, x and y
+  yaw_noise: 0.2                # rad, Gaussian
+  start_height: 0.12            # m above the table: where the palm starts
+  start_noise: 0.02
+  hand_yaw: -1.5708             # palm down, fingers across the tool
+  ee_scale: 0.015               # m per step at action 1
+  rotation: false               # true: 6-DoF end-effector displacement (+ rot_scale rad per step)
+  rot_scale: 0.05
+  observe_category: true        # false: the Table 6.3 ablation
+  weights: [1.0, 2.0, 0.2]      # w1, w2, w3
+  dist_scale: 0.1               # m, in 1 - tanh(d / dist_scale)
+  lift_height: 0.05             # m
+  lift_bonus: 1.0
+  fall_margin: 0.05
+  condim: 4
+  intent: null                  # null: drawn per episode

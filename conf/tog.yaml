@@ -1,0 +1,64 @@
+# Chapter 6: task-oriented grasping with PPO in the synergy action space.
+#   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
+#   python launchers/tog.py robot=jaco                        # the thesis' arm (slower on CPU)
+#   python launchers/tog.py policy.action_space=joint         # baseline: full joint action space
+#   python launchers/tog.py --multirun policy.action_space=joint,pca,vae seed=0,1
+#   python launchers/tog.py --multirun 'policy.latent_dim=range(1,6)'
+#   python launchers/tog.py --multirun task.observe_category=true,false
+#   python launchers/tog.py scale=paper collector=ray         # 2048 envs, 20k epochs, GRU 768
+#   python launchers/tog.py dry_run=true                      # build everything, one update, exit
+#   python launchers/report.py report=tog sweep_dir=outputs/multirun/tog/<date>
+defaults:
+  - hand: shadow
+  - physics: grasp
+  - retarget: shadow
+  - robot: floating
+  - policy: recurrent
+  - task: tog
+  - collector: direct
+  - logger: csv
+  - _self_
+  - scale: default              # last: scale=paper overrides this file's sizes
+
+seed: 0
+dry_run: false
+progress: true
+demonstrations:                 # procedural stand-in for ContactPose (tensorsyn/data/demonstrations.py)
+  n_participants: 50
+  grasps_per_session: 5
+  consistency: 0.85
+contactpose_root: null          # a local ContactPose copy: use it instead of the demonstrations
+contactpose_objects: null       # ContactPose object names, one per entry of task.task.tools, same order
+physics:
+  timestep: 0.005               # 5 ms (SIM_NOTES: agrees with 2 ms on 59/64 grasp holds), 8 substeps
+train:
+  n_envs: 8                     # environments per batch (SerialEnv in one process)
+  steps_per_batch: ${task.episode_steps}   # T: one episode per env per batch
+  iterations: 800               # PPO epochs (thesis: 20,000)
+  max_minutes: 30               # wall-clock training budget (null: no limit); stops after that iteration
+  eval_every: 0                 # iterations between deterministic evaluations on eval.n_envs episodes (0: only at the end)
+  checkpoint_every: 10          # also rewrites curve.csv
+ppo:
+  lr: 3.0e-4
+  gamma: 0.99
+  lmbda: 0.95
+  clip_epsilon: 0.2
+  entropy_coeff: 1.0e-3
+  critic_coeff: 0.5
+  epochs: 8
+  minibatches: 2
+  max_grad_norm: 1.0
+eval:
+  episodes: 50                  # thesis: 5000
+  n_envs: 10
+  random_baseline: true         # the same evaluation with a uniformly random policy
+  variants: false               # also the three unseen variants per trained category (Table 6.4)
+
+hydra:
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${policy.action_space}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}_${policy.action_space}_d${policy.latent_dim}_cat${task.task.observe_category}_s${seed}
+  job:
+    chdir: false

@@ -1,0 +1,196 @@
+"""The hand on a robot: the Kinova Jaco arm (dm-control) with the hand at its wrist, or a floating base.
+
+Both robots give a task the same calls: :meth:`reset` puts the palm at a world pose,
+:meth:`displace` moves the commanded end-effector pose (and writes the arm's controls),
+:meth:`observation` is the robot's state. So a task's action (end-effector displacement + hand action) and reward are the same
+whichever robot carries the hand (``conf/robot/{jaco,floating}.yaml``).
+
+* :class:`JacoHand` is a reusable composer entity: ``JacoArm`` with a :class:`~tasks.hand.HandEntity`
+  attached at its wrist site. :class:`JacoRobot` drives it with the operational space controller
+  (:mod:`tensorsyn.rl.osc`) through the Jaco's velocity actuators.
+* :class:`FloatingRobot`: the hand on a free joint, welded to a mocap body (a 6-DoF base that
+  yields to contacts instead of pushing through the table).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from dm_control import composer, mjcf
+from dm_control.entities.manipulators.kinova import JacoArm
+
+from tasks.hand import HandEntity
+from tensorsyn.hands import HandSpec, hand_model
+from tensorsyn.rl.osc import OperationalSpaceController, solve_ik
+
+PALM_BODY = "robot0:palm"
+
+
+def _mul(a, b) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
+    return out
+
+
+def _rot(q, v) -> np.ndarray:
+    out = np.empty(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(v, float), np.asarray(q, float))
+    return out
+
+
+def palm_in_mount(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Palm body pose (pos, quat) in the hand's mount frame at the reference posture."""
+    model = hand_model(hand)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PALM_BODY)
+    mount = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
+    if palm < 0:
+        raise ValueError(f"hand {hand.name!r}: no body {PALM_BODY!r} to control as the end effector")
+    inv = np.empty(4)
+    mujoco.mju_negQuat(inv, data.xquat[mount])
+    return _rot(inv, data.xpos[palm] - data.xpos[mount]), _mul(inv, data.xquat[palm])
+
+
+class JacoHand(composer.Entity):
+    """Kinova Jaco arm with ``hand`` fixed at its wrist site (``hand_pos``/``hand_quat`` in the site frame)."""
+
+    def _build(self, hand: HandSpec, hand_pos=(0.0, 0.0, 0.0), hand_quat=(1.0, 0.0, 0.0, 0.0), name: str = "jaco_hand"):
+        self._mjcf_root = mjcf.RootElement(model=name)
+        self._arm = JacoArm()
+        self._hand = HandEntity(hand, mount="fixed")
+        self.attach(self._arm)
+        frame = self._arm.attach(self._hand, self._arm.wrist_site)
+        frame.pos, frame.quat = list(hand_pos), list(hand_quat)
+
+    @property
+    def mjcf_model(self):
+        return self._mjcf_root
+
+    @property
+    def arm(self) -> JacoArm:
+        return self._arm
+
+    @property
+    def hand(self) -> HandEntity:
+        return self._hand
+
+
+class _Robot:
+    """What the task needs from a robot; ``bind`` after the model is compiled."""
+
+    hand: HandEntity
+
+    def bind(self, physics) -> None:
+        self.palm_id = int(physics.bind(self.hand.mjcf_model.find("body", PALM_BODY)).element_id)
+
+    def palm_pose(self, physics) -> tuple[np.ndarray, np.ndarray]:
+        d = physics.data.ptr
+        return d.xpos[self.palm_id].copy(), d.xquat[self.palm_id].copy()
+
+
+class FloatingRobot(_Robot):
+    """The hand on a free joint welded to a mocap body; displacements move the mocap body."""
+
+    kind = "floating"
+
+    def __init__(self, arena: composer.Arena, hand: HandSpec, *, weld_solref=(0.02, 1.0), max_lead: float = 0.05):
+        self.hand = HandEntity(hand, mount="fixed")
+        self.spec = hand
+        self._frame = arena.add_free_entity(self.hand)
+        self._mocap = arena.mjcf_model.worldbody.add("body", name="hand_base_target", mocap="true")
+        arena.mjcf_model.equality.add("weld", name="hand_base_weld", body1=self._mocap,
+                                      body2=self.hand.mount_body, solref=list(weld_solref))
+        self._palm_pos, self._palm_quat = palm_in_mount(hand)
+        self.max_lead = max_lead
+
+    def bind(self, physics) -> None:
+        super().bind(physics)
+        self._target = physics.bind(self._mocap)  # a mocap body binds to mocap_pos / mocap_quat
+        self._joint = physics.bind(self._frame.freejoint)
+
+    def reset(self, physics, palm_pos, palm_quat) -> None:
+        """Base and target such that the palm is at (``palm_pos``, ``palm_quat``) in the world."""
+        mount_quat = _mul(palm_quat, _conj(self._palm_quat))
+        mount_pos = np.asarray(palm_pos, float) - _rot(mount_quat, self._palm_pos)
+        self._joint.qpos = np.concatenate([mount_pos, mount_quat])
+        self._joint.qvel = 0.0
+        self._target.mocap_pos, self._target.mocap_quat = mount_pos, mount_quat
+
+    def displace(self, physics, dpos, drot) -> None:
+        actual = np.asarray(self._joint.qpos[:3])
+        target = np.asarray(self._target.mocap_pos) + np.asarray(dpos, float)
+        self._target.mocap_pos = actual + np.clip(target - actual, -self.max_lead, self.max_lead)
+        if drot is not None and np.any(drot):
+            dq = np.empty(4)
+            mujoco.mju_axisAngle2Quat(dq, drot / np.linalg.norm(drot), float(np.linalg.norm(drot)))
+            self._target.mocap_quat = _mul(dq, self._target.mocap_quat)
+
+    def observation(self, physics) -> np.ndarray:
+        """Base pose (position, quaternion): the floating robot's 'arm joints'."""
+        return np.asarray(self._joint.qpos, dtype=float).copy()
+
+
+class JacoRobot(_Robot):
+    """The Jaco with the hand at its wrist, its end effector (the palm) under operational space control."""
+
+    kind = "jaco"
+
+    def __init__(self, arena: composer.Arena, hand: HandSpec, *, base_pos=(0.0, 0.0, 0.0),
+                 hand_pos=(0.0, 0.0, 0.0), hand_quat=(1.0, 0.0, 0.0, 0.0), osc: dict | None = None,
+                 ik_seed=(0.07, 1.39, 2.01, 0.87, 1.96, -1.6)):
+        self.entity = JacoHand(hand, hand_pos, hand_quat)
+        self.hand = self.entity.hand
+        self.spec = hand
+        frame = arena.attach(self.entity)
+        frame.pos = list(base_pos)
+        self._osc_kwargs = dict(osc or {})
+        self._q_home = None
+        self._ik_seed = np.asarray(ik_seed, dtype=float)
+
+    def bind(self, physics) -> None:
+        super().bind(physics)
+        model = physics.model.ptr
+        joints = physics.bind(self.entity.arm.joints)
+        self._qpos_ids, self._dof_ids = np.asarray(joints.qposadr), np.asarray(joints.dofadr)
+        self._act = physics.bind(self.entity.arm.actuators)
+        self._vmax = np.asarray(self._act.ctrlrange)[:, 1].copy()
+        self.osc = OperationalSpaceController(model, self.palm_id, self._dof_ids, self._qpos_ids, **self._osc_kwargs)
+
+    def reset(self, physics, palm_pos, palm_quat) -> None:
+        """Arm joints by IK so the palm is at the pose (solved once per pose and cached)."""
+        key = (tuple(np.round(palm_pos, 4)), tuple(np.round(palm_quat, 4)))
+        d = physics.data.ptr
+        if self._q_home is None or self._q_home[0] != key:
+            d.qpos[self._qpos_ids] = self._ik_seed if self._q_home is None else self._q_home[1]
+            err = solve_ik(physics.model.ptr, d, self.palm_id, self._dof_ids, self._qpos_ids, palm_pos, palm_quat)
+            if err > 0.01:
+                raise RuntimeError(f"jaco: palm pose {np.round(palm_pos, 3).tolist()} out of reach (IK error {err:.3f} m)")
+            self._q_home = (key, d.qpos[self._qpos_ids].copy())
+        d.qpos[self._qpos_ids] = self._q_home[1]
+        d.qvel[self._dof_ids] = 0.0
+        self.osc.rest = self._q_home[1].copy()
+        mujoco.mj_kinematics(physics.model.ptr, d)
+        self.osc.reset(d)
+
+    def displace(self, physics, dpos, drot) -> None:
+        """New target, and the joint velocities towards it (held by the actuators over the control step)."""
+        self.osc.displace(physics.data.ptr, dpos, drot)
+        self._act.ctrl = np.clip(self.osc.joint_velocity(physics.data.ptr), -self._vmax, self._vmax)
+
+    def observation(self, physics) -> np.ndarray:
+        return np.asarray(physics.data.ptr.qpos[self._qpos_ids], dtype=float).copy()
+
+
+def _conj(q) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_negQuat(out, np.asarray(q, float))
+    return out
+
+
+def build_robot(kind: str, arena: composer.Arena, hand: HandSpec, **kwargs) -> _Robot:
+    """``floating`` or ``jaco`` (``conf/robot/*.yaml`` gives the kwargs)."""
+    robots = {"floating": FloatingRobot, "jaco": JacoRobot}
+    if kind not in robots:
+        raise ValueError(f"robot.kind={kind!r}: expected one of {list(robots)}")
+    return robots[kind](arena, hand, **kwargs)

@@ -1,0 +1,287 @@
+"""Task-oriented grasping (thesis 6.1.2): lift a tool, grasping it where the post-grasp intent says.
+
+A robot (Jaco arm + hand, or the hand on a floating base: :mod:`tasks.arm`) stands before a table
+with one tool (:mod:`tasks.tools`) whose position and yaw get Gaussian noise each episode; the
+intent (use / handoff) is drawn each episode. Action = [end-effector displacement (3, or 6 with
+``rotation``), hand action (:mod:`tensorsyn.rl.action_space`)], all in [-1, 1].
+
+Reward r = w1 (r_tips + r_palm) + w2 (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
+``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance and the palm
+distance to the intent's grasp target; r_height is the object's rise as a fraction of
+``lift_height`` (capped at 1), r_lifted ``lift_bonus`` once above it, both only while the tool
+is grasped: touched by the thumb and at least one finger (a first version counted any hand
+contact, and PPO learned to scoop the hammer up with the forearm); r_rot the cosine between the
+palm normal and world down. Success = lifted above ``lift_height`` while grasped, with the grasp
+point (mean of the three fingertips, object frame) nearer this intent's target than the other's.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Mapping, Sequence
+
+import mujoco
+import numpy as np
+import torch
+from dm_control import composer
+from dm_control.composer.observation import observable
+from dm_env import specs
+
+from tasks.arena import GraspArena
+from tasks.arm import build_robot, palm_in_mount
+from tasks.scene import PALM_DOWN
+from tasks.tools import ToolProp
+from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rl.action_space import HandActionHead
+from tensorsyn.tools import CATEGORIES, INTENTS, tool
+
+GRASP_TIPS = ("th", "ff", "mf")
+_DIGITS = ("th", "ff", "mf", "rf", "lf")
+_DIGIT_BODY = re.compile(r"robot0:(th|ff|mf|rf|lf)(proximal|hub|middle|distal)$")
+PALM_NORMAL = np.array([0.0, -1.0, 0.0])  # palm normal in the Shadow hand's mount frame
+
+
+def _yaw_quat(yaw: float) -> np.ndarray:
+    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+
+def _mul(a, b) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
+    return out
+
+
+class TogTask(composer.Task):
+    """One tool per episode (drawn from ``tools``), one intent per episode (drawn uniformly)."""
+
+    def __init__(self, hand, physics: PhysicsOptions, hand_action: HandActionHead,
+                 targets: Mapping[str, torch.Tensor], *, robot: Mapping, tools: Sequence[str] = ("hammer",),
+                 n_substeps: int = 8, table_height: float = 0.3, table_size=(0.35, 0.45, 0.02),
+                 table_pos=(0.55, 0.0), tool_pos=(0.55, 0.0), position_noise: float = 0.02, yaw_noise: float = 0.2,
+                 start_height: float = 0.12, start_noise: float = 0.02, hand_yaw: float = -1.5708,
+                 ee_scale: float = 0.015, rotation: bool = False, rot_scale: float = 0.05,
+                 observe_category: bool = True, weights=(1.0, 1.0, 0.2), dist_scale: float = 0.1,
+                 lift_height: float = 0.05, lift_bonus: float = 1.0, fall_margin: float = 0.05,
+                 condim: int = 4, intent: str | None = None):
+        self._hand_spec, self._head = hand, hand_action
+        self._tools = [tool(t) for t in tools]
+        missing = [t.name for t in self._tools if t.name not in targets]
+        if missing:
+            raise ValueError(f"no grasp targets for tools {missing} (targets have {sorted(targets)})")
+        if intent is not None and intent not in INTENTS:
+            raise ValueError(f"intent={intent!r}: expected one of {INTENTS} or null (drawn per episode)")
+        self._targets = {k: np.asarray(v, dtype=float) for k, v in targets.items()}
+        self._fixed_intent = intent
+        self._arena = GraspArena(floor_z=0.0)
+        self._table_top = table_height
+        self._arena.mjcf_model.worldbody.add(
+            "geom", name="table", type="box", size=list(table_size), rgba=[0.6, 0.55, 0.45, 1],
+            pos=[table_pos[0], table_pos[1], table_height - table_size[2]], friction=[1.0, 0.005, 0.0001])
+        self._arena.add_camera("front", (table_pos[0] + 0.8, 0.0, table_height + 0.5), (table_pos[0], 0.0, table_height))
+        robot = dict(robot)
+        self._robot = build_robot(robot.pop("kind"), self._arena, hand, **robot)
+        # One prop per tool, all in the model; the ones not in play wait under the floor.
+        self._props = [ToolProp(t, condim=condim) for t in self._tools]
+        self._prop_frames = [self._arena.add_free_entity(p) for p in self._props]
+        physics.apply_to_mjcf(self._arena.mjcf_model)
+        self.set_timesteps(control_timestep=n_substeps * physics.timestep, physics_timestep=physics.timestep)
+        self._tool_pos = np.asarray(tool_pos, dtype=float)
+        self._noise = (position_noise, yaw_noise, start_noise)
+        self._start_height, self._hand_yaw = start_height, hand_yaw
+        self._ee_scale, self._rotation, self._rot_scale = ee_scale, rotation, rot_scale
+        self._observe_category = observe_category
+        self._w = np.asarray(weights, dtype=float)
+        self._dist_scale, self._lift_height, self._lift_bonus = dist_scale, lift_height, lift_bonus
+        self._fall_margin = fall_margin
+        self._n_arm = 6 if rotation else 3
+        self._palm_quat = palm_in_mount(hand)[1]
+        self._bound = None
+        self._active, self._intent, self._z0 = 0, 0, 0.0
+        self._metrics: dict[str, np.ndarray | float] = {}
+        self._build_observables()
+
+    # ---- composer plumbing ---------------------------------------------------------------------
+    @property
+    def root_entity(self):
+        return self._arena
+
+    @property
+    def robot(self):
+        return self._robot
+
+    @property
+    def task_observables(self):
+        return self._task_observables
+
+    @property
+    def observation_keys(self) -> list[str]:
+        """The observables the policy reads (the others are for evaluation)."""
+        keys = ["robot_state", "hand_joints", "palm_position", "object_position", "object_orientation", "intent"]
+        return keys + (["category"] if self._observe_category else [])
+
+    def _build_observables(self):
+        obs = {k: observable.Generic(lambda physics, key=k: self._metric(physics, key)) for k in ("robot_state", "hand_joints", "palm_position", "object_position",
+                                 "object_orientation", "intent", "category", "success", "lifted",
+                                 "target_distances")}
+        for o in obs.values():
+            o.enabled = True
+        self._task_observables = obs
+
+    def _metric(self, physics, key: str) -> np.ndarray:
+        if not self._metrics:  # composer reads observables once before the first episode
+            self._ensure_bound(physics)
+            self._z0 = float(physics.data.xpos[self._prop_bodies[self._active], 2])
+            self._update(physics)
+        return np.asarray(self._metrics[key], dtype=float)
+
+    def _ensure_bound(self, physics):
+        """(Re)bind ids when composer hands over a new Physics (bindings hold weak references)."""
+        if self._bound is not physics.data.ptr:
+            self._bind(physics)
+
+    def _bind(self, physics):
+        self._robot.bind(physics)
+        model = physics.model.ptr
+        hand = self._robot.hand
+        joints = physics.bind(hand.joints)
+        self._hand_qpos = np.asarray(joints.qposadr)
+        act = physics.bind(hand.actuators)
+        joint_of = {int(j): i for i, j in enumerate(joints.element_id)}
+        self._act_ids = np.asarray(act.element_id)
+        self._act_joint = np.array([joint_of[int(j)] for j in model.actuator_trnid[self._act_ids, 0]])
+        self._ctrl_range = model.actuator_ctrlrange[self._act_ids].copy()
+        self._tip_ids = np.asarray(physics.bind([hand.fingertip_sites[list(self._hand_spec.fingertips).index(t)]
+                                                 for t in GRASP_TIPS]).element_id)
+        self._mount_id = int(physics.bind(hand.mount_body).element_id)
+        self._prop_joints = [physics.bind(f.freejoint) for f in self._prop_frames]
+        self._prop_bodies = [int(physics.bind(f).element_id) for f in self._prop_frames]
+        # Which digit each geom of the hand belongs to (-1: palm, wrist, forearm or not the hand)
+        self._digit = np.full(model.ngeom, -1)
+        for g in range(model.ngeom):
+            m = _DIGIT_BODY.search(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.geom_bodyid[g]) or "")
+            if m:
+                self._digit[g] = _DIGITS.index(m.group(1))
+        self._is_tool = [model.geom_bodyid == b for b in self._prop_bodies]
+        self._bound = physics.data.ptr
+
+    def action_spec(self, physics):
+        n = self._n_arm + self._head.dim
+        return specs.BoundedArray((n,), np.float64, -np.ones(n), np.ones(n), name="ee_displacement+hand")
+
+    # ---- episode -------------------------------------------------------------------------------
+    def initialize_episode(self, physics, random_state):
+        self._ensure_bound(physics)
+        pos_noise, yaw_noise, start_noise = self._noise
+        self._active = int(random_state.randint(len(self._tools)))
+        self._intent = INTENTS.index(self._fixed_intent) if self._fixed_intent else int(random_state.randint(2))
+        for i, joint in enumerate(self._prop_joints):  # park the others far below the floor, apart
+            joint.qpos = np.array([5.0 + i, 5.0, -1.0, 1.0, 0.0, 0.0, 0.0])
+        spec = self._tools[self._active]
+        xy = self._tool_pos + random_state.normal(0, pos_noise, 2)
+        quat = _yaw_quat(random_state.normal(0, yaw_noise))
+        self._prop_joints[self._active].qpos = np.concatenate([[*xy, self._table_top + spec.rest_height + 1e-3], quat])
+        self._prop_joints[self._active].qvel = 0.0
+        # Palm above the middle of the tool's two targets, palm down, fingers across the tool.
+        centre = self._targets[spec.name].mean(0)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        above = np.array([*xy, self._table_top]) + rot.reshape(3, 3) @ centre
+        above[2] = self._table_top + self._start_height
+        above[:2] += random_state.normal(0, start_noise, 2)
+        mount_quat = _mul(_yaw_quat(self._hand_yaw), PALM_DOWN)
+        palm_quat = _mul(mount_quat, self._palm_quat)
+        physics.data.qpos[self._hand_qpos] = 0.0
+        physics.data.ctrl[self._act_ids] = np.clip(0.0, *self._ctrl_range.T)
+        self._robot.reset(physics, above, palm_quat)
+        mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+        self._z0 = float(physics.data.xpos[self._prop_bodies[self._active], 2])
+        self._update(physics)
+
+    def before_step(self, physics, action, random_state):
+        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        drot = a[3:6] * self._rot_scale if self._rotation else None
+        self._robot.displace(physics, a[:3] * self._ee_scale, drot)
+        posture = self._head(torch.from_numpy(a[self._n_arm:]).float()).double().numpy()
+        physics.data.ctrl[self._act_ids] = np.clip(posture[self._act_joint], self._ctrl_range[:, 0], self._ctrl_range[:, 1])
+
+    def after_step(self, physics, random_state):
+        self._update(physics)
+
+    # ---- measurements --------------------------------------------------------------------------
+    def _grasped(self, physics) -> bool:
+        """The thumb and at least one finger touch the tool (a palm, wrist or forearm alone does not count)."""
+        d = physics.data.ptr
+        n = d.ncon
+        if n == 0:
+            return False
+        g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+        tool = self._is_tool[self._active]
+        digits = set(self._digit[g1[tool[g2]]].tolist()) | set(self._digit[g2[tool[g1]]].tolist())
+        return 0 in digits and bool(digits & {1, 2, 3, 4})
+
+    def _update(self, physics):
+        d = physics.data.ptr
+        spec = self._tools[self._active]
+        body = self._prop_bodies[self._active]
+        obj_pos, obj_quat = d.xpos[body].copy(), d.xquat[body].copy()
+        obj_rot = d.xmat[body].reshape(3, 3).copy()
+        targets_world = obj_pos + self._targets[spec.name] @ obj_rot.T
+        target = targets_world[self._intent]
+        tips = d.site_xpos[self._tip_ids]
+        palm_pos, _ = self._robot.palm_pose(physics)
+        d_tips = float(np.linalg.norm(tips - target, axis=1).mean())
+        d_palm = float(np.linalg.norm(palm_pos - target))
+        grasp_point = (tips.mean(0) - obj_pos) @ obj_rot
+        target_dist = np.linalg.norm(self._targets[spec.name] - grasp_point, axis=1)
+        rise = float(obj_pos[2] - self._z0)
+        grasped = self._grasped(physics)
+        lifted = rise > self._lift_height and grasped
+        palm_down = float((d.xmat[self._mount_id].reshape(3, 3) @ PALM_NORMAL) @ np.array([0.0, 0.0, -1.0]))
+        s = self._dist_scale
+        r_dist = (1 - np.tanh(d_tips / s)) + (1 - np.tanh(d_palm / s))
+        r_lift = (min(max(rise, 0.0) / self._lift_height, 1.0) + self._lift_bonus * lifted) if grasped else 0.0
+        self._reward = float(self._w @ np.array([r_dist, r_lift, palm_down]))
+        self._fallen = obj_pos[2] < self._table_top - self._fall_margin
+        self._metrics = {
+            "robot_state": self._robot.observation(physics),
+            "hand_joints": d.qpos[self._hand_qpos].copy(),
+            "palm_position": palm_pos,
+            "object_position": obj_pos,
+            "object_orientation": obj_quat,
+            "intent": np.eye(len(INTENTS))[self._intent],
+            "category": np.eye(len(CATEGORIES))[spec.category_index()],
+            "success": float(lifted and target_dist[self._intent] < target_dist[1 - self._intent]),
+            "lifted": float(lifted),
+            "target_distances": target_dist,  # grasp point to the (use, handoff) targets, m
+        }
+
+    def get_reward(self, physics):
+        return self._reward
+
+    def should_terminate_episode(self, physics):
+        return bool(self._fallen)
+
+    def get_discount(self, physics):
+        return 0.0 if self._fallen else 1.0
+
+
+def make_tog_env(task_kwargs: Mapping, *, hand, physics: PhysicsOptions, hand_action: HandActionHead,
+                 targets: Mapping[str, torch.Tensor], episode_steps: int = 50, recurrent=None, seed: int | None = None):
+    """The task as a TorchRL env: float32, the policy's observables concatenated into ``observation``,
+    episode return / step count tracked, and the recurrent layer's state primed (if any)."""
+    from torchrl.envs import CatTensors, InitTracker, RewardSum, StepCounter
+
+    from tasks.torchrl_env import make_torchrl_env
+
+    task = TogTask(hand, physics, hand_action, targets, **task_kwargs)
+    composer_env = composer.Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
+                                        random_state=seed, strip_singleton_obs_buffer_dim=True,
+                                        recompile_mjcf_every_episode=False)
+    env = make_torchrl_env(composer_env)
+    env.append_transform(CatTensors(in_keys=task.observation_keys, out_key="observation", del_keys=False))
+    env.append_transform(InitTracker())
+    env.append_transform(StepCounter())
+    env.append_transform(RewardSum())
+    if recurrent is not None:
+        env.append_transform(recurrent.make_tensordict_primer())
+    return env

@@ -1,0 +1,165 @@
+"""Chapter-6 report from a multirun of ``launchers/tog.py``: Tables 6.1-6.4 and Figures 6.6-6.8.
+
+Every run leaves ``metrics.json`` (success and lift rates of the trained and the random policy,
+per unseen variant), ``curve.csv`` (training episodes per iteration) and ``eval_outcomes.npz``
+(per-episode grasp-point distances to both targets). Rows are grouped by what the sweep varied.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from tensorsyn.tools import INTENTS  # noqa: E402
+
+THESIS = {"joint": 0.66, "pca": 0.71, "vae": 0.83}
+
+
+def collect(sweep_dir: Path) -> list[tuple[Path, dict]]:
+    runs = [(p.parent, json.loads(p.read_text())) for p in sorted(Path(sweep_dir).rglob("metrics.json"))]
+    runs = [(d, m) for d, m in runs if "success_rate" in m]
+    if not runs:
+        raise FileNotFoundError(f"{sweep_dir}: no tog metrics.json (run launchers/tog.py --multirun first)")
+    return runs
+
+
+def read_curve(path: Path) -> list[dict]:
+    with open(path) as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def _mean_std(values) -> str:
+    v = np.asarray(values, dtype=float)
+    return f"{100 * v.mean():.0f}%" + (f" ± {100 * v.std():.0f}" if len(v) > 1 else "")
+
+
+def _table(title: str, key_name: str, groups: dict, thesis: dict | None = None) -> str:
+    lines = [f"### {title}", "", f"| {key_name} | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
+             + (" thesis |" if thesis else ""), "|---" * (6 + bool(thesis)) + "|"]
+    for key in sorted(groups, key=str):
+        ms = groups[key]
+        cells = [str(key), str(len(ms)), _mean_std([m["success_rate"] for m in ms]), _mean_std([m["lift_rate"] for m in ms]),
+                 _mean_std([m.get("random", {}).get("success_rate", np.nan) for m in ms]),
+                 _mean_std([m.get("random", {}).get("lift_rate", np.nan) for m in ms])]
+        if thesis:
+            cells.append(f"{100 * thesis[key]:.0f}%" if key in thesis else "")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def tables(runs: list[tuple[Path, dict]]) -> str:
+    """Markdown: Table 6.1 always, 6.2-6.4 where the sweep varied them, then one row per run."""
+    ms = [m for _, m in runs]
+    out = []
+    by_space = defaultdict(list)
+    for m in ms:
+        if m["observe_category"] and (m["action_space"] == "joint" or m["latent_dim"] == 2):
+            by_space[m["action_space"]].append(m)
+    out.append(_table("Table 6.1: action spaces (latent dim 2, category observed)", "action space", by_space, THESIS))
+    by_dim = defaultdict(list)
+    for m in ms:
+        if m["action_space"] == "vae" and m["observe_category"]:
+            by_dim[m["latent_dim"]].append(m)
+    if len(by_dim) > 1:
+        out.append(_table("Table 6.2: VAE latent dimensions", "latent dim", by_dim,
+                          {1: 0.59, 2: 0.83, 3: 0.68, 4: 0.84, 5: 0.81}))
+    by_cat = defaultdict(list)
+    for m in ms:
+        if m["action_space"] == "vae" and m["latent_dim"] == 2:
+            by_cat["with category" if m["observe_category"] else "without category"].append(m)
+    if len(by_cat) > 1:
+        out.append(_table("Table 6.3: object category observation", "policy", by_cat,
+                          {"with category": 0.83, "without category": 0.82}))
+    variant_rows = defaultdict(list)
+    for m in ms:
+        for name, v in (m.get("variants") or {}).items():
+            variant_rows[name].append(v["success_rate"])
+    if variant_rows:
+        lines = ["### Table 6.4: unseen variants", "", "| object | runs | success |", "|---|---|---|"]
+        lines += [f"| {k} | {len(v)} | {_mean_std(v)} |" for k, v in sorted(variant_rows.items())]
+        out.append("\n".join(lines))
+    lines = ["| run | robot | tools | envs | frames | training min | success | lift |", "|---|---|---|---|---|---|---|---|"]
+    for d, m in runs:
+        lines.append(f"| {d.name} | {m['robot']} | {', '.join(m['tools'])} | {m['n_envs']} | {m.get('frames')} | "
+                     f"{m.get('train_seconds', float('nan')) / 60:.1f} | {100 * m['success_rate']:.0f}% | {100 * m['lift_rate']:.0f}% |")
+    out.append("### Runs\n\n" + "\n".join(lines))
+    return "\n\n".join(out)
+
+
+def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None = None) -> Path:
+    """Mean episode return and lift rate against frames, one line per run (Fig. 6.6 / 6.8)."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    for name, rows in curves.items():
+        if not rows:
+            continue
+        frames = np.array([r["frames"] for r in rows])
+        for ax, key in zip(axes, ("return", "lift_rate", "success_rate")):
+            y = np.array([r[key] for r in rows], dtype=float)
+            k = max(1, len(y) // 20)
+            valid = np.isfinite(y)
+            # trailing mean over k iterations, counting only the iterations that ended episodes
+            total = np.convolve(np.where(valid, y, 0.0), np.ones(k))[:len(y)]
+            count = np.convolve(valid.astype(float), np.ones(k))[:len(y)]
+            smooth = total / np.maximum(count, 1)
+            ax.plot(frames, smooth, label=name, lw=1.2)
+    for ax, key, label in zip(axes, ("mean_return", "lift_rate", "success_rate"), ("episode return", "lift rate", "success rate")):
+        if random:
+            ax.axhline(random[key], color="k", ls="--", lw=1, label="random policy")
+        ax.set(xlabel="env steps", ylabel=label)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_target_distances(outcome: dict, path: Path, tools: list[str]) -> Path:
+    """Grasp point distance to the use vs the handoff target per intent, lifted episodes (Fig. 6.7)."""
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharex=True, sharey=True)
+    d, intent, lifted = outcome["target_distances"], outcome["intent"], outcome["lifted"] > 0
+    for i, (ax, name) in enumerate(zip(axes, INTENTS)):
+        rows = (intent == i) & lifted
+        idx = np.arange(rows.sum())
+        ax.scatter(idx, 100 * d[rows, 0], s=8, label="to use target")
+        ax.scatter(idx, 100 * d[rows, 1], s=8, label="to handoff target")
+        ax.set(title=f"intent: {name} ({int(rows.sum())} lifted)", xlabel="trial", ylabel="distance (cm)")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(", ".join(tools), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_report(sweep_dir: Path) -> dict[str, Path]:
+    sweep_dir = Path(sweep_dir)
+    runs = collect(sweep_dir)
+    table = sweep_dir / "tog_tables.md"
+    table.write_text(tables(runs) + "\n")
+    curves = {}
+    for d, m in runs:
+        label = f"{m['action_space']}" + (f" d{m['latent_dim']}" if m["latent_dim"] else "") + \
+            ("" if m["observe_category"] else " no-cat") + f" s{m['seed']}"
+        if (d / "curve.csv").is_file():
+            curves[label] = read_curve(d / "curve.csv")
+    randoms = [m["random"] for _, m in runs if "random" in m]
+    random = {k: float(np.mean([r[k] for r in randoms])) for k in randoms[0]} if randoms else None
+    out = {"tables": table, "training curves": plot_curves(curves, sweep_dir / "tog_curves.png", random)}
+    merged = defaultdict(list)
+    for d, m in runs:
+        if (d / "eval_outcomes.npz").is_file() and m["action_space"] == "vae":
+            z = np.load(d / "eval_outcomes.npz")
+            for k in z.files:
+                merged[k].append(z[k])
+    if merged:
+        outcome = {k: np.concatenate(v) for k, v in merged.items()}
+        out["distances to targets"] = plot_target_distances(outcome, sweep_dir / "tog_target_distances.png", ["vae runs"])
+    return out

@@ -1,0 +1,145 @@
+"""The task-oriented grasping world: tools, robots, operational space control, the TorchRL env."""
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+from dm_control import composer, mjcf
+from torchrl.envs.utils import check_env_specs
+
+from tasks.arena import GraspArena
+from tasks.arm import FloatingRobot, JacoRobot
+from tasks.tog import TogTask, make_tog_env
+from tasks.tools import ToolProp
+from tensorsyn.data.demonstrations import generate_demonstrations
+from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rl.action_space import JointActionHead, build_action_head
+from tensorsyn.rl.targets import grasp_targets
+from tensorsyn.synergy import PCA
+from tensorsyn.tools import CATEGORIES, tool, variants
+
+pytestmark = pytest.mark.usefixtures("one_thread")
+PHYSICS = PhysicsOptions(timestep=0.005)
+
+
+@pytest.fixture(scope="module")
+def targets():
+    grasps, names = generate_demonstrations(CATEGORIES, n_participants=4, grasps_per_session=2)
+    return grasp_targets(grasps, names)
+
+
+@pytest.mark.parametrize("name", ["hammer", "flashlight", "bulb", "hammer_2", "bulb_3"])
+def test_tools_rest_on_the_table(name):
+    """Dropped just above a plane, each tool settles with its lowest point on it and stays put."""
+    spec = tool(name)
+    arena = composer.Arena()
+    arena.mjcf_model.worldbody.add("geom", type="plane", size=[1, 1, 0.1])
+    frame = arena.add_free_entity(ToolProp(spec))
+    frame.pos = [0, 0, spec.rest_height + 0.002]
+    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
+    for _ in range(500):
+        physics.step()
+    body = physics.bind(frame)
+    assert physics.data.qvel[:3] == pytest.approx(np.zeros(3), abs=0.02)
+    assert abs(body.xpos[:2]).max() < 0.02
+    assert body.xpos[2] < spec.rest_height + 0.005
+    assert np.isclose(physics.model.body_subtreemass[body.element_id], spec.mass)
+
+
+def test_three_unseen_variants_per_category():
+    for category in CATEGORIES:
+        vs = variants(category)
+        assert len({v.name for v in vs}) == 3 and all(v.category == category for v in vs)
+        assert all(v.parts != tool(category).parts for v in vs)
+    with pytest.raises(KeyError, match="hammer_4"):
+        tool("hammer_4")
+
+
+def test_osc_moves_the_end_effector_toward_the_commanded_displacement(shadow):
+    arena = GraspArena(floor_z=0.0)
+    robot = JacoRobot(arena, shadow, base_pos=(0.0, 0.25, 0.0))
+    PHYSICS.apply_to_mjcf(arena.mjcf_model)
+    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
+    robot.bind(physics)
+    palm_quat = np.array([0.5, 0.5, -0.5, 0.5])
+    robot.reset(physics, np.array([0.55, 0.0, 0.42]), palm_quat)
+    start, _ = robot.palm_pose(physics)
+    command = np.array([0.04, 0.0, -0.02])
+    for step in range(25):            # 1 s at 25 Hz: the command once, then hold the target
+        robot.displace(physics, command if step == 0 else np.zeros(3), None)
+        for _ in range(8):
+            physics.step()
+    moved = robot.palm_pose(physics)[0] - start
+    assert np.linalg.norm(moved - command) < 0.25 * np.linalg.norm(command), moved
+    assert robot.osc.jacobian(physics.data.ptr).shape == (6, 6)
+
+
+def test_floating_base_follows_displacements(shadow):
+    arena = GraspArena(floor_z=0.0)
+    robot = FloatingRobot(arena, shadow)
+    PHYSICS.apply_to_mjcf(arena.mjcf_model)
+    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
+    robot.bind(physics)
+    robot.reset(physics, np.array([0.5, 0.0, 0.5]), np.array([0.5, 0.5, -0.5, 0.5]))
+    mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+    start = robot.palm_pose(physics)[0]
+    for _ in range(10):
+        robot.displace(physics, np.array([0.0, 0.01, 0.0]), None)
+        for _ in range(8):
+            physics.step()
+    moved = robot.palm_pose(physics)[0] - start
+    assert moved[1] == pytest.approx(0.1, abs=0.02) and abs(moved[[0, 2]]).max() < 0.01
+
+
+def test_env_specs_and_episode(shadow, targets):
+    env = make_tog_env({"robot": {"kind": "floating"}, "tools": ["hammer", "bulb"]}, hand=shadow, physics=PHYSICS,
+                       hand_action=JointActionHead(shadow), targets=targets, episode_steps=6, seed=0)
+    check_env_specs(env)
+    r = env.rollout(6, break_when_any_done=False)
+    assert r["next", "done"][-1].item() and not r["next", "done"][:-1].any()
+    assert r["action"].shape[-1] == 3 + 20
+    assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2 + 3
+    assert torch.isfinite(r["next", "reward"]).all()
+    assert (r["next", "success"] == 0).all()  # six random steps do not lift a tool
+
+
+def test_only_thumb_and_finger_contacts_make_a_grasp(shadow, targets):
+    """The lift reward needs the thumb and a finger on the tool: a forearm alone (PPO's first exploit) is no grasp."""
+    env = make_tog_env({"robot": {"kind": "floating"}}, hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
+                       targets=targets, episode_steps=2, seed=0)
+    env.reset()
+    task, physics = env.base_env._env.task, env.base_env._env.physics
+    model = physics.model.ptr
+    digit = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.geom_bodyid[g]).split("/")[-1]: task._digit[g]
+             for g in range(model.ngeom) if model.geom_bodyid[g] > 0}
+    assert digit["robot0:forearm"] == -1 and digit["robot0:palm"] == -1
+    assert digit["robot0:thdistal"] == 0 and digit["robot0:ffmiddle"] == 1 and digit["robot0:lfproximal"] == 4
+    assert not task._grasped(physics)  # the open hand starts above the tool
+
+
+def test_category_ablation_and_synergy_action(shadow, targets):
+    grasps, _ = generate_demonstrations(("hammer",), n_participants=4, grasps_per_session=2)
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+    from tests.conftest import CONF
+    from tensordict import TensorDict
+
+    retarget = instantiate(OmegaConf.load(CONF / "retarget/shadow.yaml"), _partial_=True)(hand=shadow)
+    postures = TensorDict({"posture": retarget(grasps["keypoints"])}, batch_size=[grasps.batch_size[0]])
+    head = build_action_head("pca", shadow, PCA(shadow, latent_dim=2).fit(postures, seed=0, progress=False))
+    env = make_tog_env({"robot": {"kind": "floating"}, "observe_category": False, "rotation": True}, hand=shadow,
+                       physics=PHYSICS, hand_action=head, targets=targets, episode_steps=3, seed=0)
+    r = env.rollout(3)
+    assert r["action"].shape[-1] == 6 + 2
+    assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2   # no category one-hot
+    q = head(torch.tensor([[-1.0, -1.0], [1.0, 1.0]]))
+    assert (q >= head.limits[:, 0] - 1e-6).all() and (q <= head.limits[:, 1] + 1e-6).all()
+    with pytest.raises(ValueError, match="fitted synergy"):
+        build_action_head("vae", shadow, None)
+
+
+def test_unknown_tool_or_intent_is_an_error(shadow, targets):
+    with pytest.raises(ValueError, match="no grasp targets"):
+        TogTask(shadow, PHYSICS, JointActionHead(shadow), {}, robot={"kind": "floating"})
+    with pytest.raises(ValueError, match="intent='throw'"):
+        TogTask(shadow, PHYSICS, JointActionHead(shadow), targets, robot={"kind": "floating"}, intent="throw")

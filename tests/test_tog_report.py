@@ -1,0 +1,40 @@
+"""report=tog: Tables 6.1-6.4 and the figures from a sweep's run dirs."""
+
+import json
+
+import numpy as np
+
+from tensorsyn.rl.report import write_report
+
+
+def fake_run(d, space, dim, cat, success, seed=0, variants=None):
+    d.mkdir(parents=True)
+    m = {"action_space": space, "latent_dim": dim, "observe_category": cat, "robot": "floating", "tools": ["hammer"],
+         "seed": seed, "n_envs": 8, "iterations": 10, "frames": 3200, "success_rate": success, "lift_rate": success + 0.1,
+         "mean_return": 30.0, "random": {"mean_return": 20.0, "lift_rate": 0.0, "success_rate": 0.0}}
+    if variants:
+        m["variants"] = {k: {"success_rate": v} for k, v in variants.items()}
+    (d / "metrics.json").write_text(json.dumps(m))
+    rows = ["iteration,frames,seconds,episodes,reward_per_step,return,lift_rate,success_rate"]
+    rows += [f"{i},{320 * (i + 1)},{i},8,0.5,{20 + i},{0.01 * i},0.0" for i in range(10)]
+    (d / "curve.csv").write_text("\n".join(rows) + "\n")
+    n = 6
+    np.savez(d / "eval_outcomes.npz", **{"return": np.ones(n), "lifted": np.array([1, 1, 0, 1, 1, 0.0]),
+                                          "success": np.ones(n), "target_distances": np.full((n, 2), 0.05),
+                                          "intent": np.array([0, 1, 0, 1, 0, 1]), "category": np.zeros(n, int)})
+
+
+def test_tables_and_figures(tmp_path):
+    fake_run(tmp_path / "0_joint", "joint", None, True, 0.2)
+    fake_run(tmp_path / "1_vae", "vae", 2, True, 0.4, variants={"hammer_1": 0.3, "hammer_2": 0.1})
+    fake_run(tmp_path / "2_vae", "vae", 2, True, 0.6, seed=1)
+    fake_run(tmp_path / "3_vae_d1", "vae", 1, True, 0.1)
+    fake_run(tmp_path / "4_vae_nocat", "vae", 2, False, 0.5)
+    out = write_report(tmp_path)
+    text = out["tables"].read_text()
+    assert "| vae | 2 | 50% ± 10 |" in text and "| joint | 1 | 20% |" in text
+    assert "Table 6.2" in text and "| 1 | 1 | 10% |" in text
+    assert "| without category | 1 | 50% |" in text
+    assert "| hammer_1 | 1 | 30% |" in text
+    for key in ("training curves", "distances to targets"):
+        assert out[key].stat().st_size > 1000
