@@ -26,7 +26,7 @@ from tensorsyn.logging import build_logger
 from tensorsyn.runs import atomic_write_text, write_run_record
 from tensorsyn.synergy import load
 
-COLUMNS = ("success", "dropped", "slip_mm", "peak_normal_n", "release_time_s", "post_release_speed")
+COLUMNS = ("success", "dropped", "slip_mm", "peak_normal_n", "release_time_s", "post_release_speed", "drop_mass_kg")
 
 
 def _synergy(cfg, hand, td, run_dir, logger):
@@ -66,13 +66,15 @@ def main(cfg: DictConfig) -> None:
     for exp, prop, method in tqdm(jobs, desc="force episodes"):
         obj = props[prop]
         task = ForceTask(hand, obj, physics, exp, sensor_tips=list(cfg.sensor.tips), noise_std=cfg.sensor.noise_std,
-                         person=Person(), control_timestep=cfg.control_timestep)
+                         person=Person(), control_timestep=cfg.control_timestep,
+                         actuator_scale=cfg.actuator_scale, sensor_frame=cfg.sensor.frame, condim=cfg.condim)
         env = composer.Environment(task, random_state=cfg.seed, strip_singleton_obs_buffer_dim=True)
         controller = None
         if method != "open_loop":
             ctrl_cfg = OmegaConf.merge(cfg.controller, {"release": cfg.controller.release and method == "feedback"})
             controller = instantiate(ctrl_cfg)(n_tips=len(cfg.sensor.tips), tips=task.grasp_tips, g_min=0.0, g_max=1.0)
-        policy = SynergyForcePolicy(model, controller, exp.grasp_type, schema.GRASP_TYPES, on_fault=cfg.controller.on_fault)
+        policy = SynergyForcePolicy(model, controller, exp.grasp_type, schema.GRASP_TYPES, on_fault=cfg.controller.on_fault,
+                                    aperture=hand if cfg.aperture else None)
         recorded = recorded_grasp(td, manifest, exp.grasp_type, obj)
         signals, metrics = run_episode(env, policy, method, recorded, seed=cfg.seed, latent=cfg.latent,
                                        **OmegaConf.to_container(cfg.episode))

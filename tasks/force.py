@@ -58,7 +58,10 @@ class ForceExperiment:
     retreat_height: float = 0.08
     mass_steps: Sequence[float] = ()     # start=person: object mass after each coin drop
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
-    durations: dict = field(default_factory=lambda: dict(close=2.5, lift=2.5, transport=1.5, hold=0.5, place=2.0,
+    # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
+    # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
+    # fingertips slid up the props before the 50 Hz loop built grip (issue 5 notes)
+    durations: dict = field(default_factory=lambda: dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0,
                                                          handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=1.0,
                                                          pour=0.3))
 
@@ -142,7 +145,10 @@ class ForceTask(composer.Task):
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, experiment: ForceExperiment, *,
                  sensor_tips: Sequence[str] = ("th", "ff", "mf", "rf", "lf"), noise_std: float = 0.002,
                  sensor_frame: str = "contact",
-                 person: Person | None = None, control_timestep: float = 0.02, condim: int = 4):
+                 person: Person | None = None, control_timestep: float = 0.02, condim: int = 4,
+                 actuator_scale: float = 1.0):
+        if not actuator_scale > 0:
+            raise ValueError(f"actuator_scale={actuator_scale} must be positive")
         self.experiment, self.obj = experiment, obj
         arena = GraspArena(floor_z=0.0)
         place = np.asarray(experiment.place_offset, dtype=float)
@@ -152,7 +158,9 @@ class ForceTask(composer.Task):
                 arena.mjcf_model.worldbody.add("geom", name=name, type="cylinder", size=[0.012, height / 2],
                                                pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1])
         arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
-        self.scene = build_grasp_scene(hand, obj, physics, "mocap", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
+        # weld mount: the wrist is a free body welded to the mocap target, so it has real velocities
+        # and friction at the fingertips can carry the prop (a mocap-rooted hand has zero velocity)
+        self.scene = build_grasp_scene(hand, obj, physics, "weld", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
                                        condim=condim, arena=arena)
         self.scene.prop.geom.priority = 1  # contacts use the prop's friction, not max(hand, prop)
         self._hand = self.scene.hand_entity
@@ -166,6 +174,7 @@ class ForceTask(composer.Task):
             raise ValueError(f"control_timestep={control_timestep} must be a multiple of physics.timestep={physics.timestep}")
         self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics.timestep)
         self._n_sub = n_sub
+        self.actuator_scale = float(actuator_scale)
         b = self.scene.object_body_id
         self.obj_mass0, self._inertia0 = float(self.scene.model.body_mass[b]), self.scene.model.body_inertia[b].copy()
         self._random = np.random.RandomState(0)
@@ -186,6 +195,16 @@ class ForceTask(composer.Task):
         }
         for obs in self._task_observables.values():
             obs.enabled = True
+
+    def _scale_actuators(self, model) -> None:
+        """Stiffer finger servos: kp (gain and bias) and the force range of the hand's position
+        actuators are the compiled model's times ``actuator_scale``. The gymnasium Shadow model's
+        kp = 1 N m/rad and +-0.9 N m let a fingertip push only about 1 N; the thesis' hands exert
+        several newtons."""
+        ids, base, s = self.scene.actuator_ids, self.scene.model, self.actuator_scale
+        model.actuator_gainprm[ids, 0] = s * base.actuator_gainprm[ids, 0]
+        model.actuator_biasprm[ids, 1] = s * base.actuator_biasprm[ids, 1]
+        model.actuator_forcerange[ids] = s * base.actuator_forcerange[ids]
 
     # ---- episode set-up -------------------------------------------------------------------------
     @property
@@ -291,6 +310,9 @@ class ForceTask(composer.Task):
         centre, obj_rot = self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
         data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+        free = self.scene.mount_qpos_adr[0]
+        data.qpos[free:free + 7] = np.concatenate([pos, quat])
+        data.qvel[self.scene.model.jnt_dofadr[self.scene.model.body_jntadr[self.scene.mount_body_id]] + np.arange(6)] = 0.0
         data.qpos[self.scene.object_qpos_adr] = np.concatenate([centre, _quat(obj_rot)])
         data.qvel[self.scene.object_dof_adr] = 0.0
         data.ctrl[self.scene.actuator_ids] = self.scene.posture_to_ctrl(self._start_posture)[self.scene.actuator_ids]
@@ -300,6 +322,7 @@ class ForceTask(composer.Task):
             self.person.hold(centre)
         if self.experiment.touch_only_grasp_fingers:
             self._restrict_contacts(model)
+        self._scale_actuators(model)
         mujoco.mj_forward(model, data)
 
     def _restrict_contacts(self, model) -> None:

@@ -10,7 +10,8 @@ person's hand), ``dropped``, ``slip_mm`` (largest displacement of the object in 
 while carried, from the end of closing to the start of placing / handing over), ``peak_normal_n``
 (largest mean normal force on the grasp's fingertips, noise-free), ``release_time_s`` (from the
 RELEASE switch, or the open-loop opening, to the last hand-object contact) and
-``post_release_speed`` (largest object speed in the 0.5 s after that: a thrown object is fast).
+``post_release_speed`` (largest object speed in the 0.5 s after that: a thrown object is fast),
+``drop_mass_kg`` (the object's mass when it first slipped more than ``drop_slip``: coins).
 """
 
 from __future__ import annotations
@@ -74,15 +75,19 @@ def run_episode(env: composer.Environment, policy: SynergyForcePolicy, method: s
     gen = torch.Generator().manual_seed(seed)
     z = policy.encode(recorded.posture, recorded.grasp_size) if latent == "dataset" else None
     td = policy.reset(gen, 0.0, z)
-    sizes = torch.linspace(0.0, 0.15, 76)
-    g_contact = contact_grasp_size(hand, policy.postures(td, sizes), sizes, recorded.tip_distance)
-    grasp_size = g_contact - (recorded.tip_distance - recorded.grasp_size)
+    if policy.aperture:  # grasp sizes are fingertip apertures: the recorded ones carry over as measured
+        lo, hi = policy.aperture_range
+        g_contact, grasp_size = min(recorded.tip_distance, hi - open_margin), recorded.grasp_size
+    else:
+        sizes = torch.linspace(0.0, 0.15, 76)
+        g_contact = contact_grasp_size(hand, policy.postures(td, sizes), sizes, recorded.tip_distance)
+        grasp_size, lo = g_contact - (recorded.tip_distance - recorded.grasp_size), 0.0
     for _ in range(5):  # open further until the pre-grasp hand clears the prop
         g_open = g_contact + open_margin
         if policy.feedback:
-            policy.controller.set_limits(max(0.0, g_contact - squeeze_range), g_open)
+            policy.controller.set_limits(max(lo, g_contact - squeeze_range), g_open)
         td = policy.reset(gen.manual_seed(seed), g_open, z)
-        contact_posture, start_posture = policy.postures(td, torch.tensor([g_contact, g_open]))
+        contact_posture, start_posture = policy.postures(td, policy.condition(torch.tensor([g_contact, g_open])))
         task.set_grasp(contact_posture, grasp_type, recorded.rotation.numpy(), start_posture)
         env.random_state.seed(seed)
         ts = env.reset()
@@ -101,6 +106,7 @@ def run_episode(env: composer.Environment, policy: SynergyForcePolicy, method: s
     released = False
     carried_phases = {"lift", "transport", "hold", "let_go"} | {p for p in task.trajectory.phases if p.startswith("coin_")}
     speeds_after: list[tuple[float, float]] = []
+    drop_mass = None  # object mass (kg) when the slip first exceeded drop_slip (the coins experiment)
     while not task.done() and ts is not None and not ts.last():
         force = np.asarray(ts.observation["fingertip_force"], dtype=float)
         rot = np.asarray(ts.observation["fingertip_rotation"], dtype=float)
@@ -117,7 +123,9 @@ def run_episode(env: composer.Environment, policy: SynergyForcePolicy, method: s
             target = g_open if opening else g_open + closing * (grasp_size - g_open)
             td.set(GRASP_SIZE, torch.tensor(target, dtype=torch.float64))
         else:
-            td.set(RELEASE_ENABLED, torch.tensor(task.phase not in ("close", "let_go")))
+            # no release test while closing or lifting: at lift-off the pedestal still carries the prop,
+            # which is exactly the release signature (support from below) of thesis 4.2.3
+            td.set(RELEASE_ENABLED, torch.tensor(task.phase not in ("close", "lift", "let_go")))
             td.set(FINGERTIP_FORCE, torch.from_numpy(force).reshape(-1, 3))
             td.set(FINGERTIP_ROTATION, torch.from_numpy(rot).reshape(-1, 3, 3))
         td = policy(td)
@@ -145,6 +153,8 @@ def run_episode(env: composer.Environment, policy: SynergyForcePolicy, method: s
         if phase in carried_phases:
             ref = pos_in_hand if ref is None else ref
             slip = max(slip, float(np.linalg.norm(pos_in_hand - ref)))
+            if slip > drop_slip and drop_mass is None:
+                drop_mass = float(physics.model.body_mass[b])
         contact = _hand_contact(physics, task)
         if contact:
             last_contact_t = task.time
@@ -164,7 +174,7 @@ def run_episode(env: composer.Environment, policy: SynergyForcePolicy, method: s
     signals["phase"] = np.asarray(phases)
     metrics = _score(task, physics, signals, slip, switch_t if method == "feedback" else open_t,
                      last_contact_t, speeds_after, drop_slip, place_tolerance, handover_tolerance)
-    metrics.update(g_contact=g_contact, g_open=g_open, g_fixed=grasp_size, physics_error=float(physics_error is not None))
+    metrics.update(drop_mass_kg=float("nan") if drop_mass is None else drop_mass, g_contact=g_contact, g_open=g_open, g_fixed=grasp_size, physics_error=float(physics_error is not None))
     if physics_error is not None:
         metrics.update(success=0.0, dropped=1.0)
         print(f"physics error ({method}): {physics_error}")

@@ -19,7 +19,7 @@ from dm_control.composer.observation import observable
 
 from tensorsyn.hands import HandSpec, hand_spec_to_mjspec
 
-MOUNTS = ("fixed", "mocap", "slides")
+MOUNTS = ("fixed", "mocap", "slides", "weld")
 
 
 class HandEntity(composer.Entity):
@@ -30,6 +30,9 @@ class HandEntity(composer.Entity):
       writing ``mocap_pos`` / ``mocap_quat``.
     * ``slides``: three slide joints along the world x, y, z axes with position actuators
       (targets in metres from the attachment pose), for shake tests.
+    * ``weld``: a free joint, held by a weld equality to a mocap target body (``mount_target``): the
+      task moves the target. Unlike ``mocap`` the hand then has real velocities, so its contacts can
+      drag an object by friction (MuJoCo gives a mocap body, and all it carries, zero velocity).
     """
 
     def _build(self, hand: HandSpec, mount: str = "fixed", name: str | None = None,
@@ -55,6 +58,7 @@ class HandEntity(composer.Entity):
         self._touch_sensors = [s for s in self._mjcf_root.find_all("sensor") if s.tag == "touch"]
         self._mount_joints: list = []
         self._mount_actuators: list = []
+        self._mount_target = None
 
     def _build_observables(self):
         return HandObservables(self)
@@ -65,6 +69,12 @@ class HandEntity(composer.Entity):
         frame.pos, frame.quat = list(pos), list(quat)
         if self._mount == "mocap":
             frame.mocap = "true"
+        elif self._mount == "weld":
+            self._mount_joints.append(frame.add("freejoint", name="mount_free"))
+            self._mount_target = parent.mjcf_model.worldbody.add(
+                "body", name=f"{self.mjcf_model.model}_mount_target", mocap="true", pos=list(pos), quat=list(quat))
+            parent.mjcf_model.equality.add("weld", name=f"{self.mjcf_model.model}_mount_weld",
+                                           body1=self._mount_target, body2=frame, solref=[0.005, 1.0])
         elif self._mount == "slides":
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=float) / np.linalg.norm(quat))
@@ -111,6 +121,11 @@ class HandEntity(composer.Entity):
     def mount_joints(self) -> list:
         """Slide joints of a ``slides`` mount (in the parent model), else empty."""
         return self._mount_joints
+
+    @property
+    def mount_target(self):
+        """The mocap body a ``weld`` mount follows, else None."""
+        return self._mount_target
 
     @property
     def mount_actuators(self) -> list:

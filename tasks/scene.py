@@ -63,7 +63,7 @@ class GraspScene:
 
     All ids and addresses refer to ``model`` (and to any :meth:`object_variant` of it). Object
     fields are ``None`` for a scene without an object; mount fields are empty / -1 where the mount
-    has none (``mount_qpos_adr`` and ``mount_actuator_ids`` for ``slides``, ``mocap_id`` for ``mocap``).
+    has none (``mount_qpos_adr`` and ``mount_actuator_ids`` for ``slides``, ``mocap_id`` for ``mocap`` and ``weld``, whose free joint is ``mount_qpos_adr[0]``).
     """
 
     hand: HandSpec
@@ -226,7 +226,8 @@ def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOp
         mount_body_id=_id(model, _OBJ.mjOBJ_BODY, hand_entity.mount_body),
         mount_qpos_adr=model.jnt_qposadr[mount_joints].copy() if mount_joints else np.zeros(0, dtype=int),
         mount_actuator_ids=np.array([_id(model, _OBJ.mjOBJ_ACTUATOR, a) for a in hand_entity.mount_actuators], dtype=int),
-        mocap_id=int(model.body_mocapid[frame_id]),
+        mocap_id=int(model.body_mocapid[frame_id] if hand_entity.mount_target is None
+                     else model.body_mocapid[_id(model, _OBJ.mjOBJ_BODY, hand_entity.mount_target)]),
         condim=condim,
     )
     if obj is not None:

@@ -223,3 +223,48 @@ def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
         SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", GRASP_TYPES)
     with pytest.raises(ValueError, match="grasp_type='grip'"):
         SynergyForcePolicy(policy_parts, None, "grip", GRASP_TYPES)
+
+
+def test_load_tangential_ignores_internal_squeeze_forces():
+    """Opposed fingertips squeezing with equal and opposite friction (no load): the per-tip mean
+    reads their tangential norm, the ``load`` form reads the net force, zero here; a load along
+    gravity shows up as |F_net| / n."""
+    squeeze = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    squeeze[TIPS, 2] = 1.0
+    squeeze[0, 0], squeeze[1, 0], squeeze[2, 0] = 0.4, -0.2, -0.2  # cancel in the sum
+    rot = torch.eye(3, dtype=torch.float64).expand(N_TIPS, 3, 3).clone()
+    rot[0] = torch.diag(torch.tensor([1.0, -1.0, -1.0], dtype=torch.float64))  # thumb faces the fingers
+    squeeze[0, 2] = 2.0  # thumb normal = sum of the fingers' normals, opposite
+    mean, load = controller(release=False, alpha_tangential=1.0), controller(release=False, alpha_tangential=1.0, tangential="load")
+    assert math.isclose(float(step(mean, mean.reset(), squeeze, rot)[F_TANGENTIAL]), (0.4 + 0.2 + 0.2) / 3)
+    assert abs(float(step(load, load.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
+    loaded = squeeze.clone()
+    loaded[0, 1], loaded[1, 1], loaded[2, 1] = 0.3, -0.3, -0.3  # each tip carries 0.3 N along world -y
+    assert math.isclose(float(step(load, load.reset(), loaded, rot)[F_TANGENTIAL]), 0.3, rel_tol=1e-9)
+    with pytest.raises(ValueError, match="tangential='sum'"):
+        controller(tangential="sum")
+
+
+def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
+    """With aperture=hand the commanded grasp size is the decoded posture's fingertip distance; a
+    model that ignores its grasp-size condition (3 epochs) is refused."""
+    from tensorsyn.control import SynergyForcePolicy
+    from tensorsyn.control.keys import POSTURE
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+    from tensorsyn.data.schema import GRASP_TYPES
+    from tensorsyn.hands import HandKinematics
+    from tensorsyn.synergy import CVAE
+
+    with pytest.raises(ValueError, match="ignores"):
+        SynergyForcePolicy(policy_parts, None, "tripod", GRASP_TYPES, aperture=shadow).reset(torch.Generator().manual_seed(0), 0.05)
+    data, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=150).fit(data, seed=0, progress=False)
+    policy = SynergyForcePolicy(model, None, "tripod", GRASP_TYPES, aperture=shadow)
+    td = policy.reset(torch.Generator().manual_seed(0), 0.05)
+    lo, hi = policy.aperture_range
+    assert lo < hi
+    target = lo + 0.5 * (hi - lo)
+    td.set(GRASP_SIZE, torch.tensor(target, dtype=torch.float64))
+    posture = policy(td).get(POSTURE)
+    reached = float(HandKinematics(shadow).grasp_size(posture.double()[None])[0])
+    assert abs(reached - target) < 0.05 * (hi - lo) + 1e-3

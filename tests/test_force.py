@@ -89,3 +89,20 @@ def test_force_launcher_smoke(tmp_path):
     record = json.loads((out / "run.json").read_text())
     assert record["seed"] == 0 and record["metrics"]["episodes"] == 2
     assert list((out / "force").rglob("*.csv"))
+
+
+def test_weld_mount_moves_the_hand_with_real_velocity(shadow, grasp_physics):
+    """The force task's wrist: a free hand welded to a mocap target follows it and, unlike a
+    mocap-rooted hand (zero velocity in MuJoCo), moves with a velocity friction can act on."""
+    scene = build_grasp_scene(shadow, None, grasp_physics, "weld", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)))
+    data = mujoco.MjData(scene.model)
+    for _ in range(250):
+        data.mocap_pos[scene.mocap_id] = [0.0, 0.0, 0.5 + 0.02 * data.time]
+        mujoco.mj_step(scene.model, data)
+    assert abs(data.xpos[scene.mount_body_id][2] - data.mocap_pos[scene.mocap_id][2]) < 1e-3
+    assert abs(data.cvel[scene.mount_body_id][5] - 0.02) < 2e-3
+    mocap = build_grasp_scene(shadow, None, grasp_physics, "mocap", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)))
+    data = mujoco.MjData(mocap.model)
+    data.mocap_pos[mocap.mocap_id] = [0.0, 0.0, 0.51]
+    mujoco.mj_step(mocap.model, data)
+    assert np.allclose(data.cvel[mocap.mount_body_id], 0.0)  # why the force task does not use it

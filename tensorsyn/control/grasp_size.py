@@ -7,6 +7,14 @@ synergy decoder turns it into a posture. Per 50 Hz sensor sample:
   force (the fingertip x, y components; their norm, averaged over the grasp type's fingertips) and
   a = ``alpha_normal`` on the normal force (z, same average); the world-frame net tangential force
   used for the release test gets the tangential filter too.
+  ``tangential="load"`` replaces the per-tip tangential norm by the load per fingertip,
+  |sum_i F_i| / n (the net world-frame fingertip force, normal components included): the force the
+  grasp must carry (weight, inertia, a person's pull). Squeezing with non-opposed fingertips (a
+  tripod) gives each contact friction forces that cancel in the sum but not in the per-tip norms;
+  with those in f_t, f_des = G f_t + f_offset grows with the squeeze itself whenever f_t / f_n > 1/G.
+  The release test then uses the same net force: its direction is the load's (along gravity while
+  carrying, upwards once a support or a person takes the object), where the tangential-only sum of
+  tilted pads can point up while the hand still carries the weight.
 * GRASP: f_des = G f_t + f_offset (4.1), thresholds f_low = f_des, f_high = f_des + w, and
   (4.2 as the text and Figure 4.3 describe it) g <- g - K [f_low - f_n]_+ + K [f_n - f_high]_+ :
   close while the force is below f_low, open while it is above f_high, hold in between.
@@ -40,6 +48,7 @@ from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL
 
 GRASP, RELEASE = 0, 1
 FAULT_POLICIES = ("error", "hold")
+TANGENTIAL = ("mean", "load")
 
 
 class GraspSizeController(TensorDictModuleBase):
@@ -55,8 +64,11 @@ class GraspSizeController(TensorDictModuleBase):
     def __init__(self, *, n_tips: int, tips: Sequence[int], f_offset: float = 0.05, gain: float = 2.0,
                  K: float = 0.004, width: float = 0.1, alpha_tangential: float = 0.7, alpha_normal: float = 0.5,
                  g_min: float = 0.0, g_max: float = 0.1, release: bool = True, release_min_force: float = 0.005, arm_samples: int = 10,
-                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error"):
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "mean"):
         super().__init__()
+        if tangential not in TANGENTIAL:
+            raise ValueError(f"controller.tangential={tangential!r}: expected one of {TANGENTIAL}")
+        self.tangential = tangential
         tips = [int(t) for t in tips]
         if not tips or min(tips) < 0 or max(tips) >= n_tips:
             raise ValueError(f"controller.tips={tips}: need indices into the {n_tips} fingertips")
@@ -124,11 +136,15 @@ class GraspSizeController(TensorDictModuleBase):
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         f, rot, finite = self._reading(td)
         f, rot = f[..., self.tips, :], rot[..., self.tips, :, :]
-        f_t_raw = f[..., :2].norm(dim=-1).mean(-1)
+        if self.tangential == "mean":
+            f_t_raw = f[..., :2].norm(dim=-1).mean(-1)
+        else:
+            f_t_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2).norm(dim=-1) / len(self.tips)
         f_n_raw = f[..., 2].mean(-1)
         tangential = f.clone()
-        tangential[..., 2] = 0.0
-        f_world_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2)  # net tangential force, world
+        if self.tangential == "mean":
+            tangential[..., 2] = 0.0  # net tangential force, world
+        f_world_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2)  # load: net fingertip force, world
 
         f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(F_TANGENTIAL)
         f_n = self.alpha_n * f_n_raw + (1 - self.alpha_n) * td.get(F_NORMAL)

@@ -8,17 +8,26 @@ closes and opens along one synergy-consistent family of postures.
 ``feedback=False`` is the open-loop baseline: the grasp size is whatever the caller wrote into
 the TensorDict (e.g. a fixed dataset value), and no force is read.
 
+``aperture=hand``: the grasp size the controller commands is the decoded posture's fingertip
+aperture (``HandKinematics.grasp_size``, metres), not the raw condition value. A cVAE uses its
+grasp-size condition only loosely (here a condition sweep of 0-15 cm moved the decoded fingertips
+by about 3 cm), so eqs 4.2-4.3's metres would otherwise not be metres at the fingertips. At
+``reset`` the decoded family at the episode's latent point is tabulated over condition values and
+``decode`` inverts that table (its running maximum, so the map is monotone).
+
 A posture that is not finite is never returned: with ``on_fault="hold"`` the last good posture is
 repeated (and ``controller.fault`` set), otherwise a ``ValueError`` is raised.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from tensorsyn.control.grasp_size import FAULT_POLICIES, GraspSizeController
+from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.control.keys import FAULT, GRASP_SIZE, GRASP_TYPE, POSTURE
 from tensorsyn.synergy.keys import CONDITION, SYNERGY_Z
 
@@ -29,7 +38,7 @@ class SynergyForcePolicy(TensorDictModuleBase):
     """(fingertip_force, fingertip_rotation, controller state) -> grasp_size, grasp_state, posture."""
 
     def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types, *,
-                 on_fault: str = "error"):
+                 on_fault: str = "error", aperture: HandSpec | None = None, condition_range: tuple[float, float] = (0.0, 0.15)):
         super().__init__()
         missing = [k for k in REQUIRED_CONDITION if k not in model.condition_keys]
         if missing:
@@ -41,6 +50,10 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if on_fault not in FAULT_POLICIES:
             raise ValueError(f"on_fault={on_fault!r}: expected one of {FAULT_POLICIES}")
         self.model, self.controller, self.on_fault = model, controller, on_fault
+        self._kinematics = HandKinematics(aperture) if aperture is not None else None
+        self._conditions = torch.linspace(*condition_range, 76)
+        self._table: tuple[torch.Tensor, torch.Tensor] | None = None
+        self.grasp_type_name = grasp_type
         self.grasp_type = torch.nn.functional.one_hot(torch.tensor(grasp_types.index(grasp_type)), len(grasp_types)).float()
         self.conditioner = model.conditioner
         self.decoder = model.decoder
@@ -60,13 +73,39 @@ class SynergyForcePolicy(TensorDictModuleBase):
         td.set(SYNERGY_Z, torch.randn(self.model.latent_dim, generator=generator) if z is None else z.float())
         td.set(GRASP_TYPE, self.grasp_type)
         td.set(POSTURE, torch.full((self.model.hand.n_joints,), float("nan")))
+        if self.aperture:
+            fk = self._kinematics.grasp_size(self.postures(td, self._conditions).double())
+            self._table = (torch.cummax(fk, 0).values, self._conditions.double())
+            if float(self._table[0][-1] - self._table[0][0]) < 1e-3:
+                raise ValueError(f"the cVAE's decoded {self.grasp_type_name!r} family spans "
+                                 f"under 1 mm of fingertip aperture over grasp_size condition "
+                                 f"{self._conditions[0].item():.3f}-{self._conditions[-1].item():.3f}: it ignores "
+                                 f"its grasp-size condition (train longer, or aperture=None)")
         return self.decode(td, first=True)
+
+    @property
+    def aperture(self) -> bool:
+        return self._kinematics is not None
+
+    @property
+    def aperture_range(self) -> tuple[float, float]:
+        """(smallest, largest) fingertip aperture (m) the episode's posture family reaches."""
+        if self._table is None:
+            raise RuntimeError("aperture_range needs aperture=hand and a reset")
+        return float(self._table[0][0]), float(self._table[0][-1])
+
+    def condition(self, sizes: torch.Tensor) -> torch.Tensor:
+        """The cVAE grasp-size condition for commanded grasp sizes (the identity unless ``aperture``)."""
+        if not self.aperture:
+            return sizes
+        fk, cond = self._table
+        return torch.as_tensor(np.interp(sizes.double().numpy(), fk.numpy(), cond.numpy()), dtype=sizes.dtype)
 
     def decode(self, td: TensorDictBase, first: bool = False) -> TensorDictBase:
         """Posture for the TensorDict's grasp size and grasp type, at the episode's latent point."""
         last = td.get(POSTURE)
         sizes = td.get(GRASP_SIZE)
-        td.set(GRASP_SIZE, sizes.to(torch.float32))
+        td.set(GRASP_SIZE, self.condition(sizes).to(torch.float32))
         with torch.no_grad():
             self.decoder(self.conditioner(td))
         td.set(GRASP_SIZE, sizes)
@@ -80,7 +119,7 @@ class SynergyForcePolicy(TensorDictModuleBase):
         return td
 
     def postures(self, td: TensorDictBase, sizes: torch.Tensor) -> torch.Tensor:
-        """Postures [n, n_joints] at grasp sizes ``sizes`` [n], with ``td``'s latent point and grasp type."""
+        """Postures [n, n_joints] at condition values ``sizes`` [n], with ``td``'s latent point and grasp type."""
         batch = TensorDict({GRASP_SIZE: sizes.to(torch.float32), GRASP_TYPE: self.grasp_type.expand(len(sizes), -1),
                             SYNERGY_Z: td.get(SYNERGY_Z).expand(len(sizes), -1)}, [len(sizes)])
         with torch.no_grad():
