@@ -186,7 +186,8 @@ class GraspIK:
         contact = side != 0
         outward = batched_normal(shp, sz, local)
         along = (local * axis[:, None, :]).sum(-1) * side  # positive on the contact's own side
-        # Collision capsules of segments that are not designated contacts stay outside the object.
+        # Collision capsules stay outside the object; the designated contact segments may sink in by
+        # `contact_slack` at the contact posture and are free while squeezing.
         samples = pos_b[:, self.sample_body] + (rot_b[:, self.sample_body] @ self.sample_local.unsqueeze(-1)).squeeze(-1)
         s_local = to_object(samples)
         clearance = batched_sdf(shape[:, None].expand(s_local.shape[:2]), size[:, None, :].expand(s_local.shape), s_local) - self.sample_radius
