@@ -8,6 +8,7 @@ defaults:
   - physics: grasp
   - objects@props: household
   - controller: grasp_size
+  - arm: mocap            # mocap: welded free wrist on the waypoints | jaco: the Kinova Jaco's end effector follows them
   - model: cvae
   - task@experiments.pick_place: force_pick_place
   - task@experiments.rotate_place: force_rotate_place

@@ -67,7 +67,8 @@ def main(cfg: DictConfig) -> None:
         obj = props[prop]
         task = ForceTask(hand, obj, physics, exp, sensor_tips=list(cfg.sensor.tips), noise_std=cfg.sensor.noise_std,
                          person=Person(), control_timestep=cfg.control_timestep,
-                         actuator_scale=cfg.actuator_scale, sensor_frame=cfg.sensor.frame, condim=cfg.condim)
+                         actuator_scale=cfg.actuator_scale, sensor_frame=cfg.sensor.frame, condim=cfg.condim,
+                         arm=OmegaConf.to_container(cfg.arm))
         env = composer.Environment(task, random_state=cfg.seed, strip_singleton_obs_buffer_dim=True)
         controller = None
         if method != "open_loop":
@@ -85,6 +86,8 @@ def main(cfg: DictConfig) -> None:
                     logger.log_scalar(f"{tag}/{key}", float(signals[key][k]), step=k)
         for key, value in metrics.items():
             logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
+        if task.arm != "mocap":  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
+            metrics.update(task.tracking_error())
         row = {"experiment": exp.name, "prop": prop, "method": method, **metrics}
         if cfg.plots:
             row["plot"] = str(plot_signals(signals, run_dir / "plots" / f"{exp.name}_{prop}_{method}.png",

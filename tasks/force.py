@@ -1,5 +1,6 @@
 """The manipulation experiments of thesis 4.3.3 as composer tasks: a hand on a mocap wrist follows a
-pre-recorded waypoint trajectory while the force controller (outside the task) drives its fingers.
+pre-recorded waypoint trajectory (``arm``: a free wrist welded to a mocap target, or the Kinova
+Jaco with the hand at its wrist, its end effector following the waypoints) while the force controller (outside the task) drives its fingers.
 
 Experiments (``conf/task/force_*.yaml``): pick and place (tripod, every household prop), pick a
 chips can, rotate 90 degrees about the grasp axis and place it on a box, the same then hand it to
@@ -20,11 +21,13 @@ from typing import Sequence
 import mujoco
 import numpy as np
 import torch
-from dm_control import composer
+from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
 from tasks.arena import GraspArena
+from tasks.arm import _conj, _mul, build_robot
+from tasks.arm import _rot as _rot_vec
 from tasks.person import Person
 from tasks.scene import build_grasp_scene
 from tasks.sensors import FingertipForceSensors
@@ -32,10 +35,12 @@ from tasks.waypoints import WristTrajectory
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rl.osc import orientation_error
 
 ENDINGS = ("place", "handover")
 STARTS = ("table", "person")
 ROTATIONS = ("none", "grasp_axis", "vertical")
+ARMS = ("mocap", "jaco")
 
 
 @dataclass
@@ -140,15 +145,23 @@ class ForceTask(composer.Task):
     precision grasp held only at the sensors. Otherwise the decoded postures (learnt on the
     dataset's objects) press the props with middle segments, palm or resting fingers, forces the
     fingertip sensors cannot see, and the resting fingers jam against the props.
+
+    ``arm``: ``{"kind": "mocap"}`` (default) welds the free wrist to a mocap target on the waypoints;
+    ``{"kind": "jaco", **conf/arm/jaco.yaml}`` attaches the hand at the wrist of the Jaco
+    (:class:`tasks.arm.JacoRobot`) whose operational space controller makes the wrist follow them.
     """
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, experiment: ForceExperiment, *,
                  sensor_tips: Sequence[str] = ("th", "ff", "mf", "rf", "lf"), noise_std: float = 0.002,
                  sensor_frame: str = "contact",
                  person: Person | None = None, control_timestep: float = 0.02, condim: int = 4,
-                 actuator_scale: float = 1.0):
+                 actuator_scale: float = 1.0, arm: dict | None = None):
         if not actuator_scale > 0:
             raise ValueError(f"actuator_scale={actuator_scale} must be positive")
+        arm = dict(arm or {"kind": "mocap"})
+        self.arm = arm.pop("kind", "mocap")
+        if self.arm not in ARMS or (self.arm == "mocap" and arm):
+            raise ValueError(f"arm={dict(kind=self.arm, **arm)}: expected kind in {ARMS} (mocap takes no parameters)")
         self.experiment, self.obj = experiment, obj
         arena = GraspArena(floor_z=0.0)
         place = np.asarray(experiment.place_offset, dtype=float)
@@ -158,14 +171,22 @@ class ForceTask(composer.Task):
                 arena.mjcf_model.worldbody.add("geom", name=name, type="cylinder", size=[0.012, height / 2],
                                                pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1])
         arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
-        # weld mount: the wrist is a free body welded to the mocap target, so it has real velocities
-        # and friction at the fingertips can carry the prop (a mocap-rooted hand has zero velocity)
-        self.scene = build_grasp_scene(hand, obj, physics, "weld", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
-                                       condim=condim, arena=arena)
+        if self.arm == "jaco":
+            self._base_offset = arm.pop("base_offset", None)
+            self.robot = build_robot("jaco", arena, hand, **arm)
+            self._robot_frame = mjcf.get_attachment_frame(self.robot.entity.mjcf_model)
+            self.scene = build_grasp_scene(hand, obj, physics, "fixed", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
+                                           condim=condim, arena=arena, hand_entity=self.robot.hand)
+        else:
+            # weld mount: the wrist is a free body welded to the mocap target, so it has real velocities
+            # and friction at the fingertips can carry the prop (a mocap-rooted hand has zero velocity)
+            self.robot = None
+            self.scene = build_grasp_scene(hand, obj, physics, "weld", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
+                                           condim=condim, arena=arena)
         self.scene.prop.geom.priority = 1  # contacts use the prop's friction, not max(hand, prop)
         self._hand = self.scene.hand_entity
         self.sensors = FingertipForceSensors(self.scene.model, hand, sensor_tips,
-                                             body_prefix=self._hand.mjcf_model.model + "/", noise_std=noise_std,
+                                             body_prefix=self._hand.mount_body.full_identifier[:-len(hand.root_body)], noise_std=noise_std,
                                              frame=sensor_frame)
         self.grasp_tips = grasp_tips(hand, experiment.grasp_type, self.sensors.tips)
         self.person = person or Person()
@@ -182,6 +203,8 @@ class ForceTask(composer.Task):
         self._grasp = None
         self.trajectory: WristTrajectory | None = None
         self._tau, self._paused, self._time = 0.0, False, 0.0
+        self._wrist = None                 # commanded wrist (mount) pose
+        self._err_sum, self._err_max, self._err_n = 0.0, 0.0, 0
         self.place_target = None
 
         def force(physics):
@@ -299,6 +322,22 @@ class ForceTask(composer.Task):
         self.trajectory = traj
         return centre, obj_rot
 
+    def initialize_episode_mjcf(self, random_state):
+        """Jaco with ``base_offset`` (along, lateral, height): the base stands that far behind the
+        first waypoint's wrist, in the horizontal frame of the fingers' direction, so every prop's
+        grasp pose (the wrist's yaw follows the prop's resting pose) starts within the arm's reach."""
+        if self.robot is None or self._base_offset is None or self._grasp is None:
+            return
+        self._build_trajectory()
+        pos, quat, _ = self.trajectory.pose(0.0)
+        fingers = _rot_vec(quat, [0.0, 0.0, 1.0])[:2]
+        if np.linalg.norm(fingers) < 1e-6:
+            raise ValueError("arm.base_offset: the hand points straight down at the first waypoint; give base_pos instead")
+        along = fingers / np.linalg.norm(fingers)
+        lateral = np.array([-along[1], along[0]])
+        a, b, height = (float(v) for v in self._base_offset)
+        self._robot_frame.pos = [*(pos[:2] + a * along + b * lateral), height]
+
     def initialize_episode(self, physics, random_state):
         if self._grasp is None:
             raise RuntimeError("ForceTask.set_grasp(...) must be called before reset")
@@ -309,10 +348,17 @@ class ForceTask(composer.Task):
         model.body_mass[b], model.body_inertia[b] = self.obj_mass0, self._inertia0  # undo the coins
         centre, obj_rot = self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
-        data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
-        free = self.scene.mount_qpos_adr[0]
-        data.qpos[free:free + 7] = np.concatenate([pos, quat])
-        data.qvel[self.scene.model.jnt_dofadr[self.scene.model.body_jntadr[self.scene.mount_body_id]] + np.arange(6)] = 0.0
+        if self.robot is None:
+            data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+            free = self.scene.mount_qpos_adr[0]
+            data.qpos[free:free + 7] = np.concatenate([pos, quat])
+            data.qvel[self.scene.model.jnt_dofadr[self.scene.model.body_jntadr[self.scene.mount_body_id]] + np.arange(6)] = 0.0
+        else:  # arm joints by IK for the first waypoint (the hand joints are at the model's reference)
+            self.robot.bind(physics)
+            mujoco.mj_kinematics(model, data)
+            self.robot.reset(physics, *self._palm_target(data, pos, quat))
+        self._wrist = (pos, quat)
+        self._err_sum, self._err_max, self._err_n = 0.0, 0.0, 0
         data.qpos[self.scene.object_qpos_adr] = np.concatenate([centre, _quat(obj_rot)])
         data.qvel[self.scene.object_dof_adr] = 0.0
         data.ctrl[self.scene.actuator_ids] = self.scene.posture_to_ctrl(self._start_posture)[self.scene.actuator_ids]
@@ -337,6 +383,31 @@ class ForceTask(composer.Task):
             elif model.body_rootid[body] != hand_root or body in fingers:
                 model.geom_conaffinity[geom] |= 2
 
+    def _palm_target(self, data, pos, quat) -> tuple[np.ndarray, np.ndarray]:
+        """The palm pose (the arm's end effector) that puts the wrist (mount) at (``pos``, ``quat``)
+        with the hand's wrist joints as they are now: the palm moves relative to the mount."""
+        m, p = self.scene.mount_body_id, self.robot.palm_id
+        inv = _conj(data.xquat[m])
+        rel_pos, rel_quat = _rot_vec(inv, data.xpos[p] - data.xpos[m]), _mul(inv, data.xquat[p])
+        return np.asarray(pos, float) + _rot_vec(quat, rel_pos), _mul(quat, rel_quat)
+
+    def _drive_wrist(self, physics, pos, quat) -> None:
+        """Command the wrist pose: the mocap target, or the Jaco's OSC target and joint velocities."""
+        data = physics.data.ptr
+        self._wrist = (pos, quat)
+        if self.robot is None:
+            data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+            return
+        err = float(np.linalg.norm(data.xpos[self.scene.mount_body_id] - pos))
+        self._err_sum, self._err_max, self._err_n = self._err_sum + err, max(self._err_max, err), self._err_n + 1
+        palm_pos, palm_quat = self._palm_target(data, pos, quat)
+        osc = self.robot.osc
+        self.robot.displace(physics, palm_pos - osc.target_pos, orientation_error(palm_quat, osc.target_quat))
+
+    def tracking_error(self) -> dict[str, float]:
+        """Jaco only: mean and largest distance (mm) of the wrist from its commanded waypoint pose."""
+        return {"wrist_error_mm": 1000 * self._err_sum / max(1, self._err_n), "wrist_error_max_mm": 1000 * self._err_max}
+
     # ---- driver hooks ---------------------------------------------------------------------------
     def pause(self, paused: bool) -> None:
         """Stop (or resume) the wrist on its trajectory: the arm halts while the hand releases."""
@@ -345,7 +416,10 @@ class ForceTask(composer.Task):
     def retreat(self, physics) -> None:
         """The object is free: replace the rest of the trajectory by a move straight up from here."""
         d = self.experiment.durations
-        pos, quat = physics.data.mocap_pos[self.scene.mocap_id].copy(), physics.data.mocap_quat[self.scene.mocap_id].copy()
+        if self.robot is None:
+            pos, quat = physics.data.mocap_pos[self.scene.mocap_id].copy(), physics.data.mocap_quat[self.scene.mocap_id].copy()
+        else:
+            pos, quat = (np.array(v, dtype=float) for v in self._wrist)
         traj = WristTrajectory().add(0.0, pos, quat, "retreat")
         traj.add(d["retreat"], pos + [0.0, 0.0, self.experiment.retreat_height], quat, "retreat")
         self.trajectory, self._tau, self._paused = traj, 0.0, False
@@ -387,7 +461,7 @@ class ForceTask(composer.Task):
         if not self._paused:
             self._tau += dt
         pos, quat, phase = self.trajectory.pose(self._tau)
-        data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
+        self._drive_wrist(physics, pos, quat)
         b = self.scene.object_body_id
         if phase == "let_go":
             self.person.let_go(self._time)

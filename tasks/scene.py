@@ -45,6 +45,15 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, element) -> int:
     return i
 
 
+def _in_subtree(model: mujoco.MjModel, root: int) -> np.ndarray:
+    """[nbody] bool: the body is ``root`` or below it (the hand, not an arm that carries it)."""
+    inside = np.zeros(model.nbody, dtype=bool)
+    inside[root] = True
+    for b in range(root + 1, model.nbody):  # MuJoCo orders bodies parent before child
+        inside[b] = inside[model.body_parentid[b]]
+    return inside
+
+
 def _quat_mul(a, b) -> np.ndarray:
     out = np.empty(4)
     mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
@@ -179,12 +188,15 @@ def _hand_centre(hand: HandSpec) -> np.ndarray:
 def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOptions,
                       mount: str = "fixed", hand_pose=((0.0, 0.0, 0.0), PALM_DOWN), *,
                       condim: int = 4, floor_z: float | None = None,
-                      camera_offset=(0.0, -0.35, 0.1), arena: GraspArena | None = None) -> GraspScene:
+                      camera_offset=(0.0, -0.35, 0.1), arena: GraspArena | None = None,
+                      hand_entity: HandEntity | None = None) -> GraspScene:
     """Assemble arena, hand (mounted at ``hand_pose`` = (pos, quat)) and ``obj``, and compile.
 
     The object starts between the fingertips of the reference posture; :meth:`GraspScene.set_state`
     places it. A ``camera`` named "hand" looks at that point from ``camera_offset`` (world frame).
     ``arena``: a caller-built arena (e.g. with support surfaces) used instead of a new one.
+    ``hand_entity``: a hand the caller already attached inside ``arena`` (e.g. at a robot arm's
+    wrist, :mod:`tasks.arm`); ``mount`` is then ignored and ``hand_pose`` is only the nominal pose.
     """
     if hand.frame_body != hand.root_body:
         raise ValueError(f"hand {hand.name!r}: the scene's hand frame is the mount; frame_body must be root_body")
@@ -192,8 +204,11 @@ def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOp
     quat = np.asarray(hand_pose[1], dtype=float)
     quat = quat / np.linalg.norm(quat)
     arena = arena if arena is not None else GraspArena(floor_z=floor_z)
-    hand_entity = HandEntity(hand, mount=mount)
-    hand_frame = hand_entity.attach_to(arena, pos, quat)
+    if hand_entity is None:
+        hand_entity = HandEntity(hand, mount=mount)
+        hand_frame = hand_entity.attach_to(arena, pos, quat)
+    else:
+        hand_frame, mount = mjcf.get_attachment_frame(hand_entity.mjcf_model), hand_entity.mount
     centre = pos + _rotate(quat, _hand_centre(hand))
     arena.add_camera("hand", centre + np.asarray(camera_offset, dtype=float), centre)
     prop = prop_frame = None
@@ -222,7 +237,7 @@ def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOp
         ctrl_range=model.actuator_ctrlrange[actuator_ids].copy(),
         fingertip_site_ids=np.array([_id(model, _OBJ.mjOBJ_SITE, s) for s in hand_entity.fingertip_sites], dtype=int),
         point_geom_ids={n: _id(model, _OBJ.mjOBJ_GEOM, g) for n, g in hand_entity.point_geoms.items()},
-        hand_geom_ids=np.flatnonzero(collides & (model.body_rootid[model.geom_bodyid] == frame_id)),
+        hand_geom_ids=np.flatnonzero(collides & _in_subtree(model, frame_id)[model.geom_bodyid]),
         mount_body_id=_id(model, _OBJ.mjOBJ_BODY, hand_entity.mount_body),
         mount_qpos_adr=model.jnt_qposadr[mount_joints].copy() if mount_joints else np.zeros(0, dtype=int),
         mount_actuator_ids=np.array([_id(model, _OBJ.mjOBJ_ACTUATOR, a) for a in hand_entity.mount_actuators], dtype=int),

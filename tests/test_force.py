@@ -106,3 +106,42 @@ def test_weld_mount_moves_the_hand_with_real_velocity(shadow, grasp_physics):
     data.mocap_pos[mocap.mocap_id] = [0.0, 0.0, 0.51]
     mujoco.mj_step(mocap.model, data)
     assert np.allclose(data.cvel[mocap.mount_body_id], 0.0)  # why the force task does not use it
+
+
+def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, one_thread):
+    """``arm=jaco``: the hand hangs at the Jaco's wrist (no free joint, no mocap) and the arm's
+    operational space controller moves the wrist along a recorded 5 cm lift within its segment."""
+    from dataclasses import replace
+
+    from dm_control import composer
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tasks.force import ForceTask
+    from tensorsyn.control.calibration import recorded_grasp
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+    from tests.conftest import load_conf
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force", overrides=["arm=jaco"])
+    exp = instantiate(cfg.experiments.pick_place)
+    exp = replace(exp, lift_height=0.05, durations={**exp.durations, "close": 0.2, "lift": 1.0})
+    obj = load_conf("objects", "household")["plastic_cup"]
+    task = ForceTask(shadow, obj, grasp_physics, exp, arm=OmegaConf.to_container(cfg.arm), actuator_scale=5.0)
+    assert task.scene.mount_qpos_adr.size == 0 and task.scene.mocap_id == -1
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)  # the launcher's grasp: it fixes the wrist pose
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    env = composer.Environment(task, random_state=0, strip_singleton_obs_buffer_dim=True)
+    env.reset()
+    data, mount = env.physics.data, task.scene.mount_body_id
+    start = task.trajectory.pose(0.0)[0]
+    assert np.linalg.norm(data.xpos[mount] - start) < 0.01  # the start pose by IK
+    arm_q0 = np.asarray(data.qpos[task.robot._qpos_ids]).copy()
+    ctrl = task.scene.posture_to_ctrl(rec.posture.numpy())[task.scene.actuator_ids]
+    while task.clock < task.trajectory.phase_start("lift") + 1.0:
+        env.step(ctrl)
+    rise = float(data.xpos[mount][2] - start[2])
+    assert rise > 0.025, f"the wrist rose {rise * 1000:.1f} mm of the commanded 50 mm"
+    assert np.abs(np.asarray(data.qpos[task.robot._qpos_ids]) - arm_q0).max() > 0.02  # the arm's joints moved it
+    assert task.tracking_error()["wrist_error_max_mm"] < 25.0
