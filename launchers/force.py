@@ -9,13 +9,12 @@ from pathlib import Path
 
 import hydra
 import torch
-from dm_control import composer
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from tasks.force import ForceTask
+from tasks.force import ForceTask, force_environment
 from tasks.force_episode import run_episode
 from tasks.person import Person
 from tensorsyn.control import SynergyForcePolicy
@@ -69,7 +68,7 @@ def main(cfg: DictConfig) -> None:
                          person=Person(), control_timestep=cfg.control_timestep,
                          actuator_scale=cfg.actuator_scale, sensor_frame=cfg.sensor.frame, condim=cfg.condim,
                          arm=OmegaConf.to_container(cfg.arm))
-        env = composer.Environment(task, random_state=cfg.seed, strip_singleton_obs_buffer_dim=True)
+        env = force_environment(task, cfg.seed)
         controller = None
         if method != "open_loop":
             ctrl_cfg = OmegaConf.merge(cfg.controller, {"release": cfg.controller.release and method == "feedback"})

@@ -484,3 +484,14 @@ class ForceTask(composer.Task):
 
     def should_terminate_episode(self, physics):
         return self.done()
+
+
+def force_environment(task: "ForceTask", seed: int) -> composer.Environment:
+    """The composer environment a force experiment runs in.
+
+    ``legacy_step=False``: dm-control's legacy step ends with a collision pass that rebuilds the
+    contact list without recomputing contact forces, so forces read after a step (the fingertip
+    sensors, the divergence check) were stale, NaN for new contacts and spikes of hundreds of
+    newtons; the non-legacy step leaves contacts and their forces consistent.
+    """
+    return composer.Environment(task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=False)

@@ -113,11 +113,10 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     operational space controller moves the wrist along a recorded 5 cm lift within its segment."""
     from dataclasses import replace
 
-    from dm_control import composer
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    from tasks.force import ForceTask
+    from tasks.force import ForceTask, force_environment
     from tensorsyn.control.calibration import recorded_grasp
     from tensorsyn.data import bundled_dataset_path, load_dataset
     from tests.conftest import load_conf
@@ -132,7 +131,7 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
     rec = recorded_grasp(td, manifest, exp.grasp_type, obj)  # the launcher's grasp: it fixes the wrist pose
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
-    env = composer.Environment(task, random_state=0, strip_singleton_obs_buffer_dim=True)
+    env = force_environment(task, 0)
     env.reset()
     data, mount = env.physics.data, task.scene.mount_body_id
     start = task.trajectory.pose(0.0)[0]
