@@ -20,13 +20,11 @@ from tasks.person import Person
 from tensorsyn.control import SynergyForcePolicy
 from tensorsyn.control.calibration import recorded_grasp
 from tensorsyn.control.plots import plot_signals
+from tensorsyn.control.results import results_table, success_and_drop_rates
 from tensorsyn.data import bundled_dataset_path, load_dataset, schema
 from tensorsyn.logging import build_logger
 from tensorsyn.runs import atomic_write_text, write_run_record
 from tensorsyn.synergy import load
-
-COLUMNS = ("success", "dropped", "slip_mm", "peak_normal_n", "release_time_s", "post_release_speed", "drop_mass_kg")
-
 
 def _synergy(cfg, hand, td, run_dir, logger):
     if cfg.synergy_run:
@@ -35,15 +33,6 @@ def _synergy(cfg, hand, td, run_dir, logger):
     model.fit(td[td[schema.VERIFIED]] if schema.VERIFIED in td.keys() else td, seed=cfg.seed, logger=logger, progress=False)
     model.save(run_dir / "synergy")
     return model
-
-
-def _table(rows: list[dict]) -> str:
-    head = "| experiment | prop | method | " + " | ".join(COLUMNS) + " |"
-    lines = [head, "|" + "---|" * (3 + len(COLUMNS))]
-    for r in rows:
-        vals = [("nan" if isinstance(r[c], float) and math.isnan(r[c]) else f"{r[c]:.3g}") for c in COLUMNS]
-        lines.append(f"| {r['experiment']} | {r['prop']} | {r['method']} | " + " | ".join(vals) + " |")
-    return "\n".join(lines) + "\n"
 
 
 @hydra.main(config_path="../conf", config_name="force", version_base="1.3")
@@ -93,14 +82,10 @@ def main(cfg: DictConfig) -> None:
                                            f"{exp.name} / {prop} ({obj.mass * 1000:.0f} g) / {method}"))
         rows.append(row)
     wall = time.perf_counter() - start
-    table = _table(rows)
+    table = results_table(rows)
     atomic_write_text(run_dir / "results.md", table)
     atomic_write_text(run_dir / "results.json", json.dumps(rows, indent=2))
-    summary = {"episodes": len(rows), "wall_seconds": wall}
-    for method in methods:
-        picked = [r for r in rows if r["method"] == method]
-        summary[f"{method}/success_rate"] = sum(r["success"] for r in picked) / max(1, len(picked))
-        summary[f"{method}/drop_rate"] = sum(r["dropped"] for r in picked) / max(1, len(picked))
+    summary = {"episodes": len(rows), "wall_seconds": wall, **success_and_drop_rates(rows, methods)}
     for key, value in summary.items():
         logger.log_scalar(f"summary/{key}", float(value))
     write_run_record(run_dir, cfg, manifest, summary)

@@ -15,11 +15,8 @@ from typing import Sequence
 
 import mujoco
 import numpy as np
-from dm_control import composer
-from dm_control.composer.observation import observable
-from dm_env import specs
-
-from tasks.scene import PALM_DOWN, build_grasp_scene
+from tasks.grasp_task import GraspSceneTask
+from tasks.scene import PALM_DOWN
 from tensorsyn.data import bundled_dataset_path, load_dataset, schema
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
@@ -29,7 +26,7 @@ from tensorsyn.regrasp.grasps import select_grasps
 from tensorsyn.regrasp.protocol import HoldOutcome, RegraspConfig, StartPerturbation, hold_outcome, scale_friction
 
 
-class RegraspTask(composer.Task):
+class RegraspTask(GraspSceneTask):
     """Start grasp: ``posture`` (joint angles the hand is placed at), ``command`` (the actuator
     targets that hold it; default ``posture``), the object pose in the hand frame and its
     ``grasp_type``. ``start_held`` tells whether the start grasp survived the settle phase."""
@@ -39,37 +36,22 @@ class RegraspTask(composer.Task):
                  grasp_type: str, command: Sequence[float] | None = None, objects: ObjectSet | None = None,
                  hand_quat: Sequence[float] = PALM_DOWN, protocol: RegraspConfig | None = None,
                  fall_distance: float = 0.05, condim: int = 4):
-        if isinstance(obj, str):
-            if objects is None:
-                raise ValueError(f"object {obj!r} given by name: pass `objects` too")
-            obj = objects[obj]
         if grasp_type not in hand.grasp_type_specs:
             raise ValueError(f"grasp_type={grasp_type!r}: hand {hand.name!r} has {hand.grasp_type_names}")
         self._cfg = protocol or RegraspConfig()
-        self._scene = build_grasp_scene(hand, obj, physics, "fixed", ((0.0, 0.0, 0.0), hand_quat), condim=condim)
-        self._hand = self._scene.hand_entity
+        super().__init__(hand, obj, physics, objects=objects, mount="fixed", hand_quat=hand_quat, condim=condim,
+                         n_substeps=self._cfg.steps_per_waypoint, fall_distance=fall_distance)
         self._posture = self._check_posture("posture", posture, hand)
         self._command = self._posture if command is None else self._check_posture("command", command, hand)
         self._object_pos, self._object_quat = np.asarray(object_pos, float), np.asarray(object_quat, float)
-        self._grasp_type, self._fall_distance = grasp_type, fall_distance
+        self._grasp_type = grasp_type
         self._base_friction = self._scene.model.geom_friction.copy()
         self._dt = physics.timestep
         self._ref = (self._object_pos, self._object_quat)
         self._start_outcome: HoldOutcome | None = None
         self._episode_seed: int | None = None
-        self._start_z = 0.0
-        self._from = self._to = self._scene.posture_to_ctrl(self._command)[self._scene.actuator_ids]
+        self._from = self._to = self.start_ctrl
         self._substep = 0
-        self.set_timesteps(control_timestep=self._cfg.steps_per_waypoint * physics.timestep,
-                           physics_timestep=physics.timestep)
-        for name in ("joint_positions", "fingertip_positions"):
-            getattr(self._hand.observables, name).enabled = True
-        self._task_observables = {
-            "object_position": observable.Generic(lambda p: self._object_pose(p)[0]),
-            "object_orientation": observable.Generic(lambda p: self._object_pose(p)[1]),
-        }
-        for obs in self._task_observables.values():
-            obs.enabled = True
 
     @staticmethod
     def _check_posture(name, value, hand) -> np.ndarray:
@@ -77,18 +59,6 @@ class RegraspTask(composer.Task):
         if value.shape != (hand.n_joints,):
             raise ValueError(f"{name}: expected {hand.n_joints} joint angles of hand {hand.name!r}, got shape {value.shape}")
         return value
-
-    @property
-    def scene(self):
-        return self._scene
-
-    @property
-    def root_entity(self):
-        return self._scene.arena
-
-    @property
-    def task_observables(self):
-        return self._task_observables
 
     @property
     def start_ctrl(self) -> np.ndarray:
@@ -104,14 +74,6 @@ class RegraspTask(composer.Task):
     def episode_seed(self) -> int | None:
         """The seed of this episode's friction and start-pose perturbation."""
         return self._episode_seed
-
-    def _object_pose(self, physics):
-        return self._scene.object_pose_in_hand(physics.data.ptr)
-
-    def action_spec(self, physics):
-        lo, hi = self._scene.ctrl_range.T
-        names = [a.full_identifier for a in self._hand.actuators]
-        return specs.BoundedArray(shape=lo.shape, dtype=np.float64, minimum=lo, maximum=hi, name="\t".join(names))
 
     def initialize_episode(self, physics, random_state):
         model, data, scene, cfg = physics.model.ptr, physics.data.ptr, self._scene, self._cfg
@@ -156,17 +118,8 @@ class RegraspTask(composer.Task):
         mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
         return hold_outcome(self._scene, physics.data.ptr, *self._ref, self._cfg)
 
-    def _fallen(self, physics) -> bool:
-        return physics.data.xpos[self._scene.object_body_id, 2] < self._start_z - self._fall_distance
-
     def get_reward(self, physics):
         return 1.0 if self.outcome(physics).success else 0.0
-
-    def should_terminate_episode(self, physics):
-        return self._fallen(physics)
-
-    def get_discount(self, physics):
-        return 0.0 if self._fallen(physics) else 1.0
 
 
 def dataset_regrasp_task(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, *, obj: str, side: str,

@@ -28,13 +28,7 @@ def tiny(name: str, **overrides):
     return instantiate(cfg, hand=HAND)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Tiny models train an order of magnitude faster on one thread of the shared 2-core CI box."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_thread")  # tiny models train faster on one thread
 
 
 @pytest.fixture(scope="module")

@@ -9,16 +9,15 @@ gravity is a model option, so each phase uses its own model copy (``../shared/SI
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rollouts import RolloutOwner, weightless
 
 
 @dataclass
@@ -41,7 +40,7 @@ class VerifyResult:
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
 
 
-class GraspVerifier:
+class GraspVerifier(RolloutOwner):
     """Runs the close / gravity / hold test for batches of grasps of one hand."""
 
     def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: VerifyConfig | None = None, scene_builder=None):
@@ -51,24 +50,13 @@ class GraspVerifier:
         self.hand, self.physics, self.cfg = hand, physics, config or VerifyConfig()
         self._build = scene_builder
         self._scenes: dict[str, tuple] = {}
-        self._runner = rollout.Rollout(nthread=self.cfg.nthread)
-
-    def close(self) -> None:
-        self._runner.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+        super().__init__(self.cfg.nthread)
 
     def scene(self, obj: ObjectSpec):
         """The grasp scene for ``obj`` and a copy of its model with gravity off (the closing phase)."""
         if obj.name not in self._scenes:
             scene = self._build(self.hand, obj, self.physics)
-            weightless = copy.copy(scene.model)
-            weightless.opt.gravity[:] = 0.0
-            self._scenes[obj.name] = (scene, weightless)
+            self._scenes[obj.name] = (scene, weightless(scene.model))
         return self._scenes[obj.name]
 
     def verify(self, objects: list[ObjectSpec], grasp_types: list[str], posture: np.ndarray, command: np.ndarray,
@@ -97,11 +85,11 @@ class GraspVerifier:
             ctrls.append(s.posture_to_ctrl(command[i]))
         state = np.stack(states)
         control = np.stack(ctrls)[:, None, :]
-        weightless = [p[1] for p in pairs]
+        closing = [p[1] for p in pairs]
         models = [s.model for s in scenes]
         datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
         dt = self.physics.timestep
-        state = self._run(weightless, datas, state, control, int(round(self.cfg.close_time / dt)))
+        state = self._run(closing, datas, state, control, int(round(self.cfg.close_time / dt)))
         start_pose = [self._object_pose(s, st) for s, st in zip(scenes, state)]
         state = self._run(models, datas, state, control, int(round(self.cfg.hold_time / dt)))
         for k, (s, i) in enumerate(zip(scenes, idx)):

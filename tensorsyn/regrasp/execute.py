@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rollouts import RolloutOwner, weightless
 from tensorsyn.regrasp.protocol import HoldOutcome, RegraspConfig, StartPerturbation, hold_outcome, scale_friction
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -46,7 +46,7 @@ class Settled:
         return np.array([o.success for o in self.outcome], dtype=bool)
 
 
-class RegraspExecutor:
+class RegraspExecutor(RolloutOwner):
     """Runs the regrasp protocol for batches of executions on ``nthread`` rollout threads."""
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, cfg: RegraspConfig,
@@ -57,27 +57,16 @@ class RegraspExecutor:
         self.cfg, self.chunk, self.dt = cfg, int(chunk), physics.timestep
         self.scene = scene_builder(hand, obj, physics, "fixed", ((0.0, 0.0, 0.0), hand_quat))
         self._base_friction = self.scene.model.geom_friction.copy()
-        self._runner = rollout.Rollout(nthread=nthread)
+        super().__init__(nthread)
         self._datas = [mujoco.MjData(self.scene.model) for _ in range(nthread)]
         self._probe = mujoco.MjData(self.scene.model)
         self._buffers: dict[int, np.ndarray] = {}
         self.nstate = mujoco.mj_stateSize(self.scene.model, _FULL)
 
-    def close(self) -> None:
-        self._runner.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     def world(self, perturbation: StartPerturbation) -> World:
         model = copy.copy(self.scene.model)
         scale_friction(model, self._base_friction, perturbation.friction_scale)
-        weightless = copy.copy(model)
-        weightless.opt.gravity[:] = 0.0
-        return World(model, weightless)
+        return World(model, weightless(model))
 
     def settle(self, worlds: list[World], perturbations: list[StartPerturbation], posture: np.ndarray,
                command: np.ndarray, pos: np.ndarray, quat: np.ndarray, grasp_types: list[str]) -> Settled:

@@ -19,19 +19,18 @@ preallocated once per chunk and segment length.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 import torch
-from mujoco import rollout
 
 from tensorsyn.data.verify import touching_geoms
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rollouts import RolloutOwner, weightless
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -61,7 +60,7 @@ class ExecutionResult:
     steps: int                     # mj_steps simulated in total (all grasps)
 
 
-class GraspExecutor:
+class GraspExecutor(RolloutOwner):
     """Runs the close / shake / hold test on batches of (object, posture, object pose) grasps."""
 
     def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: ExecutionConfig | None = None,
@@ -74,28 +73,17 @@ class GraspExecutor:
         self.hand, self.physics, self._build = hand, physics, scene_builder
         self.dt = physics.timestep
         self._scenes: dict[str, tuple] = {}
-        self._runner = rollout.Rollout(nthread=self.cfg.nthread)
+        super().__init__(self.cfg.nthread)
         self._datas = None
         self._buffers: dict[tuple, np.ndarray] = {}
         a, b = hand.grasp_size_tips
         self._tips = [list(hand.fingertips).index(a), list(hand.fingertips).index(b)]
 
-    def close(self) -> None:
-        self._runner.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     def scene(self, obj: ObjectSpec):
         """(scene with a slides mount, weightless model copy) for ``obj``, built once."""
         if obj.name not in self._scenes:
             scene = self._build(self.hand, obj, self.physics, mount="slides")
-            weightless = copy.copy(scene.model)
-            weightless.opt.gravity[:] = 0.0
-            self._scenes[obj.name] = (scene, weightless)
+            self._scenes[obj.name] = (scene, weightless(scene.model))
         return self._scenes[obj.name]
 
     def _steps(self, seconds: float) -> int:
@@ -142,7 +130,7 @@ class GraspExecutor:
     def _chunk(self, idx, objects, posture, position, quaternion, out) -> None:
         pairs = [self.scene(objects[i]) for i in idx]
         scenes = [p[0] for p in pairs]
-        models, weightless = [s.model for s in scenes], [p[1] for p in pairs]
+        models, closing = [s.model for s in scenes], [p[1] for p in pairs]
         states, close, shake, hold = [], [], [], []
         data = mujoco.MjData(models[0])
         targets = self.hand.apply_coupling(torch.as_tensor(posture[idx])).numpy()
@@ -157,8 +145,8 @@ class GraspExecutor:
             c, sh = self._controls(s, s.posture_to_ctrl(start), ctrl)
             close.append(c), shake.append(sh), hold.append(ctrl)
         state = np.stack(states)
-        state = self._run(weightless, state, np.stack(close), len(close[0]))
-        state = self._run(weightless, state, np.stack(shake), len(shake[0]))
+        state = self._run(closing, state, np.stack(close), len(close[0]))
+        state = self._run(closing, state, np.stack(shake), len(shake[0]))
         steps = len(idx) * (len(close[0]) + len(shake[0]))
         # Object pose relative to the (translating, non-rotating) mount, from qpos in the state.
         s0 = scenes[0]
