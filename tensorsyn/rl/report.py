@@ -41,17 +41,48 @@ def _mean_std(values) -> str:
     return f"{100 * v.mean():.0f}%" + (f" ± {100 * v.std():.0f}" if len(v) > 1 else "")
 
 
+def _tools(m: dict) -> str:
+    return "+".join(m["tools"])
+
+
+def _setting(m: dict) -> str:
+    """What a run trained on: rows of different robots or tool sets are never pooled."""
+    return f"{m['robot']}, {_tools(m)}"
+
+
 def _table(title: str, key_name: str, groups: dict, thesis: dict | None = None) -> str:
-    lines = [f"### {title}", "", f"| {key_name} | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
-             + (" thesis |" if thesis else ""), "|---" * (6 + bool(thesis)) + "|"]
-    for key in sorted(groups, key=str):
-        ms = groups[key]
-        cells = [str(key), str(len(ms)), _mean_std([m["success_rate"] for m in ms]), _mean_std([m["lift_rate"] for m in ms]),
+    """One row per (setting, key) of ``groups``: mean ± std over the runs in it."""
+    header = f"| {key_name} | robot, tools | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
+    lines = [f"### {title}", "", header + (" thesis |" if thesis else ""), "|---" * (7 + bool(thesis)) + "|"]
+    for setting, key in sorted(groups, key=str):
+        ms = groups[setting, key]
+        cells = [str(key), setting, str(len(ms)), _mean_std([m["success_rate"] for m in ms]), _mean_std([m["lift_rate"] for m in ms]),
                  _mean_std([m.get("random", {}).get("success_rate", np.nan) for m in ms]),
                  _mean_std([m.get("random", {}).get("lift_rate", np.nan) for m in ms])]
         if thesis:
             cells.append(f"{100 * thesis[key]:.0f}%" if key in thesis else "")
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _is_proposed(m: dict) -> bool:
+    """The thesis' policy: VAE action space, latent dim 2, category observed."""
+    return m["action_space"] == "vae" and m["latent_dim"] == 2 and m["observe_category"]
+
+
+def _variant_table(ms: list[dict]) -> str:
+    """Table 6.4: success per unseen variant and the mean per category, over the proposed policy's runs."""
+    by_variant = defaultdict(list)
+    for m in ms:
+        for name, v in (m.get("variants") or {}).items():
+            by_variant[name, _setting(m)].append(v["success_rate"])
+    lines = ["### Table 6.4: unseen variants (VAE d2, category observed)", "",
+             "| object | robot, tools | runs | success |", "|---|---|---|---|"]
+    by_category = defaultdict(list)
+    for (name, setting), v in sorted(by_variant.items()):
+        lines.append(f"| {name} | {setting} | {len(v)} | {_mean_std(v)} |")
+        by_category[name.partition("_")[0], setting].append(np.mean(v))
+    lines += [f"| **{c} average** | {setting} | | {_mean_std([np.mean(v)])} |" for (c, setting), v in sorted(by_category.items())]
     return "\n".join(lines)
 
 
@@ -62,33 +93,28 @@ def tables(runs: list[tuple[Path, dict]]) -> str:
     by_space = defaultdict(list)
     for m in ms:
         if m["observe_category"] and (m["action_space"] == "joint" or m["latent_dim"] == 2):
-            by_space[m["action_space"]].append(m)
+            by_space[_setting(m), m["action_space"]].append(m)
     out.append(_table("Table 6.1: action spaces (latent dim 2, category observed)", "action space", by_space, THESIS))
     by_dim = defaultdict(list)
     for m in ms:
         if m["action_space"] == "vae" and m["observe_category"]:
-            by_dim[m["latent_dim"]].append(m)
-    if len(by_dim) > 1:
+            by_dim[_setting(m), m["latent_dim"]].append(m)
+    if len({k for _, k in by_dim}) > 1:
         out.append(_table("Table 6.2: VAE latent dimensions", "latent dim", by_dim,
                           {1: 0.59, 2: 0.83, 3: 0.68, 4: 0.84, 5: 0.81}))
     by_cat = defaultdict(list)
     for m in ms:
         if m["action_space"] == "vae" and m["latent_dim"] == 2:
-            by_cat["with category" if m["observe_category"] else "without category"].append(m)
-    if len(by_cat) > 1:
+            by_cat[_setting(m), "with category" if m["observe_category"] else "without category"].append(m)
+    if len({k for _, k in by_cat}) > 1:
         out.append(_table("Table 6.3: object category observation", "policy", by_cat,
                           {"with category": 0.83, "without category": 0.82}))
-    variant_rows = defaultdict(list)
-    for m in ms:
-        for name, v in (m.get("variants") or {}).items():
-            variant_rows[name].append(v["success_rate"])
-    if variant_rows:
-        lines = ["### Table 6.4: unseen variants", "", "| object | runs | success |", "|---|---|---|"]
-        lines += [f"| {k} | {len(v)} | {_mean_std(v)} |" for k, v in sorted(variant_rows.items())]
-        out.append("\n".join(lines))
+    proposed = [m for m in ms if _is_proposed(m) and m.get("variants")]
+    if proposed:
+        out.append(_variant_table(proposed))
     lines = ["| run | robot | tools | envs | frames | training min | success | lift |", "|---|---|---|---|---|---|---|---|"]
     for d, m in runs:
-        lines.append(f"| {d.name} | {m['robot']} | {', '.join(m['tools'])} | {m['n_envs']} | {m.get('frames')} | "
+        lines.append(f"| {d.name} | {m['robot']} | {_tools(m)} | {m['n_envs']} | {m.get('frames')} | "
                      f"{m.get('train_seconds', float('nan')) / 60:.1f} | {100 * m['success_rate']:.0f}% | {100 * m['lift_rate']:.0f}% |")
     out.append("### Runs\n\n" + "\n".join(lines))
     return "\n\n".join(out)
@@ -139,27 +165,47 @@ def plot_target_distances(outcome: dict, path: Path, tools: list[str]) -> Path:
     return path
 
 
+def _label(m: dict) -> str:
+    return (m["action_space"] + (f" d{m['latent_dim']}" if m["latent_dim"] else "")
+            + ("" if m["observe_category"] else " no-cat") + ("" if m["tools"] == ["hammer"] else f" [{_tools(m)}]")
+            + ("" if m["robot"] == "floating" else f" {m['robot']}") + f" s{m['seed']}")
+
+
+def _merged_outcomes(dirs: list[Path]) -> dict[str, np.ndarray] | None:
+    merged = defaultdict(list)
+    for d in dirs:
+        if (d / "eval_outcomes.npz").is_file():
+            z = np.load(d / "eval_outcomes.npz")
+            for k in z.files:
+                merged[k].append(z[k])
+    return {k: np.concatenate(v) for k, v in merged.items()} if merged else None
+
+
 def write_report(sweep_dir: Path) -> dict[str, Path]:
+    """tog_tables.md, training curves per action space (Fig. 6.6) and per latent dim (Fig. 6.8), and the
+    grasp-point distances to the targets with (Fig. 6.7) and without (Fig. 6.9) the category observation."""
     sweep_dir = Path(sweep_dir)
     runs = collect(sweep_dir)
     table = sweep_dir / "tog_tables.md"
     table.write_text(tables(runs) + "\n")
-    curves = {}
-    for d, m in runs:
-        label = f"{m['action_space']}" + (f" d{m['latent_dim']}" if m["latent_dim"] else "") + \
-            ("" if m["observe_category"] else " no-cat") + f" s{m['seed']}"
-        if (d / "curve.csv").is_file():
-            curves[label] = read_curve(d / "curve.csv")
     randoms = [m["random"] for _, m in runs if "random" in m]
     random = {k: float(np.mean([r[k] for r in randoms])) for k in randoms[0]} if randoms else None
-    out = {"tables": table, "training curves": plot_curves(curves, sweep_dir / "tog_curves.png", random)}
-    merged = defaultdict(list)
-    for d, m in runs:
-        if (d / "eval_outcomes.npz").is_file() and m["action_space"] == "vae":
-            z = np.load(d / "eval_outcomes.npz")
-            for k in z.files:
-                merged[k].append(z[k])
-    if merged:
-        outcome = {k: np.concatenate(v) for k, v in merged.items()}
-        out["distances to targets"] = plot_target_distances(outcome, sweep_dir / "tog_target_distances.png", ["vae runs"])
+    figures = {"training curves": ("tog_curves.png", lambda m: True),
+               "training curves, action spaces": ("tog_curves_action_spaces.png",
+                                                  lambda m: m["observe_category"] and m["latent_dim"] in (None, 2)),
+               "training curves, latent dims": ("tog_curves_latent_dims.png",
+                                                lambda m: m["action_space"] == "vae" and m["observe_category"])}
+    out = {"tables": table}
+    for key, (name, keep) in figures.items():
+        curves = {_label(m): read_curve(d / "curve.csv") for d, m in runs if keep(m) and (d / "curve.csv").is_file()}
+        if curves and (key == "training curves" or len(curves) > 1):
+            out[key] = plot_curves(curves, sweep_dir / name, random)
+    for key, name, keep in (("distances to targets", "tog_target_distances.png", _is_proposed),
+                            ("distances to targets, no category", "tog_target_distances_nocat.png",
+                             lambda m: m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"])):
+        chosen = [(d, m) for d, m in runs if keep(m)]
+        outcome = _merged_outcomes([d for d, _ in chosen])
+        if outcome is not None:
+            tools = sorted({t for _, m in chosen for t in m["tools"]})
+            out[key] = plot_target_distances(outcome, sweep_dir / name, [f"{len(chosen)} run(s)", *tools])
     return out
