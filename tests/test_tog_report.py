@@ -38,7 +38,7 @@ def test_tables_and_figures(tmp_path):
     assert "Table 6.2" in text and "| 1 | floating, hammer | 1 | 10% |" in text
     assert "| without category | floating, hammer | 1 | 50% |" in text
     # Table 6.4 is the proposed policy's: the PCA run's variants are not pooled in
-    assert "| hammer_1 | floating, hammer | 1 | 30% |" in text and "| **hammer average** | floating, hammer | | 20% |" in text
+    assert "| hammer_1 | floating, hammer | 1 | 30% |" in text and "| **hammer average** | floating, hammer | | **20%** |" in text
     for key in ("training curves", "training curves, action spaces", "training curves, latent dims",
                 "distances to targets", "distances to targets, no category"):
         assert out[key].stat().st_size > 1000

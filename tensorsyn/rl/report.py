@@ -78,11 +78,12 @@ def _variant_table(ms: list[dict]) -> str:
             by_variant[name, _setting(m)].append(v["success_rate"])
     lines = ["### Table 6.4: unseen variants (VAE d2, category observed)", "",
              "| object | robot, tools | runs | success |", "|---|---|---|---|"]
-    by_category = defaultdict(list)
-    for (name, setting), v in sorted(by_variant.items()):
-        lines.append(f"| {name} | {setting} | {len(v)} | {_mean_std(v)} |")
-        by_category[name.partition("_")[0], setting].append(np.mean(v))
-    lines += [f"| **{c} average** | {setting} | | {_mean_std([np.mean(v)])} |" for (c, setting), v in sorted(by_category.items())]
+    by_category = defaultdict(dict)
+    for (name, setting), v in by_variant.items():
+        by_category[setting, name.partition("_")[0]][name] = v
+    for (setting, category), rows in sorted(by_category.items()):
+        lines += [f"| {name} | {setting} | {len(v)} | {_mean_std(v)} |" for name, v in sorted(rows.items())]
+        lines.append(f"| **{category} average** | {setting} | | **{100 * np.mean([np.mean(v) for v in rows.values()]):.0f}%** |")
     return "\n".join(lines)
 
 
