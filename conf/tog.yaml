@@ -2,9 +2,12 @@
 #   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
 #   python launchers/tog.py robot=jaco                        # the thesis' arm (slower on CPU)
 #   python launchers/tog.py policy.action_space=joint         # baseline: full joint action space
-#   python launchers/tog.py --multirun policy.action_space=joint,pca,vae seed=0,1
-#   python launchers/tog.py --multirun 'policy.latent_dim=range(1,6)'
-#   python launchers/tog.py --multirun task.observe_category=true,false
+# The chapter's tables, equal frames per run (no wall-clock cap), two jobs at a time on 2 cores:
+#   python launchers/tog.py --multirun hydra/launcher=local_pool train.max_minutes=null eval.variants=true \
+#       policy.action_space=joint,pca,vae seed=0,1                                    # Table 6.1 (+6.4)
+#   python launchers/tog.py --multirun ... 'policy.latent_dim=range(1,6)'                # Table 6.2
+#   python launchers/tog.py --multirun ... 'task.task.tools=[hammer,flashlight,bulb]' \
+#       task.task.observe_category=true,false                                         # Table 6.3
 #   python launchers/tog.py scale=paper collector=ray         # 2048 envs, 20k epochs, GRU 768
 #   python launchers/tog.py dry_run=true                      # build everything, one update, exit
 #   python launchers/report.py report=tog sweep_dir=outputs/multirun/tog/<date>
@@ -35,7 +38,8 @@ train:
   n_envs: 8                     # environments per batch (SerialEnv in one process)
   steps_per_batch: ${task.episode_steps}   # T: one episode per env per batch
   iterations: 800               # PPO epochs (thesis: 20,000)
-  max_minutes: 30               # wall-clock training budget (null: no limit); stops after that iteration
+  max_minutes: 30               # wall-clock cap (null: none); stops after that iteration. Comparisons: null,
+                                # so every run gets the same frames whatever the machine's load
   eval_every: 0                 # iterations between deterministic evaluations on eval.n_envs episodes (0: only at the end)
   checkpoint_every: 10          # also rewrites curve.csv
 ppo:

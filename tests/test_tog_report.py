@@ -40,7 +40,7 @@ def test_tables_and_figures(tmp_path):
     # Table 6.4 is the proposed policy's: the PCA run's variants are not pooled in
     assert "| hammer_1 | floating, hammer | 1 | 30% |" in text and "| **hammer average** | floating, hammer | | **20%** |" in text
     for key in ("training curves", "training curves, action spaces", "training curves, latent dims",
-                "distances to targets", "distances to targets, no category"):
+                "distances to targets (floating, hammer)", "distances to targets, no category (floating, hammer)"):
         assert out[key].stat().st_size > 1000
 
 

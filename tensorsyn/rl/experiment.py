@@ -226,6 +226,6 @@ def run(s: Setup, cfg: DictConfig, run_dir: Path, logger) -> dict:
     for k, v in metrics["trained"].items():
         logger.log_scalar(f"eval/{k}", float(v), step=frames)
     plot_curves({"trained": rows}, run_dir / "curve.png", random=metrics.get("random"))
-    plot_target_distances(final, run_dir / "target_distances.png", tools=list(cfg.task.task.tools))
+    plot_target_distances(final, run_dir / "target_distances.png", title=", ".join(cfg.task.task.tools))
     metrics["categories"], metrics["intents"] = list(CATEGORIES), list(INTENTS)
     return metrics

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tensorsyn.tools import INTENTS  # noqa: E402
+from tensorsyn.tools import CATEGORIES, INTENTS  # noqa: E402
 
 THESIS = {"joint": 0.66, "pca": 0.71, "vae": 0.83}
 
@@ -148,18 +148,21 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None =
     return path
 
 
-def plot_target_distances(outcome: dict, path: Path, tools: list[str]) -> Path:
-    """Grasp point distance to the use vs the handoff target per intent, lifted episodes (Fig. 6.7)."""
-    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), sharex=True, sharey=True)
-    d, intent, lifted = outcome["target_distances"], outcome["intent"], outcome["lifted"] > 0
-    for i, (ax, name) in enumerate(zip(axes, INTENTS)):
-        rows = (intent == i) & lifted
-        idx = np.arange(rows.sum())
-        ax.scatter(idx, 100 * d[rows, 0], s=8, label="to use target")
-        ax.scatter(idx, 100 * d[rows, 1], s=8, label="to handoff target")
-        ax.set(title=f"intent: {name} ({int(rows.sum())} lifted)", xlabel="trial", ylabel="distance (cm)")
-    axes[0].legend(fontsize=7)
-    fig.suptitle(", ".join(tools), fontsize=9)
+def plot_target_distances(outcome: dict, path: Path, title: str) -> Path:
+    """Grasp point distance to the use vs the handoff target of lifted episodes: a row per object
+    category in ``outcome``, a column per intent (Fig. 6.7)."""
+    d, intent, lifted, category = outcome["target_distances"], outcome["intent"], outcome["lifted"] > 0, outcome["category"]
+    present = sorted(set(category.tolist()))
+    fig, axes = plt.subplots(len(present), 2, figsize=(8, 3.2 * len(present)), sharey=True, squeeze=False)
+    for row, c in zip(axes, present):
+        for i, (ax, name) in enumerate(zip(row, INTENTS)):
+            keep = (intent == i) & lifted & (category == c)
+            idx = np.arange(keep.sum())
+            ax.scatter(idx, 100 * d[keep, 0], s=8, label="to use target")
+            ax.scatter(idx, 100 * d[keep, 1], s=8, label="to handoff target")
+            ax.set(title=f"{CATEGORIES[c]}, intent {name}: {int(keep.sum())} lifted", xlabel="lifted trial", ylabel="distance (cm)")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -201,12 +204,17 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
         curves = {_label(m): read_curve(d / "curve.csv") for d, m in runs if keep(m) and (d / "curve.csv").is_file()}
         if curves and (key == "training curves" or len(curves) > 1):
             out[key] = plot_curves(curves, sweep_dir / name, random)
-    for key, name, keep in (("distances to targets", "tog_target_distances.png", _is_proposed),
-                            ("distances to targets, no category", "tog_target_distances_nocat.png",
-                             lambda m: m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"])):
-        chosen = [(d, m) for d, m in runs if keep(m)]
-        outcome = _merged_outcomes([d for d, _ in chosen])
-        if outcome is not None:
-            tools = sorted({t for _, m in chosen for t in m["tools"]})
-            out[key] = plot_target_distances(outcome, sweep_dir / name, [f"{len(chosen)} run(s)", *tools])
+    for key, keep in (("distances to targets", _is_proposed),
+                      ("distances to targets, no category",
+                       lambda m: m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"])):
+        by_setting = defaultdict(list)
+        for d, m in runs:
+            if keep(m):
+                by_setting[_setting(m)].append(d)
+        for setting, dirs in sorted(by_setting.items()):
+            outcome = _merged_outcomes(dirs)
+            if outcome is not None:
+                slug = setting.replace(", ", "_").replace("+", "-")
+                name = f"tog_target_distances{'' if keep is _is_proposed else '_nocat'}_{slug}.png"
+                out[f"{key} ({setting})"] = plot_target_distances(outcome, sweep_dir / name, f"{key}: {setting}, {len(dirs)} run(s)")
     return out
