@@ -274,9 +274,11 @@ def make_tog_env(task_kwargs: Mapping, *, hand, physics: PhysicsOptions, hand_ac
     from tasks.torchrl_env import make_torchrl_env
 
     task = TogTask(hand, physics, hand_action, targets, **task_kwargs)
+    # A diverging step (PPO's exploration can drive the Jaco's OSC into mjWARN_BADQACC) ends the episode
+    # with reward and discount 0 and a logged warning, instead of killing a long training run.
     composer_env = composer.Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
                                         random_state=seed, strip_singleton_obs_buffer_dim=True,
-                                        recompile_mjcf_every_episode=False)
+                                        recompile_mjcf_every_episode=False, raise_exception_on_physics_error=False)
     env = make_torchrl_env(composer_env)
     env.append_transform(CatTensors(in_keys=task.observation_keys, out_key="observation", del_keys=False))
     env.append_transform(InitTracker())

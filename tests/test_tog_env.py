@@ -103,6 +103,19 @@ def test_env_specs_and_episode(shadow, targets):
     assert (r["next", "success"] == 0).all()  # six random steps do not lift a tool
 
 
+def test_diverging_physics_ends_the_episode(shadow, targets):
+    """A step that blows up the simulation (as PPO's exploration once did on the Jaco) ends the episode
+    with reward 0 instead of raising out of the training loop."""
+    env = make_tog_env({"robot": {"kind": "floating"}}, hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
+                       targets=targets, episode_steps=6, seed=0)
+    td = env.reset()
+    env.base_env._env.physics.data.qvel[:] = np.nan
+    td = env.rand_step(td)
+    assert td["next", "done"].item() and td["next", "reward"].item() == 0.0
+    td = env.reset()
+    assert torch.isfinite(td["observation"]).all()
+
+
 def test_only_thumb_and_finger_contacts_make_a_grasp(shadow, targets):
     """The lift reward needs the thumb and a finger on the tool: a forearm alone (PPO's first exploit) is no grasp."""
     env = make_tog_env({"robot": {"kind": "floating"}}, hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
