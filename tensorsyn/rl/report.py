@@ -127,7 +127,7 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None =
     for name, rows in curves.items():
         if not rows:
             continue
-        frames = np.array([r["frames"] for r in rows])
+        frames = np.array([r["frames"] for r in rows]) / 1000
         for ax, key in zip(axes, ("return", "lift_rate", "success_rate")):
             y = np.array([r[key] for r in rows], dtype=float)
             k = max(1, len(y) // 20)
@@ -140,7 +140,7 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None =
     for ax, key, label in zip(axes, ("mean_return", "lift_rate", "success_rate"), ("episode return", "lift rate", "success rate")):
         if random:
             ax.axhline(random[key], color="k", ls="--", lw=1, label="random policy")
-        ax.set(xlabel="env steps", ylabel=label)
+        ax.set(xlabel="env steps (thousands)", ylabel=label)
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
