@@ -7,10 +7,10 @@ import numpy as np
 from tensorsyn.rl.report import write_report
 
 
-def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer",), robot="floating"):
+def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer",), robot="floating", frames=3200):
     d.mkdir(parents=True)
     m = {"action_space": space, "latent_dim": dim, "observe_category": cat, "robot": robot, "tools": list(tools),
-         "seed": seed, "n_envs": 8, "iterations": 10, "frames": 3200, "success_rate": success, "lift_rate": success + 0.1,
+         "seed": seed, "n_envs": 8, "iterations": 10, "frames": frames, "success_rate": success, "lift_rate": success + 0.1,
          "mean_return": 30.0, "random": {"mean_return": 20.0, "lift_rate": 0.0, "success_rate": 0.0}}
     if variants:
         m["variants"] = {k: {"success_rate": v} for k, v in variants.items()}
@@ -33,25 +33,26 @@ def test_tables_and_figures(tmp_path):
     fake_run(tmp_path / "5_pca_d1", "pca", 1, True, 0.9, variants={"hammer_1": 0.9})
     out = write_report(tmp_path)
     text = out["tables"].read_text()
-    assert "| vae | floating, hammer | 2 | 50% ± 10 |" in text and "| joint | floating, hammer | 1 | 20% |" in text
+    assert "| vae | floating, hammer, 3k frames | 2 | 50% ± 10 |" in text and "| joint | floating, hammer, 3k frames | 1 | 20% |" in text
     assert "| pca |" not in text.split("Table 6.2")[0]  # a PCA run at latent dim 1 is not a Table 6.1 row
-    assert "Table 6.2" in text and "| 1 | floating, hammer | 1 | 10% |" in text
-    assert "| without category | floating, hammer | 1 | 50% |" in text
+    assert "Table 6.2" in text and "| 1 | floating, hammer, 3k frames | 1 | 10% |" in text
+    assert "| without category | floating, hammer, 3k frames | 1 | 50% |" in text
     # Table 6.4 is the proposed policy's: the PCA run's variants are not pooled in
-    assert "| hammer_1 | floating, hammer | 1 | 30% |" in text and "| **hammer average** | floating, hammer | | **20%** |" in text
+    assert "| hammer_1 | floating, hammer, 3k frames | 1 | 30% |" in text and "| **hammer average** | floating, hammer, 3k frames | | **20%** |" in text
     for key in ("training curves", "training curves, action spaces", "training curves, latent dims",
-                "distances to targets (floating, hammer)", "distances to targets, no category (floating, hammer)"):
+                "distances to targets (floating, hammer, 3k frames)", "distances to targets, no category (floating, hammer, 3k frames)"):
         assert out[key].stat().st_size > 1000
 
 
-def test_robots_and_tool_sets_are_not_pooled(tmp_path):
+def test_robots_tool_sets_and_budgets_are_not_pooled(tmp_path):
     fake_run(tmp_path / "0_vae", "vae", 2, True, 0.4)
+    fake_run(tmp_path / "0_vae_long", "vae", 2, True, 0.8, frames=9600)
     fake_run(tmp_path / "0_vae_jaco", "vae", 2, True, 0.2, robot="jaco")
     fake_run(tmp_path / "1_vae3", "vae", 2, True, 0.1, tools=("hammer", "flashlight", "bulb"))
     fake_run(tmp_path / "2_vae3_nocat", "vae", 2, False, 0.3, tools=("hammer", "flashlight", "bulb"))
     text = write_report(tmp_path)["tables"].read_text()
-    assert "| vae | jaco, hammer | 1 | 20% |" in text
-    assert "| vae | floating, hammer | 1 | 40% |" in text and "| vae | floating, hammer+flashlight+bulb | 1 | 10% |" in text
+    assert "| vae | jaco, hammer, 3k frames | 1 | 20% |" in text and "| vae | floating, hammer, 10k frames | 1 | 80% |" in text
+    assert "| vae | floating, hammer, 3k frames | 1 | 40% |" in text and "| vae | floating, hammer+flashlight+bulb, 3k frames | 1 | 10% |" in text
     table63 = text.split("Table 6.3")[1].split("###")[0]
-    assert "| with category | floating, hammer+flashlight+bulb | 1 | 10% |" in table63
-    assert "| without category | floating, hammer+flashlight+bulb | 1 | 30% |" in table63
+    assert "| with category | floating, hammer+flashlight+bulb, 3k frames | 1 | 10% |" in table63
+    assert "| without category | floating, hammer+flashlight+bulb, 3k frames | 1 | 30% |" in table63

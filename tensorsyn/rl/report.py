@@ -46,13 +46,13 @@ def _tools(m: dict) -> str:
 
 
 def _setting(m: dict) -> str:
-    """What a run trained on: rows of different robots or tool sets are never pooled."""
-    return f"{m['robot']}, {_tools(m)}"
+    """What a run trained on and for how long: rows of different robots, tool sets or frame budgets are never pooled."""
+    return f"{m['robot']}, {_tools(m)}, {m['frames'] / 1000:.0f}k frames"
 
 
 def _table(title: str, key_name: str, groups: dict, thesis: dict | None = None) -> str:
     """One row per (setting, key) of ``groups``: mean ± std over the runs in it."""
-    header = f"| {key_name} | robot, tools | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
+    header = f"| {key_name} | setting | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
     lines = [f"### {title}", "", header + (" thesis |" if thesis else ""), "|---" * (7 + bool(thesis)) + "|"]
     for setting, key in sorted(groups, key=str):
         ms = groups[setting, key]
@@ -77,7 +77,7 @@ def _variant_table(ms: list[dict]) -> str:
         for name, v in (m.get("variants") or {}).items():
             by_variant[name, _setting(m)].append(v["success_rate"])
     lines = ["### Table 6.4: unseen variants (VAE d2, category observed)", "",
-             "| object | robot, tools | runs | success |", "|---|---|---|---|"]
+             "| object | setting | runs | success |", "|---|---|---|---|"]
     by_category = defaultdict(dict)
     for (name, setting), v in by_variant.items():
         by_category[setting, name.partition("_")[0]][name] = v
@@ -214,7 +214,7 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
         for setting, dirs in sorted(by_setting.items()):
             outcome = _merged_outcomes(dirs)
             if outcome is not None:
-                slug = setting.replace(", ", "_").replace("+", "-")
+                slug = setting.replace(", ", "_").replace("+", "-").replace(" ", "_")
                 name = f"tog_target_distances{'' if keep is _is_proposed else '_nocat'}_{slug}.png"
                 out[f"{key} ({setting})"] = plot_target_distances(outcome, sweep_dir / name, f"{key}: {setting}, {len(dirs)} run(s)")
     return out
