@@ -20,6 +20,17 @@ def load_conf(group: str, name: str):
     return instantiate(OmegaConf.load(CONF / group / f"{name}.yaml"))
 
 
+def compose_task_config(tmp_dir: Path, task: str, overrides: list[str]):
+    """A primary config with the hand / objects / physics / ``task`` groups, as a launcher composes it."""
+    from hydra import compose, initialize_config_dir
+
+    (tmp_dir / "primary.yaml").write_text(
+        f"defaults:\n  - hand: shadow\n  - objects: thesis\n  - physics: grasp\n  - task: {task}\n  - _self_\n"
+        f"hydra:\n  searchpath: ['file://{CONF}']\n")
+    with initialize_config_dir(config_dir=str(tmp_dir), version_base="1.3"):
+        return compose("primary", overrides=overrides)
+
+
 @pytest.fixture(scope="module")
 def one_thread():
     """Small models and timings: one torch thread is faster here and reproducible."""

@@ -1,13 +1,10 @@
 """Regrasp protocol in physics: holding the start posture succeeds, opening the hand fails, recorded
 seeds replay exactly, and the composer task passes TorchRL's spec check."""
 
-from pathlib import Path
-
 import hydra
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import check_env_specs
 
 from tasks.torchrl_env import make_torchrl_env
@@ -15,8 +12,8 @@ from tensorsyn.data import bundled_dataset_path, load_dataset, schema
 from tensorsyn.regrasp import RegraspConfig, RegraspExecutor, ordered_pairs, run_experiment, select_grasps
 from tensorsyn.regrasp.experiment import replay
 from tensorsyn.regrasp.protocol import control_schedule, ramp
+from tests.conftest import compose_task_config
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
 STEPS = 10
 
 
@@ -94,12 +91,8 @@ def test_recorded_seeds_replay_exactly(executor, grasps):
 
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
-    d = tmp_path_factory.mktemp("conf")
-    (d / "primary.yaml").write_text(
-        f"defaults:\n  - hand: shadow\n  - objects: thesis\n  - physics: grasp\n  - task: regrasp\n  - _self_\n"
-        f"hydra:\n  searchpath: ['file://{CONF}']\n")
-    with initialize_config_dir(config_dir=str(d), version_base="1.3"):
-        cfg = compose("primary", overrides=["task.time_limit=0.5", "task.task.protocol.steps_per_waypoint=25"])
+    cfg = compose_task_config(tmp_path_factory.mktemp("conf"), "regrasp",
+                              ["task.time_limit=0.5", "task.task.protocol.steps_per_waypoint=25"])
     return make_torchrl_env(hydra.utils.instantiate(cfg.task))
 
 

@@ -4,30 +4,21 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
-from pathlib import Path
-
 import hydra
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import check_env_specs
 
 from tasks.torchrl_env import make_torchrl_env
 from tensorsyn.hands import HandKinematics
-
-CONF = Path(__file__).resolve().parents[1] / "conf"
+from tests.conftest import compose_task_config
 
 
 @pytest.fixture(scope="module")
 def cfg(tmp_path_factory):
     """A primary config with the hand / objects / physics / task groups, as a launcher has."""
-    d = tmp_path_factory.mktemp("conf")
-    (d / "primary.yaml").write_text(
-        f"defaults:\n  - hand: shadow\n  - objects: thesis\n  - physics: grasp\n  - task: hold\n  - _self_\n"
-        f"hydra:\n  searchpath: ['file://{CONF}']\n")
-    with initialize_config_dir(config_dir=str(d), version_base="1.3"):
-        return compose("primary", overrides=["task.time_limit=0.4"])
+    return compose_task_config(tmp_path_factory.mktemp("conf"), "hold", ["task.time_limit=0.4"])
 
 
 @pytest.fixture(scope="module")
