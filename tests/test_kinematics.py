@@ -56,11 +56,45 @@ def test_coupling_sets_distal_from_middle_joint(shadow):
     assert out[0, shadow.joint_index("robot0:FFJ0")] == pytest.approx(0.5 * 1.1418)
 
 
-def test_unknown_joint_in_config_is_rejected(shadow):
+_SHADOW_YAML = "conf/hand/shadow.yaml"
+
+
+def _shadow_cfg(**changes):
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.to_container(OmegaConf.load(_SHADOW_YAML))
+    cfg.pop("_target_")
+    cfg.update(changes)
+    return cfg
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(grasp_size_tips=["th", "xx"]), "unknown fingertip 'xx'"),
+    (dict(palm_normal=[0, 0]), "palm_normal must be a non-zero 3-vector"),
+    (dict(palm_normal=[0, 0, 0]), "palm_normal must be a non-zero 3-vector"),
+    (dict(pads={"th": "th_pad", "ff": "ff_pad", "mf": "mf_pad", "rf": "rf_pad"}), "no entry for fingertip 'lf'"),
+    (dict(pads={"th": "th_pad", "ff": "ff_pad", "mf": "mf_pad", "rf": "rf_pad", "lf": "nope"}), "pads.lf names unknown point 'nope'"),
+    (dict(digits={"th": ["robot0:thdistal"], "ff": ["robot0:thdistal"]}), "more than one entry of `digits`"),
+    (dict(digits={"th": []}), "digits.th lists no bodies"),
+])
+def test_invalid_hand_config_is_rejected_naming_the_field(changes, message):
     from tensorsyn.hands import HandSpec
 
-    cfg = dict(name="bad", mjcf=shadow.mjcf, root_body=shadow.root_body, frame_body=shadow.frame_body,
-               joints=list(shadow.joints), fingertips=dict(shadow.fingertips), grasp_size_tips=["th", "xx"],
-               points=dict(shadow.points), grasp_types=dict(shadow.grasp_types))
-    with pytest.raises(ValueError, match="unknown fingertip 'xx'"):
-        HandSpec(**cfg)
+    with pytest.raises(ValueError, match=f"hand 'shadow': .*{message}"):
+        HandSpec(**_shadow_cfg(**changes))
+
+
+def test_unknown_body_is_rejected_when_the_mjcf_compiles():
+    from tensorsyn.hands import HandSpec
+
+    hand = HandSpec(**_shadow_cfg(palm_body="robot0:nopalm"))
+    with pytest.raises(ValueError, match=r"bodies \['robot0:nopalm'\]"):
+        hand_model(hand)
+
+
+def test_shadow_palm_and_digits(shadow):
+    model = hand_model(shadow)
+    assert shadow.palm_normal == (0.0, -1.0, 0.0)
+    assert sum(len(b) for b in shadow.digits.values()) == 16
+    assert all(shadow.contact_points[p].body in shadow.digits[t] for t, p in shadow.pads.items())
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, shadow.palm_body) >= 0

@@ -31,6 +31,19 @@ fingertips:
   mf: robot0:S_mftip
   rf: robot0:S_rftip
   lf: robot0:S_lftip
+# The palm: the body an arm controls (end effector) and its outward normal in the frame_body (mount)
+# frame (the palm faces -y of the mount).
+palm_body: robot0:palm
+palm_normal: [0, -1, 0]
+# Each digit's bodies, base to tip (contacts on these are finger contacts, on palm_body palm contacts).
+digits:
+  th: [robot0:thproximal, robot0:thhub, robot0:thmiddle, robot0:thdistal]
+  ff: [robot0:ffproximal, robot0:ffmiddle, robot0:ffdistal]
+  mf: [robot0:mfproximal, robot0:mfmiddle, robot0:mfdistal]
+  rf: [robot0:rfproximal, robot0:rfmiddle, robot0:rfdistal]
+  lf: [robot0:lfproximal, robot0:lfmiddle, robot0:lfdistal]
+# Each fingertip's pad contact point (a name in `points`): fingertip force sensors and force control.
+pads: {th: th_pad, ff: ff_pad, mf: mf_pad, rf: rf_pad, lf: lf_pad}
 # Grasp size = distance between these two fingertip sites (thumb tip to index tip).
 grasp_size_tips: [th, ff]
 # Contact points on the hand's segments: body, point and outward surface normal in the body frame.

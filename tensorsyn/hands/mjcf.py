@@ -48,6 +48,10 @@ def hand_model(hand: HandSpec) -> mujoco.MjModel:
         missing = [j for j in hand.joints if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) < 0]
         if missing:
             raise ValueError(f"hand {hand.name!r}: joints {missing} are not in {hand.mjcf_path}")
+        missing = [b for b in hand.body_names if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) < 0]
+        if missing:
+            raise ValueError(f"hand {hand.name!r}: bodies {missing} (conf/hand/{hand.name}.yaml) are not in "
+                             f"the {hand.root_body!r} subtree of {hand.mjcf_path}")
         hand.__dict__["_mj_model"] = model
     return model
 

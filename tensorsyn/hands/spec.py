@@ -37,7 +37,14 @@ class GraspTypeSpec:
 
 @dataclass
 class HandSpec:
-    """A hand: MJCF source, joint order, couplings, fingertips, contact points and grasp types."""
+    """A hand: MJCF source, joint order, couplings, fingertips, contact points and grasp types.
+
+    ``palm_body`` is the body an arm controls (the end effector); ``palm_normal`` the outward palm
+    normal in the ``frame_body`` frame (unit vector, normalised here); ``digits`` maps each digit to
+    its bodies (base to tip; used to tell finger contacts from palm contacts); ``pads`` maps each
+    fingertip of ``fingertips`` to its pad contact point in ``points`` (sensor frames, force control).
+    Body names are checked against the MJCF when it is compiled (:func:`tensorsyn.hands.hand_model`).
+    """
 
     name: str
     mjcf: str
@@ -48,6 +55,10 @@ class HandSpec:
     grasp_size_tips: Sequence[str]
     points: Mapping[str, Mapping[str, Any]]
     grasp_types: Mapping[str, Mapping[str, Any]]
+    palm_body: str
+    palm_normal: Sequence[float]
+    digits: Mapping[str, Sequence[str]]
+    pads: Mapping[str, str]
     coupled: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fixed_joints: Sequence[str] = ()
     touch_sensors_mjcf: str | None = None
@@ -67,6 +78,28 @@ class HandSpec:
         for tip in self.grasp_size_tips:
             if tip not in self.fingertips:
                 raise ValueError(f"hand {self.name!r}: grasp_size_tips names unknown fingertip {tip!r}")
+        normal = torch.as_tensor(list(self.palm_normal), dtype=torch.float64)
+        if normal.shape != (3,) or not torch.isfinite(normal).all() or normal.norm() < 1e-9:
+            raise ValueError(f"hand {self.name!r}: palm_normal must be a non-zero 3-vector, got {list(self.palm_normal)}")
+        self.palm_normal = tuple((normal / normal.norm()).tolist())
+        self.digits = {str(d): [str(b) for b in bodies] for d, bodies in dict(self.digits).items()}
+        for d, bodies in self.digits.items():
+            if not bodies:
+                raise ValueError(f"hand {self.name!r}: digits.{d} lists no bodies")
+        all_digit_bodies = [b for bodies in self.digits.values() for b in bodies]
+        if len(set(all_digit_bodies)) != len(all_digit_bodies):
+            raise ValueError(f"hand {self.name!r}: a body appears in more than one entry of `digits`")
+        if self.palm_body in all_digit_bodies:
+            raise ValueError(f"hand {self.name!r}: palm_body {self.palm_body!r} is also listed in `digits`")
+        self.pads = {str(t): str(p) for t, p in dict(self.pads).items()}
+        for tip in self.fingertips:
+            if tip not in self.pads:
+                raise ValueError(f"hand {self.name!r}: `pads` has no entry for fingertip {tip!r}")
+        for tip, point in self.pads.items():
+            if tip not in self.fingertips:
+                raise ValueError(f"hand {self.name!r}: `pads` names unknown fingertip {tip!r}")
+            if point not in self.points:
+                raise ValueError(f"hand {self.name!r}: pads.{tip} names unknown point {point!r} (not in `points`)")
         self.contact_points = {
             n: ContactPoint(n, p["body"], p["geom"], tuple(p["pos"]), tuple(p["normal"]))
             for n, p in dict(self.points).items()
@@ -90,6 +123,14 @@ class HandSpec:
     @property
     def grasp_type_names(self) -> list[str]:
         return list(self.grasp_type_specs)
+
+    @property
+    def body_names(self) -> list[str]:
+        """Every body this config names (root, frame, palm, digits, contact points)."""
+        names = [self.root_body, self.frame_body, self.palm_body]
+        names += [b for bodies in self.digits.values() for b in bodies]
+        names += [p.body for p in self.contact_points.values()]
+        return list(dict.fromkeys(names))
 
     @property
     def mjcf_path(self):
