@@ -8,7 +8,7 @@ defaults:
   - physics: grasp
   - objects@props: household
   - controller: grasp_size
-  - arm: mocap            # mocap: welded free wrist on the waypoints | jaco: the Kinova Jaco's end effector follows them
+  - robot: null           # null: welded free wrist on the waypoints | jaco: the Kinova Jaco's end effector follows them
   - model: cvae
   - task@experiments.pick_place: force_pick_place
   - task@experiments.rotate_place: force_rotate_place
@@ -21,6 +21,8 @@ defaults:
 model:
   condition_keys: [grasp_type, grasp_size]   # the controller's decoder (thesis 4.3.1)
 seed: 0
+robot_base_offset: [-0.44, 0.27, 0.0]   # robot=jaco: the base this far along the fingers' horizontal direction, to their left,
+                          # and height, from the start wrist pose (tasks/force.py); null: conf/robot/jaco.yaml base_pos
 dataset: null             # dataset dir; null = the bundled one for this hand
 synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
 methods: [feedback, no_release, open_loop]

@@ -1,11 +1,11 @@
 # Chapter 6: task-oriented grasping with PPO in the synergy action space.
 #   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
-#   python launchers/tog.py robot=jaco                        # the thesis' arm (slower on CPU)
-#   python launchers/tog.py policy.action_space=joint         # baseline: full joint action space
+#   python launchers/tog.py robot=jaco                        # the Kinova Jaco arm (slower on CPU)
+#   python launchers/tog.py action=joint                      # baseline: full joint action space
 # The chapter's tables, equal frames per run (no wall-clock cap), two jobs at a time on 2 cores:
 #   python launchers/tog.py --multirun hydra/launcher=local_pool train.max_minutes=null eval.variants=true \
-#       policy.action_space=joint,pca,vae seed=0,1                                    # Table 6.1 (+6.4)
-#   python launchers/tog.py --multirun ... 'policy.latent_dim=range(1,6)'                # Table 6.2
+#       action=joint,pca,vae seed=0,1                                                  # Table 6.1 (+6.4)
+#   python launchers/tog.py --multirun ... 'action.model.latent_dim=range(1,6)'        # Table 6.2
 #   python launchers/tog.py --multirun ... 'task.task.tools=[hammer,flashlight,bulb]' \
 #       task.task.observe_category=true,false                                         # Table 6.3
 #   python launchers/tog.py scale=paper collector=ray         # 2048 envs, 20k epochs, GRU 768
@@ -16,7 +16,9 @@ defaults:
   - physics: grasp
   - retarget: shadow
   - robot: floating
+  - action: vae
   - policy: recurrent
+  - ppo: clip
   - task: tog
   - collector: direct
   - logger: csv
@@ -26,14 +28,18 @@ defaults:
 seed: 0
 dry_run: false
 progress: true
-demonstrations:                 # procedural stand-in for ContactPose (tensorsyn/data/demonstrations.py)
-  n_participants: 50
-  grasps_per_session: 5
-  consistency: 0.85
-contactpose_root: null          # a local ContactPose copy: use it instead of the demonstrations
-contactpose_objects: null       # ContactPose object names, one per entry of task.task.tools, same order
+grasps:                         # the human grasps on the tools (tensorsyn/rl/experiment.py human_grasps)
+  _target_: tensorsyn.rl.experiment.human_grasps
+  _partial_: true
+  seed: ${seed}
+  demonstrations:               # procedural stand-in for ContactPose (tensorsyn/data/demonstrations.py)
+    n_participants: 50
+    grasps_per_session: 5
+    consistency: 0.85
+  contactpose_root: null        # a local ContactPose copy: use it instead of the demonstrations
+  contactpose_objects: null     # ContactPose object names, one per tool (training tools, categories, variants)
 physics:
-  timestep: 0.005               # 5 ms (SIM_NOTES: agrees with 2 ms on 59/64 grasp holds), 8 substeps
+  timestep: 0.005               # 5 ms (agrees with 2 ms on 59/64 grasp holds), 8 substeps
 train:
   n_envs: 8                     # environments per batch (SerialEnv in one process)
   steps_per_batch: ${task.episode_steps}   # T: one episode per env per batch
@@ -42,16 +48,6 @@ train:
                                 # so every run gets the same frames whatever the machine's load
   eval_every: 0                 # iterations between deterministic evaluations on eval.n_envs episodes (0: only at the end)
   checkpoint_every: 10          # also rewrites curve.csv
-ppo:
-  lr: 3.0e-4
-  gamma: 0.99
-  lmbda: 0.95
-  clip_epsilon: 0.2
-  entropy_coeff: 1.0e-3
-  critic_coeff: 0.5
-  epochs: 8
-  minibatches: 2
-  max_grad_norm: 1.0
 eval:
   episodes: 50                  # thesis: 5000
   n_envs: 10
@@ -60,9 +56,9 @@ eval:
 
 hydra:
   run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${policy.action_space}
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.action}
   sweep:
     dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}_${policy.action_space}_d${policy.latent_dim}_cat${task.task.observe_category}_s${seed}
+    subdir: ${hydra:job.num}_${hydra:runtime.choices.action}_cat${task.task.observe_category}_s${seed}
   job:
     chdir: false

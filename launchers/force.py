@@ -56,7 +56,7 @@ def main(cfg: DictConfig) -> None:
         task = ForceTask(hand, obj, physics, exp, sensor_tips=list(cfg.sensor.tips), noise_std=cfg.sensor.noise_std,
                          person=Person(), control_timestep=cfg.control_timestep,
                          actuator_scale=cfg.actuator_scale, sensor_frame=cfg.sensor.frame, condim=cfg.condim,
-                         arm=OmegaConf.to_container(cfg.arm))
+                         robot=instantiate(cfg.robot) if cfg.get("robot") else None, base_offset=cfg.robot_base_offset)
         env = force_environment(task, cfg.seed)
         controller = None
         if method != "open_loop":
@@ -74,7 +74,7 @@ def main(cfg: DictConfig) -> None:
                     logger.log_scalar(f"{tag}/{key}", float(signals[key][k]), step=k)
         for key, value in metrics.items():
             logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
-        if task.arm != "mocap":  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
+        if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
             metrics.update(task.tracking_error())
         row = {"experiment": exp.name, "prop": prop, "method": method, **metrics}
         if cfg.plots:

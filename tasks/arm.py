@@ -3,7 +3,8 @@
 Both robots give a task the same calls: :meth:`reset` puts the palm at a world pose,
 :meth:`displace` moves the commanded end-effector pose (and writes the arm's controls),
 :meth:`observation` is the robot's state. So a task's action (end-effector displacement + hand action) and reward are the same
-whichever robot carries the hand (``conf/robot/{jaco,floating}.yaml``).
+whichever robot carries the hand. Each is a ``conf/robot/`` entry (``_target_`` with ``_partial_``: the
+task calls it with its arena and the hand); a new robot is a class with these calls and a YAML file.
 
 * :class:`JacoHand` is a reusable composer entity: ``JacoArm`` with a :class:`~tasks.hand.HandEntity`
   attached at its wrist site. :class:`JacoRobot` drives it with the operational space controller
@@ -92,7 +93,7 @@ class _Robot:
 class FloatingRobot(_Robot):
     """The hand on a free joint welded to a mocap body; displacements move the mocap body."""
 
-    kind = "floating"
+    name = "floating"
 
     def __init__(self, arena: composer.Arena, hand: HandSpec, *, weld_solref=(0.02, 1.0), max_lead: float = 0.05):
         self.hand = HandEntity(hand, mount="fixed")
@@ -134,9 +135,9 @@ class FloatingRobot(_Robot):
 class JacoRobot(_Robot):
     """The Jaco with the hand at its wrist, its end effector (the palm) under operational space control."""
 
-    kind = "jaco"
+    name = "jaco"
 
-    def __init__(self, arena: composer.Arena, hand: HandSpec, *, base_pos=(0.0, 0.0, 0.0),
+    def __init__(self, arena: composer.Arena, hand: HandSpec, *, base_pos=(0.0, 0.25, 0.0),
                  hand_pos=(0.0, 0.0, 0.0), hand_quat=(1.0, 0.0, 0.0, 0.0), osc: dict | None = None,
                  ik_seed=(0.07, 1.39, 2.01, 0.87, 1.96, -1.6)):
         self.entity = JacoHand(hand, hand_pos, hand_quat)
@@ -186,11 +187,3 @@ def _conj(q) -> np.ndarray:
     out = np.empty(4)
     mujoco.mju_negQuat(out, np.asarray(q, float))
     return out
-
-
-def build_robot(kind: str, arena: composer.Arena, hand: HandSpec, **kwargs) -> _Robot:
-    """``floating`` or ``jaco`` (``conf/robot/*.yaml`` gives the kwargs)."""
-    robots = {"floating": FloatingRobot, "jaco": JacoRobot}
-    if kind not in robots:
-        raise ValueError(f"robot.kind={kind!r}: expected one of {list(robots)}")
-    return robots[kind](arena, hand, **kwargs)

@@ -26,7 +26,7 @@ from dm_control.composer.observation import observable
 from dm_env import specs
 
 from tasks.arena import GraspArena
-from tasks.arm import _conj, _mul, build_robot
+from tasks.arm import _conj, _mul
 from tasks.arm import _rot as _rot_vec
 from tasks.person import Person
 from tasks.scene import build_grasp_scene
@@ -40,7 +40,6 @@ from tensorsyn.rl.osc import orientation_error
 ENDINGS = ("place", "handover")
 STARTS = ("table", "person")
 ROTATIONS = ("none", "grasp_axis", "vertical")
-ARMS = ("mocap", "jaco")
 
 
 @dataclass
@@ -146,22 +145,19 @@ class ForceTask(composer.Task):
     dataset's objects) press the props with middle segments, palm or resting fingers, forces the
     fingertip sensors cannot see, and the resting fingers jam against the props.
 
-    ``arm``: ``{"kind": "mocap"}`` (default) welds the free wrist to a mocap target on the waypoints;
-    ``{"kind": "jaco", **conf/arm/jaco.yaml}`` attaches the hand at the wrist of the Jaco
-    (:class:`tasks.arm.JacoRobot`) whose operational space controller makes the wrist follow them.
+    ``robot``: ``None`` (default) welds the free wrist to a mocap target on the waypoints; a robot
+    factory (``conf/robot/jaco.yaml``, called with the arena and the hand) attaches the hand at the
+    wrist of the Jaco (:class:`tasks.arm.JacoRobot`) whose operational space controller makes the
+    wrist follow them; ``base_offset`` then places its base per episode (None: the robot's base_pos).
     """
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, experiment: ForceExperiment, *,
                  sensor_tips: Sequence[str] = ("th", "ff", "mf", "rf", "lf"), noise_std: float = 0.002,
                  sensor_frame: str = "contact",
                  person: Person | None = None, control_timestep: float = 0.02, condim: int = 4,
-                 actuator_scale: float = 1.0, arm: dict | None = None):
+                 actuator_scale: float = 1.0, robot=None, base_offset=(-0.44, 0.27, 0.0)):
         if not actuator_scale > 0:
             raise ValueError(f"actuator_scale={actuator_scale} must be positive")
-        arm = dict(arm or {"kind": "mocap"})
-        self.arm = arm.pop("kind", "mocap")
-        if self.arm not in ARMS or (self.arm == "mocap" and arm):
-            raise ValueError(f"arm={dict(kind=self.arm, **arm)}: expected kind in {ARMS} (mocap takes no parameters)")
         self.experiment, self.obj = experiment, obj
         arena = GraspArena(floor_z=0.0)
         place = np.asarray(experiment.place_offset, dtype=float)
@@ -171,9 +167,9 @@ class ForceTask(composer.Task):
                 arena.mjcf_model.worldbody.add("geom", name=name, type="cylinder", size=[0.012, height / 2],
                                                pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1])
         arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
-        if self.arm == "jaco":
-            self._base_offset = arm.pop("base_offset", None)
-            self.robot = build_robot("jaco", arena, hand, **arm)
+        if robot is not None:
+            self._base_offset = base_offset
+            self.robot = robot(arena, hand)
             self._robot_frame = mjcf.get_attachment_frame(self.robot.entity.mjcf_model)
             self.scene = build_grasp_scene(hand, obj, physics, "fixed", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
                                            condim=condim, arena=arena, hand_entity=self.robot.hand)
@@ -332,7 +328,7 @@ class ForceTask(composer.Task):
         pos, quat, _ = self.trajectory.pose(0.0)
         fingers = _rot_vec(quat, [0.0, 0.0, 1.0])[:2]
         if np.linalg.norm(fingers) < 1e-6:
-            raise ValueError("arm.base_offset: the hand points straight down at the first waypoint; give base_pos instead")
+            raise ValueError("robot_base_offset: the hand points straight down at the first waypoint; give base_pos instead")
         along = fingers / np.linalg.norm(fingers)
         lateral = np.array([-along[1], along[0]])
         a, b, height = (float(v) for v in self._base_offset)

@@ -18,7 +18,7 @@ point (mean of the three fingertips, object frame) nearer this intent's target t
 from __future__ import annotations
 
 import re
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -28,7 +28,7 @@ from dm_control.composer.observation import observable
 from dm_env import specs
 
 from tasks.arena import GraspArena
-from tasks.arm import build_robot, palm_in_mount
+from tasks.arm import palm_in_mount
 from tasks.scene import PALM_DOWN
 from tasks.tools import ToolProp
 from tensorsyn.physics import PhysicsOptions
@@ -52,15 +52,18 @@ def _mul(a, b) -> np.ndarray:
 
 
 class TogTask(composer.Task):
-    """One tool per episode (drawn from ``tools``), one intent per episode (drawn uniformly)."""
+    """One tool per episode (drawn from ``tools``), one intent per episode (drawn uniformly).
+
+    ``robot`` is a robot factory (``conf/robot/*.yaml``), called with the arena and the hand.
+    """
 
     def __init__(self, hand, physics: PhysicsOptions, hand_action: HandActionHead,
-                 targets: Mapping[str, torch.Tensor], *, robot: Mapping, tools: Sequence[str] = ("hammer",),
+                 targets: Mapping[str, torch.Tensor], *, robot: Callable, tools: Sequence[str] = ("hammer",),
                  n_substeps: int = 8, table_height: float = 0.3, table_size=(0.35, 0.45, 0.02),
                  table_pos=(0.55, 0.0), tool_pos=(0.55, 0.0), position_noise: float = 0.02, yaw_noise: float = 0.2,
                  start_height: float = 0.12, start_noise: float = 0.02, hand_yaw: float = -1.5708,
                  ee_scale: float = 0.015, rotation: bool = False, rot_scale: float = 0.05,
-                 observe_category: bool = True, weights=(1.0, 1.0, 0.2), dist_scale: float = 0.1,
+                 observe_category: bool = True, weights=(1.0, 2.0, 0.2), dist_scale: float = 0.1,
                  lift_height: float = 0.05, lift_bonus: float = 1.0, fall_margin: float = 0.05,
                  condim: int = 4, intent: str | None = None):
         self._hand_spec, self._head = hand, hand_action
@@ -78,8 +81,7 @@ class TogTask(composer.Task):
             "geom", name="table", type="box", size=list(table_size), rgba=[0.6, 0.55, 0.45, 1],
             pos=[table_pos[0], table_pos[1], table_height - table_size[2]], friction=[1.0, 0.005, 0.0001])
         self._arena.add_camera("front", (table_pos[0] + 0.8, 0.0, table_height + 0.5), (table_pos[0], 0.0, table_height))
-        robot = dict(robot)
-        self._robot = build_robot(robot.pop("kind"), self._arena, hand, **robot)
+        self._robot = robot(self._arena, hand)
         # One prop per tool, all in the model; the ones not in play wait under the floor.
         self._props = [ToolProp(t, condim=condim) for t in self._tools]
         self._prop_frames = [self._arena.add_free_entity(p) for p in self._props]
@@ -265,15 +267,20 @@ class TogTask(composer.Task):
         return 0.0 if self._fallen else 1.0
 
 
-def make_tog_env(task_kwargs: Mapping, *, hand, physics: PhysicsOptions, hand_action: HandActionHead,
-                 targets: Mapping[str, torch.Tensor], episode_steps: int = 50, recurrent=None, seed: int | None = None):
+def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions, hand_action: HandActionHead,
+                 targets: Mapping[str, torch.Tensor], episode_steps: int = 40, seed: int | None = None,
+                 tools: Sequence[str] | None = None):
     """The task as a TorchRL env: float32, the policy's observables concatenated into ``observation``,
-    episode return / step count tracked, and the recurrent layer's state primed (if any)."""
+    episode return / step count tracked.
+
+    ``task`` is the :class:`TogTask` factory (``conf/task/tog.yaml``); ``tools`` overrides its tools
+    (the unseen variants of Table 6.4).
+    """
     from torchrl.envs import CatTensors, InitTracker, RewardSum, StepCounter
 
     from tasks.torchrl_env import make_torchrl_env
 
-    task = TogTask(hand, physics, hand_action, targets, **task_kwargs)
+    task = task(hand, physics, hand_action, targets, **({"tools": list(tools)} if tools else {}))
     # A diverging step (PPO's exploration can drive the Jaco's OSC into mjWARN_BADQACC) ends the episode
     # with reward and discount 0 and a logged warning, instead of killing a long training run.
     composer_env = composer.Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
@@ -284,6 +291,4 @@ def make_tog_env(task_kwargs: Mapping, *, hand, physics: PhysicsOptions, hand_ac
     env.append_transform(InitTracker())
     env.append_transform(StepCounter())
     env.append_transform(RewardSum())
-    if recurrent is not None:
-        env.append_transform(recurrent.make_tensordict_primer())
     return env

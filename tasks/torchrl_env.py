@@ -18,6 +18,10 @@ class ComposerEnv(DMControlWrapper):
         if not isinstance(kwargs.get("env"), composer.Environment):
             raise TypeError(f"ComposerEnv wraps a dm_control composer.Environment, got {type(kwargs.get('env'))}")
 
+    @property
+    def composer_env(self) -> composer.Environment:
+        return self._env
+
     def _set_seed(self, seed: int | None) -> None:
         if seed is not None:
             self._env.random_state.seed(seed)

@@ -109,7 +109,7 @@ def test_weld_mount_moves_the_hand_with_real_velocity(shadow, grasp_physics):
 
 
 def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, one_thread):
-    """``arm=jaco``: the hand hangs at the Jaco's wrist (no free joint, no mocap) and the arm's
+    """``robot=jaco``: the hand hangs at the Jaco's wrist (no free joint, no mocap) and the arm's
     operational space controller moves the wrist along a recorded 5 cm lift within its segment."""
     from dataclasses import replace
 
@@ -122,11 +122,12 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     from tests.conftest import load_conf
 
     with initialize_config_dir(str(CONF), version_base="1.3"):
-        cfg = compose("force", overrides=["arm=jaco"])
+        cfg = compose("force", overrides=["robot=jaco"])
     exp = instantiate(cfg.experiments.pick_place)
     exp = replace(exp, lift_height=0.05, durations={**exp.durations, "close": 0.2, "lift": 1.0})
     obj = load_conf("objects", "household")["plastic_cup"]
-    task = ForceTask(shadow, obj, grasp_physics, exp, arm=OmegaConf.to_container(cfg.arm), actuator_scale=5.0)
+    task = ForceTask(shadow, obj, grasp_physics, exp, robot=instantiate(cfg.robot), base_offset=cfg.robot_base_offset,
+                     actuator_scale=5.0)
     assert task.scene.mount_qpos_adr.size == 0 and task.scene.mocap_id == -1
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
     rec = recorded_grasp(td, manifest, exp.grasp_type, obj)  # the launcher's grasp: it fixes the wrist pose

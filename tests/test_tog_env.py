@@ -9,17 +9,26 @@ from torchrl.envs.utils import check_env_specs
 
 from tasks.arena import GraspArena
 from tasks.arm import FloatingRobot, JacoRobot
+from functools import partial
+
 from tasks.tog import TogTask, make_tog_env
 from tasks.tools import ToolProp
 from tensorsyn.data.demonstrations import generate_demonstrations
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rl.action_space import JointActionHead, build_action_head
+from tensorsyn.rl.action_space import JointActionHead, SynergyActionHead
 from tensorsyn.rl.targets import grasp_targets
 from tensorsyn.synergy import PCA
 from tensorsyn.tools import CATEGORIES, tool, variants
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 PHYSICS = PhysicsOptions(timestep=0.005)
+FLOATING = partial(FloatingRobot)
+
+
+def tog_env(hand, head, targets, episode_steps, **task):
+    """The env as conf/task/tog.yaml builds it, with the floating robot and ``task`` overrides."""
+    return make_tog_env(partial(TogTask, robot=FLOATING, **task), hand=hand, physics=PHYSICS, hand_action=head,
+                        targets=targets, episode_steps=episode_steps, seed=0)
 
 
 @pytest.fixture(scope="module")
@@ -92,8 +101,7 @@ def test_floating_base_follows_displacements(shadow):
 
 
 def test_env_specs_and_episode(shadow, targets):
-    env = make_tog_env({"robot": {"kind": "floating"}, "tools": ["hammer", "bulb"]}, hand=shadow, physics=PHYSICS,
-                       hand_action=JointActionHead(shadow), targets=targets, episode_steps=6, seed=0)
+    env = tog_env(shadow, JointActionHead(shadow), targets, 6, tools=["hammer", "bulb"])
     check_env_specs(env)
     r = env.rollout(6, break_when_any_done=False)
     assert r["next", "done"][-1].item() and not r["next", "done"][:-1].any()
@@ -106,8 +114,7 @@ def test_env_specs_and_episode(shadow, targets):
 def test_diverging_physics_ends_the_episode(shadow, targets):
     """A step that blows up the simulation (as PPO's exploration once did on the Jaco) ends the episode
     with reward 0 instead of raising out of the training loop."""
-    env = make_tog_env({"robot": {"kind": "floating"}}, hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
-                       targets=targets, episode_steps=6, seed=0)
+    env = tog_env(shadow, JointActionHead(shadow), targets, 6)
     td = env.reset()
     env.base_env._env.physics.data.qvel[:] = np.nan
     td = env.rand_step(td)
@@ -118,8 +125,7 @@ def test_diverging_physics_ends_the_episode(shadow, targets):
 
 def test_only_thumb_and_finger_contacts_make_a_grasp(shadow, targets):
     """The lift reward needs the thumb and a finger on the tool: a forearm alone (PPO's first exploit) is no grasp."""
-    env = make_tog_env({"robot": {"kind": "floating"}}, hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
-                       targets=targets, episode_steps=2, seed=0)
+    env = tog_env(shadow, JointActionHead(shadow), targets, 2)
     env.reset()
     task, physics = env.base_env._env.task, env.base_env._env.physics
     model = physics.model.ptr
@@ -139,20 +145,20 @@ def test_category_ablation_and_synergy_action(shadow, targets):
 
     retarget = instantiate(OmegaConf.load(CONF / "retarget/shadow.yaml"), _partial_=True)(hand=shadow)
     postures = TensorDict({"posture": retarget(grasps["keypoints"])}, batch_size=[grasps.batch_size[0]])
-    head = build_action_head("pca", shadow, PCA(shadow, latent_dim=2).fit(postures, seed=0, progress=False))
-    env = make_tog_env({"robot": {"kind": "floating"}, "observe_category": False, "rotation": True}, hand=shadow,
-                       physics=PHYSICS, hand_action=head, targets=targets, episode_steps=3, seed=0)
+    head = SynergyActionHead(shadow, partial(PCA, latent_dim=2))
+    with pytest.raises(RuntimeError, match="call fit"):
+        head(torch.zeros(2))
+    head.fit(postures, seed=0)
+    env = tog_env(shadow, head, targets, 3, observe_category=False, rotation=True)
     r = env.rollout(3)
     assert r["action"].shape[-1] == 6 + 2
     assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2   # no category one-hot
     q = head(torch.tensor([[-1.0, -1.0], [1.0, 1.0]]))
     assert (q >= head.limits[:, 0] - 1e-6).all() and (q <= head.limits[:, 1] + 1e-6).all()
-    with pytest.raises(ValueError, match="fitted synergy"):
-        build_action_head("vae", shadow, None)
 
 
 def test_unknown_tool_or_intent_is_an_error(shadow, targets):
     with pytest.raises(ValueError, match="no grasp targets"):
-        TogTask(shadow, PHYSICS, JointActionHead(shadow), {}, robot={"kind": "floating"})
+        TogTask(shadow, PHYSICS, JointActionHead(shadow), {}, robot=FLOATING)
     with pytest.raises(ValueError, match="intent='throw'"):
-        TogTask(shadow, PHYSICS, JointActionHead(shadow), targets, robot={"kind": "floating"}, intent="throw")
+        TogTask(shadow, PHYSICS, JointActionHead(shadow), targets, robot=FLOATING, intent="throw")

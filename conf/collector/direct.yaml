@@ -1,4 +1,5 @@
-# TorchRL Collector in this process (the CPU default).
+# TorchRL Collector in this process (the CPU default). train() gives the env factory, the policy
+# and the frame counts.
+_target_: torchrl.collectors.Collector
+_partial_: true
 backend: direct
-num_collectors: 1
-options: null

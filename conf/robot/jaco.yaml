@@ -1,7 +1,9 @@
-# Kinova Jaco (dm_control.entities.manipulators.kinova) with the hand at its wrist: the thesis'
-# arm + hand. The palm is under operational space control (tensorsyn/rl/osc.py) through the
-# Jaco's velocity actuators. The base stands on the floor beside the table.
-kind: jaco
+# Kinova Jaco (dm_control.entities.manipulators.kinova, 6 DoF) with the hand at its wrist: our
+# stand-in for the thesis' Kinova Gen3 (7 DoF). The palm is under operational space control
+# (tensorsyn/rl/osc.py) through the Jaco's velocity actuators. The base stands on the floor beside
+# the table. Chapter 4 uses the same entry (conf/force.yaml robot_base_offset places its base).
+_target_: tasks.arm.JacoRobot
+_partial_: true
 base_pos: [0.0, 0.25, 0.0]
 hand_pos: [0.0, 0.0, 0.0]       # hand mount in the Jaco wrist-site frame
 hand_quat: [1.0, 0.0, 0.0, 0.0]

@@ -8,7 +8,8 @@ train:
   eval_every: 1000
   checkpoint_every: 500
 policy:
-  rnn_hidden: 768
+  recurrent:
+    hidden_size: 768
   mlp: [768, 512, 256]
   critic_mlp: [768, 512, 256]
 task:

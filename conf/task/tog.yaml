@@ -1,6 +1,12 @@
-# Task-oriented grasping (tasks/tog.py). Reward weights w1 (distance), w2 (lift), w3 (palm down).
+# Task-oriented grasping (tasks/tog.py): the TorchRL env around the composer task. The experiment
+# calls the partial with the hand, physics, action head, grasp targets and a seed.
+# Reward weights w1 (distance), w2 (lift), w3 (palm down).
+_target_: tasks.tog.make_tog_env
+_partial_: true
 episode_steps: 40               # 40 x 8 x 5 ms = 1.6 s
 task:
+  _target_: tasks.tog.TogTask
+  _partial_: true
   robot: ${robot}
   tools: [hammer]               # training tools (scale=paper: all three)
   n_substeps: 8                 # frame skip

@@ -1,15 +1,22 @@
-"""Hand action heads (``policy.action_space=joint|pca|vae``): a policy action in [-1, 1]^d -> a posture.
+"""Hand action heads (``conf/action/``: joint, pca, vae): a policy action in [-1, 1]^d -> a posture.
 
-* ``joint``: one action per actuated joint, mapped linearly onto its limits (the thesis' baseline).
-* ``pca`` / ``vae``: a latent point of a synergy model trained on the retargeted human grasps,
-  mapped onto the box the training grasps span in latent space (plus ``margin`` of its size on
-  each side) and decoded. The policy never sees the decoder, so every action space gets the same
-  policy network and PPO.
+* :class:`JointActionHead`: one action per actuated joint, mapped linearly onto its limits (the
+  thesis' baseline).
+* :class:`SynergyActionHead` (pca, vae): a latent point of a synergy model trained on the
+  retargeted human grasps (:meth:`fit`), mapped onto the box the training grasps span in latent
+  space (plus ``margin`` of its size on each side) and decoded. The policy never sees the
+  decoder, so every action space gets the same policy network and PPO.
+
+A head is built with the hand (Hydra partial), then :meth:`HandActionHead.fit` on the postures.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Callable
+
 import torch
+from tensordict import TensorDict
 from torch import nn
 
 from tensorsyn.hands.mjcf import joint_limits
@@ -20,6 +27,8 @@ class HandActionHead(nn.Module):
     """Base: ``dim`` action entries in [-1, 1] -> ``posture`` [..., n_joints] within the joint limits."""
 
     dim: int
+    name: str
+    latent_dim: int | None = None
 
     def __init__(self, hand: HandSpec):
         super().__init__()
@@ -29,6 +38,13 @@ class HandActionHead(nn.Module):
         self.register_buffer("coupled", torch.tensor(list(coupled), dtype=torch.long))
         self.register_buffer("driver", torch.tensor([d for d, _ in coupled.values()], dtype=torch.long))
         self.register_buffer("ratio", torch.tensor([r for _, r in coupled.values()]))
+
+    def fit(self, postures: TensorDict, seed: int) -> "HandActionHead":
+        """Learn from the retargeted human postures (nothing to learn for the joint head)."""
+        return self
+
+    def save(self, directory: Path) -> None:
+        """Write what :meth:`fit` learnt (nothing for the joint head)."""
 
     def couple(self, posture: torch.Tensor) -> torch.Tensor:
         """``hand.apply_coupling`` with precomputed indices (it runs every env step)."""
@@ -60,31 +76,36 @@ class JointActionHead(HandActionHead):
 
 
 class SynergyActionHead(HandActionHead):
-    """A trained (unconditioned) synergy model's latent space as the hand's action space."""
+    """An (unconditioned) synergy model's latent space as the hand's action space.
 
-    def __init__(self, hand: HandSpec, model, margin: float = 0.1):
+    ``model`` is the synergy model's factory (``conf/model/*.yaml`` as a partial), called with the hand.
+    """
+
+    def __init__(self, hand: HandSpec, model: Callable[..., object], margin: float = 0.1):
         super().__init__(hand)
-        if model.conditioned:
-            raise ValueError(f"{model.name} is conditioned on {model.condition_keys}: use an unconditioned synergy")
-        self.model = model
-        self.name = model.name
-        self.dim = model.latent_dim
-        span = (model.latent_high - model.latent_low).clamp_min(1e-3)
-        self.register_buffer("low", model.latent_low - margin * span)
-        self.register_buffer("high", model.latent_high + margin * span)
+        self.model = model(hand=hand)
+        if self.model.conditioned:
+            raise ValueError(f"{self.model.name} is conditioned on {self.model.condition_keys}: use an unconditioned synergy")
+        self.name = self.model.name
+        self.dim = self.latent_dim = self.model.latent_dim
+        self.margin = margin
+        self.register_buffer("low", torch.full((self.dim,), float("nan")))
+        self.register_buffer("high", torch.full((self.dim,), float("nan")))
+
+    def fit(self, postures: TensorDict, seed: int) -> "SynergyActionHead":
+        """Fit the synergy model; the action box is the training grasps' latent box plus the margin."""
+        self.model.fit(postures, seed=seed, progress=False)
+        span = (self.model.latent_high - self.model.latent_low).clamp_min(1e-3)
+        self.low = (self.model.latent_low - self.margin * span).to(self.low.dtype)
+        self.high = (self.model.latent_high + self.margin * span).to(self.high.dtype)
+        return self
+
+    def save(self, directory: Path) -> None:
+        self.model.save(Path(directory))
 
     @torch.no_grad()
     def forward(self, action: torch.Tensor) -> torch.Tensor:
+        if torch.isnan(self.low).any():
+            raise RuntimeError(f"{self.name} action head: call fit(postures, seed) before decoding actions")
         z = self.low + (action.clamp(-1, 1).to(self.low.dtype) + 1) / 2 * (self.high - self.low)
         return self.clip(self.couple(self.model.decode(z)))
-
-
-def build_action_head(kind: str, hand: HandSpec, model=None, margin: float = 0.1) -> HandActionHead:
-    """``joint`` needs no model; ``pca`` / ``vae`` need the fitted synergy model."""
-    if kind == "joint":
-        return JointActionHead(hand)
-    if kind in ("pca", "vae"):
-        if model is None:
-            raise ValueError(f"policy.action_space={kind!r} needs a fitted synergy model")
-        return SynergyActionHead(hand, model, margin)
-    raise ValueError(f"policy.action_space={kind!r}: expected joint, pca or vae")

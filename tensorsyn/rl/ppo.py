@@ -8,22 +8,17 @@ where episodes ended, so they are the task's own outcome, not a proxy.
 
 from __future__ import annotations
 
-import inspect
 import time
-from typing import Callable, get_args, get_type_hints
+from typing import Callable
 
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
-
-DISTRIBUTED = ("ray", "submitit", "distributed", "rpc")
-
 
 def episode_stats(data: TensorDictBase) -> dict[str, float]:
     """Mean return, lift and success over the episodes that ended in ``data`` (NaN if none did)."""
@@ -35,31 +30,12 @@ def episode_stats(data: TensorDictBase) -> dict[str, float]:
     return out
 
 
-def collector_kwargs(backend: str, num_collectors: int, options: dict | None) -> dict:
-    """Collector keyword arguments for ``backend``, checked against TorchRL's signature.
-
-    ``direct`` runs in this process; ``process`` runs ``num_collectors`` worker processes; the
-    distributed backends (``ray``, ``submitit``, ...) take their cluster options in ``options``
-    (``backend_options`` of :class:`torchrl.collectors.Collector`).
-    """
-    allowed = get_args(get_args(get_type_hints(Collector.__init__)["backend"])[0]) or ()
-    if allowed and backend not in allowed:
-        raise ValueError(f"collector.backend={backend!r}: TorchRL's Collector takes {list(allowed)}")
-    kwargs = {"backend": backend}
-    if backend != "direct":
-        kwargs["num_collectors"] = int(num_collectors)
-    if options:
-        kwargs["backend_options"] = dict(options)
-    inspect.signature(Collector.__init__).bind_partial(None, **kwargs)
-    return kwargs
-
-
 class PPO:
     """Clipped PPO on a recurrent actor and an MLP critic; :meth:`update` trains on one batch."""
 
     def __init__(self, actor, critic, *, lr: float = 3e-4, gamma: float = 0.99, lmbda: float = 0.95,
                  clip_epsilon: float = 0.2, entropy_coeff: float = 1e-3, critic_coeff: float = 0.5,
-                 epochs: int = 4, minibatches: int = 2, max_grad_norm: float = 1.0):
+                 epochs: int = 8, minibatches: int = 2, max_grad_norm: float = 1.0):
         self.actor, self.critic = actor, critic
         self.advantage = GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=True)
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=clip_epsilon, entropy_coeff=entropy_coeff,
@@ -95,18 +71,19 @@ class PPO:
         return {"loss": self.loss.state_dict(), "optim": self.optim.state_dict()}
 
 
-def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: int, collector: dict,
+def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: int, collector: Callable,
           on_iteration: Callable[[int, int, dict], None] | None = None, progress: bool = True, seed: int = 0,
           max_seconds: float | None = None):
     """Collect ``iterations`` batches and update after each; ``on_iteration(i, frames, stats)`` logs.
 
-    ``max_seconds`` stops after the iteration that crosses that wall-clock budget.
+    ``collector`` is a TorchRL collector factory (``conf/collector/*.yaml``: ``Collector`` with its
+    backend). ``max_seconds`` stops after the iteration that crosses that wall-clock budget; the
+    return value is (frames, iterations done).
     """
     start = time.perf_counter()
-    coll = Collector(make_env, ppo.actor, frames_per_batch=frames_per_batch,
-                     total_frames=frames_per_batch * iterations, **collector)
+    coll = collector(make_env, ppo.actor, frames_per_batch=frames_per_batch, total_frames=frames_per_batch * iterations)
     coll.set_seed(seed)
-    frames = 0
+    frames, done = 0, 0
     bar = tqdm(total=iterations, desc="ppo", disable=not progress)
     try:
         for i, data in enumerate(coll):
@@ -118,6 +95,7 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
             coll.update_policy_weights_()
             bar.update(1)
             bar.set_postfix(ret=f"{stats['return']:.2f}", lift=f"{stats['lift_rate']:.2f}", refresh=False)
+            done = i + 1
             if on_iteration is not None:
                 on_iteration(i, frames, stats)
             if max_seconds is not None and time.perf_counter() - start > max_seconds:
@@ -125,7 +103,7 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
     finally:
         bar.close()
         coll.shutdown()
-    return frames
+    return frames, done
 
 
 @torch.no_grad()
@@ -163,4 +141,4 @@ def summarize(outcome: dict[str, np.ndarray]) -> dict[str, float]:
             "lift_rate": float(outcome["lifted"].mean()), "success_rate": float(outcome["success"].mean())}
 
 
-__all__ = ["PPO", "train", "evaluate", "summarize", "episode_stats", "collector_kwargs", "DISTRIBUTED"]
+__all__ = ["PPO", "train", "evaluate", "summarize", "episode_stats"]

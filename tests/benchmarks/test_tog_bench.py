@@ -14,17 +14,18 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from tasks.tog import make_tog_env
+from functools import partial
+
+from tasks.tog import TogTask, make_tog_env
 from tensorsyn.data.demonstrations import generate_demonstrations
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rl.action_space import build_action_head
+from tensorsyn.rl.action_space import JointActionHead, SynergyActionHead
 from tensorsyn.rl.targets import grasp_targets
 from tensorsyn.synergy import VAE
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 HAND = instantiate(OmegaConf.load(CONF / "hand/shadow.yaml"))
-ROBOTS = {"floating": {"kind": "floating"},
-          "jaco": OmegaConf.to_container(OmegaConf.load(CONF / "robot/jaco.yaml"))}
+ROBOTS = {name: instantiate(OmegaConf.load(CONF / f"robot/{name}.yaml")) for name in ("floating", "jaco")}
 STEPS = 100
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -35,7 +36,7 @@ def parts():
     grasps, names = generate_demonstrations(("hammer", "flashlight", "bulb"), n_participants=10, grasps_per_session=2)
     retarget = instantiate(OmegaConf.load(CONF / "retarget/shadow.yaml"), _partial_=True)(hand=HAND)
     postures = TensorDict({"posture": retarget(grasps["keypoints"])}, batch_size=[grasps.batch_size[0]])
-    vae = VAE(HAND, latent_dim=2, epochs=2).fit(postures, seed=0, progress=False)
+    vae = SynergyActionHead(HAND, partial(VAE, latent_dim=2, epochs=2)).fit(postures, seed=0)
     return grasp_targets(grasps, names), vae
 
 
@@ -43,8 +44,8 @@ def parts():
 @pytest.mark.parametrize("space", ["joint", "vae"])
 def test_env_steps_per_second(benchmark, parts, robot, space):
     targets, vae = parts
-    head = build_action_head(space, HAND, vae if space == "vae" else None)
-    env = make_tog_env({"robot": ROBOTS[robot]}, hand=HAND, physics=PhysicsOptions(timestep=0.005),
+    head = vae if space == "vae" else JointActionHead(HAND)
+    env = make_tog_env(partial(TogTask, robot=ROBOTS[robot]), hand=HAND, physics=PhysicsOptions(timestep=0.005),
                        hand_action=head, targets=targets, episode_steps=40, seed=0)
     env.set_seed(0)
     td = env.reset()
