@@ -62,7 +62,7 @@ def main(cfg: DictConfig) -> None:
         if method != "open_loop":
             ctrl_cfg = OmegaConf.merge(cfg.controller, {"release": cfg.controller.release and method == "feedback"})
             controller = instantiate(ctrl_cfg)(n_tips=len(cfg.sensor.tips), tips=task.grasp_tips, g_min=0.0, g_max=1.0)
-        policy = SynergyForcePolicy(model, controller, exp.grasp_type, schema.GRASP_TYPES, on_fault=cfg.controller.on_fault,
+        policy = SynergyForcePolicy(model, controller, exp.grasp_type, hand.grasp_type_names, on_fault=cfg.controller.on_fault,
                                     aperture=hand if cfg.aperture else None)
         recorded = recorded_grasp(td, manifest, exp.grasp_type, obj)
         signals, metrics = run_episode(env, policy, method, recorded, seed=cfg.seed, latent=cfg.latent,

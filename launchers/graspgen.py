@@ -35,9 +35,9 @@ def main(cfg: DictConfig) -> None:
     if cfg.merge_only or (cfg.merge and cfg.num_shards == 1):  # a sharded job leaves merging to merge_only
         path, _ = merge_shards(hand, out_dir, out_dir / "dataset")
         td, data_manifest = load_dataset(path, hand)
-        baseline = heuristic_baseline(td, data_manifest["objects"], objects)
+        baseline = heuristic_baseline(td, data_manifest, objects)
         metrics.update(dataset=str(path), grasps=len(td), held=int(td[schema.VERIFIED].sum()), heuristic=baseline)
-        figure = object_pose_figure(td[td[schema.VERIFIED]], data_manifest["objects"], objects, cfg.figure_object,
+        figure = object_pose_figure(td[td[schema.VERIFIED]], data_manifest, objects, cfg.figure_object,
                                     run_dir / "figure_5_6_generated_poses.png")
         metrics["figure"] = str(figure) if figure else f"no held grasps on {cfg.figure_object!r}: no figure"
         manifest = data_manifest

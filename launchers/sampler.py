@@ -34,7 +34,7 @@ def main(cfg: DictConfig) -> None:
         merge_shards(hand, data_dir, data_dir / "dataset")
     td, manifest = load_dataset(data_dir / "dataset", hand)
     train = td[td[schema.VERIFIED]]
-    types = [schema.GRASP_TYPES[i] for i in sorted(set(train[schema.GRASP_TYPE].argmax(-1).tolist()))]
+    types = [t for t, n in zip(manifest["grasp_types"], train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]
     sampler = instantiate(cfg.sampler, hand=hand)
     logger = build_logger(cfg.logger, run_dir, "sampler")
     start = time.perf_counter()
@@ -47,11 +47,11 @@ def main(cfg: DictConfig) -> None:
         success, grasps = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, cfg.seed)
         metrics["eval_seconds"] = time.perf_counter() - start
     metrics["success"] = success
-    metrics["heuristic"] = heuristic_baseline(td, manifest["objects"], objects)
+    metrics["heuristic"] = heuristic_baseline(td, manifest, objects)
     logger.log_scalar("eval/success_average", success["average"])
     for shape, value in success["per_shape"].items():
         logger.log_scalar(f"eval/success_{shape}", value)
-    object_pose_figure(grasps, manifest["objects"], objects, cfg.figure_object, run_dir / "sampled_poses.png",
+    object_pose_figure(grasps, manifest, objects, cfg.figure_object, run_dir / "sampled_poses.png",
                        title=f"sampled hand poses around {cfg.figure_object} ({metrics['sampler']})")
     atomic_write_text(run_dir / "metrics.json", json.dumps(metrics, indent=2))
     write_run_record(run_dir, cfg, manifest, metrics)

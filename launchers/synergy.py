@@ -38,7 +38,7 @@ def main(cfg: DictConfig) -> None:
     if cfg.figures and model.latent_dim == 2:
         from tasks.render import render_postures
 
-        latent_scatter(model, td, run_dir / "latent_scatter.png")
+        latent_scatter(model, td, manifest["grasp_types"], run_dir / "latent_scatter.png")
         decoded_grid(model, td, lambda q: render_postures(hand, q), run_dir / "decoded_grid.png")
     atomic_write_text(run_dir / "metrics.json", json.dumps({"model": model.name, **metrics}, indent=2))
     write_run_record(run_dir, cfg, manifest, metrics)

@@ -134,4 +134,4 @@ def dataset_regrasp_task(hand: HandSpec, objects: ObjectSet, physics: PhysicsOpt
     return RegraspTask(hand, objects[obj], physics, posture=start_posture(g).double().numpy(),
                        command=g[schema.POSTURE].double().numpy(), object_pos=g[schema.POSITION].double().numpy(),
                        object_quat=g[schema.ROTATION].double().numpy(),
-                       grasp_type=schema.GRASP_TYPES[int(g[schema.GRASP_TYPE].argmax())], objects=objects, **kwargs)
+                       grasp_type=schema.decode(g[schema.GRASP_TYPE], hand.grasp_type_names)[0], objects=objects, **kwargs)

@@ -187,13 +187,12 @@ def policy_parts(shadow, one_thread):
 
 
 @pytest.mark.parametrize("on_fault", ["error", "hold"])
-def test_policy_never_sends_a_nan_posture(policy_parts, on_fault):
+def test_policy_never_sends_a_nan_posture(shadow, policy_parts, on_fault):
     from tensorsyn.control import SynergyForcePolicy
     from tensorsyn.control.keys import POSTURE
-    from tensorsyn.data.schema import GRASP_TYPES
 
     ctrl = controller(on_fault=on_fault)
-    policy = SynergyForcePolicy(policy_parts, ctrl, "tripod", GRASP_TYPES, on_fault=on_fault)
+    policy = SynergyForcePolicy(policy_parts, ctrl, "tripod", shadow.grasp_type_names, on_fault=on_fault)
     td = policy.reset(torch.Generator().manual_seed(0), 0.06)
     td = policy(step_input(td, reading(0.01)))
     good = td[POSTURE].clone()
@@ -216,13 +215,12 @@ def step_input(td, forces):
 
 def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
     from tensorsyn.control import SynergyForcePolicy
-    from tensorsyn.data.schema import GRASP_TYPES
     from tensorsyn.synergy import CVAE
 
     with pytest.raises(ValueError, match="grasp_type,grasp_size"):
-        SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", GRASP_TYPES)
+        SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", shadow.grasp_type_names)
     with pytest.raises(ValueError, match="grasp_type='grip'"):
-        SynergyForcePolicy(policy_parts, None, "grip", GRASP_TYPES)
+        SynergyForcePolicy(policy_parts, None, "grip", shadow.grasp_type_names)
 
 
 def test_load_tangential_ignores_internal_squeeze_forces():
@@ -251,15 +249,14 @@ def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
     from tensorsyn.control import SynergyForcePolicy
     from tensorsyn.control.keys import POSTURE
     from tensorsyn.data import bundled_dataset_path, load_dataset
-    from tensorsyn.data.schema import GRASP_TYPES
     from tensorsyn.hands import HandKinematics
     from tensorsyn.synergy import CVAE
 
     with pytest.raises(ValueError, match="ignores"):
-        SynergyForcePolicy(policy_parts, None, "tripod", GRASP_TYPES, aperture=shadow).reset(torch.Generator().manual_seed(0), 0.05)
+        SynergyForcePolicy(policy_parts, None, "tripod", shadow.grasp_type_names, aperture=shadow).reset(torch.Generator().manual_seed(0), 0.05)
     data, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
     model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=150).fit(data, seed=0, progress=False)
-    policy = SynergyForcePolicy(model, None, "tripod", GRASP_TYPES, aperture=shadow)
+    policy = SynergyForcePolicy(model, None, "tripod", shadow.grasp_type_names, aperture=shadow)
     td = policy.reset(torch.Generator().manual_seed(0), 0.05)
     lo, hi = policy.aperture_range
     assert lo < hi

@@ -11,9 +11,12 @@ import torch
 from tensordict import TensorDict
 
 from tensorsyn.data.loaders import DatasetError, load_grasps, write_grasps_csv
-from tensorsyn.data.schema import GRASP_TYPES, OBJECT_SHAPES
+from tensorsyn.data.schema import OBJECT_SHAPES
 from tensorsyn.hands import HandKinematics
 from tensorsyn.hands.mjcf import joint_limits
+
+
+GRASP_TYPES = list(omegaconf.OmegaConf.load("conf/hand/shadow.yaml").grasp_types)  # the Shadow hand's vocabulary
 
 
 @pytest.fixture(scope="module")

@@ -13,11 +13,12 @@ import torch
 from tensordict import TensorDict
 
 from tensorsyn.data import store
-from tensorsyn.data.schema import GRASP_TYPES, OBJECT_SHAPES, SCHEMA_VERSION
+from tensorsyn.data.schema import OBJECT_SHAPES, SCHEMA_VERSION
 from tensorsyn.data.store import (DatasetError, bundled_dataset_path, dataset_fingerprint, load_dataset,
                                   save_dataset, summarize)
 
 N_JOINTS = 24
+GRASP_TYPES = list(omegaconf.OmegaConf.load("conf/hand/shadow.yaml").grasp_types)  # the Shadow hand's vocabulary
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +48,7 @@ def make_dataset(n=12, seed=0):
 
 
 def manifest_for(hand, **extra):
-    return {"hand": hand.name, "joints": hand.joints, "seed": 7, "generator_version": "synth-test",
+    return {"hand": hand.name, "joints": hand.joints, "grasp_types": GRASP_TYPES, "seed": 7, "generator_version": "synth-test",
             "objects": ["ball", "cube"], **extra}
 
 
@@ -74,13 +75,16 @@ def test_round_trip_equal_in_memory_and_manifest_complete(tmp_path, hand):
 
 def test_optional_manifest_fields_default_and_required_ones_enforced(tmp_path, hand):
     td = make_dataset().exclude("object_id")
-    save_dataset(td, tmp_path / "ds", {"hand": "shadow", "joints": hand.joints})
+    required = {"hand": "shadow", "joints": hand.joints, "grasp_types": GRASP_TYPES}
+    save_dataset(td, tmp_path / "ds", required)
     manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())
     assert (manifest["seed"], manifest["generator_version"], manifest["objects"]) == (None, None, [])
-    with pytest.raises(ValueError, match=r"lacks \['joints'\]"):
+    with pytest.raises(ValueError, match=r"lacks \['joints', 'grasp_types'\]"):
         save_dataset(td, tmp_path / "other", {"hand": "shadow"})
+    with pytest.raises(DatasetError, match="non-empty list of distinct names"):
+        save_dataset(td, tmp_path / "other", {**required, "grasp_types": ["tripod", "tripod"]})
     with pytest.raises(DatasetError, match="field 'object_id': present but the manifest lists no objects"):
-        save_dataset(make_dataset(), tmp_path / "other", {"hand": "shadow", "joints": hand.joints})
+        save_dataset(make_dataset(), tmp_path / "other", required)
     assert not (tmp_path / "other").exists()
 
 
@@ -157,6 +161,22 @@ def test_joint_order_mismatch_names_both_orders(tmp_path, hand):
     load_dataset(tmp_path / "ds")  # without a hand the order is the dataset's own business
 
 
+def test_load_with_hand_reencodes_a_subset_vocabulary_and_rejects_unknown_types(tmp_path, hand):
+    """A dataset over some of the hand's types, in another order, comes back over the hand's vocabulary."""
+    td = make_dataset(n=6)
+    stored = ["tip_pinch", "tripod", "lateral"]
+    td["grasp_type"] = torch.eye(3)[torch.tensor([0, 1, 2, 0, 1, 2])]
+    save_dataset(td, tmp_path / "ds", manifest_for(hand, grasp_types=stored))
+    loaded, manifest = load_dataset(tmp_path / "ds", hand)
+    assert manifest["grasp_types"] == GRASP_TYPES and manifest["grasp_types_on_disk"] == stored
+    assert loaded["grasp_type"].shape == (6, len(GRASP_TYPES))
+    assert [GRASP_TYPES[i] for i in loaded["grasp_type"].argmax(-1)] == stored * 2
+    assert load_dataset(tmp_path / "ds")[1]["grasp_types"] == stored  # without a hand: the dataset's own
+    save_dataset(td, tmp_path / "other", manifest_for(hand, grasp_types=["tip_pinch", "power_sphere", "lateral"]))
+    with pytest.raises(DatasetError, match=r"grasp types \['power_sphere'\] are not declared by hand 'shadow'"):
+        load_dataset(tmp_path / "other", hand)
+
+
 def test_empty_dataset_rejected_on_save_and_load(tmp_path, hand):
     empty = make_dataset()[:0]
     with pytest.raises(DatasetError, match="empty dataset"):
@@ -224,7 +244,9 @@ def test_load_detects_tampered_tensors_and_stale_manifest(tmp_path, hand):
 
 @pytest.mark.parametrize("field, value, problem", [
     ("schema_version", SCHEMA_VERSION + 1, "reads schema version"),
-    ("grasp_types", list(reversed(GRASP_TYPES)), "one-hot encoding"),
+    ("grasp_types", GRASP_TYPES[:3], r"grasp_type': expected float32\[3\] per grasp, got float32\[8\]"),
+    ("grasp_types", "tripod", "non-empty list of distinct names"),
+    ("object_shapes", list(reversed(OBJECT_SHAPES)), "one-hot encoding"),
     ("joints", ["robot0:WRJ1"], r"float32\[1\] per grasp, got float32\[24\]"),
 ])
 def test_load_checks_manifest_against_tensors_and_vocabularies(tmp_path, hand, field, value, problem):
@@ -253,7 +275,7 @@ def test_summary_counts_ranges_and_verified(hand):
     assert lines[0].startswith("hand shadow: 16 grasps, seed 7, generator synth-test")
     header, *rows = (re.split(r"\s{2,}", line.strip()) for line in lines[1:])
     table = {row[0]: dict(zip(header, row)) for row in rows}
-    assert set(table) == set(GRASP_TYPES) | {"total"}
+    assert list(table) == GRASP_TYPES + ["total"]
     assert {"sphere/small", "box/large", "cylinder/medium", "grasp size (cm)", "verified"} <= set(header)
     # tripod is grasps 0 and 8: sphere/small and cylinder/medium, 1 and 9 cm, verified only grasp 8.
     tripod = table["tripod"]

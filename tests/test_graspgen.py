@@ -68,5 +68,5 @@ def test_split_over_jobs_and_config_mismatch(tmp_path, shadow, thesis_objects, g
 
 def test_unknown_grasp_type_in_generation(tmp_path, shadow, thesis_objects, grasp_physics, prior_data):
     cfg = GenerationConfig(**{**TINY, "grasp_types": ["tripod", "pinch_of_salt"]})
-    with pytest.raises(ValueError, match="unknown grasp type 'pinch_of_salt'"):
+    with pytest.raises(ValueError, match=r"unknown \['pinch_of_salt'\]"):
         generate(shadow, thesis_objects, grasp_physics, cfg, prior_data, tmp_path, seed=0, progress=False)

@@ -60,7 +60,7 @@ def test_opposition_segments_follow_the_thesis(shadow):
 
 
 def test_unknown_grasp_type_is_a_clear_error(shadow):
-    with pytest.raises(ValueError, match="unknown grasp type 'power'.*known grasp types"):
+    with pytest.raises(ValueError, match=r"grasp types of hand 'shadow'.*unknown \['power'\]; the known ones are"):
         OppositionHeuristic(shadow).place(torch.zeros(1, shadow.n_joints), ["power"], torch.Generator())
 
 

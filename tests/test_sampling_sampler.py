@@ -7,6 +7,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
+from omegaconf import OmegaConf
 from tensordict import TensorDict
 
 from tensorsyn.data import schema
@@ -16,6 +17,7 @@ from tensorsyn.sampling.keys import OBJECT_TYPE
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 OBJECTS = ["ball_small", "box_medium"]
 TYPES = ["tripod", "tip_pinch"]
+VOCABULARY = list(OmegaConf.load(Path(CONF) / "hand/shadow.yaml").grasp_types)  # the one-hot order
 
 
 def _compose(*overrides):
@@ -34,7 +36,7 @@ def _data(n=256, seed=0):
         schema.POSTURE: 0.3 * torch.randn(n, 24, generator=g) + kind[:, None].float(),
         schema.POSITION: 0.01 * torch.randn(n, 3, generator=g) + torch.tensor([0.0, -0.05, 0.1]),
         schema.ROTATION: rot,
-        schema.GRASP_TYPE: torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(TYPES[k]) for k in kind]), 8).float(),
+        schema.GRASP_TYPE: schema.one_hot([TYPES[k] for k in kind], VOCABULARY),
         OBJECT_TYPE: torch.nn.functional.one_hot(obj, 2).float(),
         schema.SIDE_SIZE: side, schema.GRASP_SIZE: side - 0.005, schema.OBJECT_GRASP_SIZE: side + 0.01,
     }, batch_size=[n])

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 @pytest.fixture(scope="module")
 def data():
-    return synthetic_grasps(HAND.n_joints, 120, noise=0.01)
+    return synthetic_grasps(HAND, 120, noise=0.01)
 
 
 def trained(name, data):

@@ -76,7 +76,7 @@ def test_smoothness_of_a_linear_decoder_by_hand_including_edges(plane):
 
 
 def test_smoothness_of_a_nonlinear_decoder_matches_the_vertex_by_vertex_definition():
-    td = synthetic_grasps(HAND.n_joints, 150)
+    td = synthetic_grasps(HAND, 150)
     model = AE(HAND, 2, epochs=20).fit(td, seed=0, progress=False)
     with torch.no_grad():
         result = smoothness(model, td, 4)
@@ -86,7 +86,7 @@ def test_smoothness_of_a_nonlinear_decoder_matches_the_vertex_by_vertex_definiti
 
 
 def test_conditioned_smoothness_averages_over_distinct_conditions():
-    td = synthetic_grasps(HAND.n_joints, 150)
+    td = synthetic_grasps(HAND, 150)
     model = CVAE(HAND, 2, epochs=20).fit(td, seed=0, progress=False)
     subset = td[td["object_shape"][:, 0] == 1]  # spheres only: three distinct conditions (sizes)
     conditions = torch.unique(model.condition_of(subset), dim=0)

@@ -33,7 +33,7 @@ pytestmark = pytest.mark.usefixtures("one_thread")  # tiny models train faster o
 
 @pytest.fixture(scope="module")
 def data():
-    return synthetic_grasps(HAND.n_joints, 200, noise=0.01)
+    return synthetic_grasps(HAND, 200, noise=0.01)
 
 
 def spearman(a: torch.Tensor, b: torch.Tensor) -> float:
@@ -165,9 +165,9 @@ def test_vae_kl_keeps_reconstruction_error_above_zero_at_full_latent_dim(data):
 
 def test_cvae_decoder_follows_the_object_size_condition():
     """The synthetic postures move by 0.3 * object_size * s: the decoder must learn that offset."""
-    td = synthetic_grasps(HAND.n_joints, 300, size_effect=0.3, seed=0)
+    td = synthetic_grasps(HAND, 300, size_effect=0.3, seed=0)
     large_row = int(torch.nonzero(td["object_size"] == 1)[0])
-    size_effect = (td["posture"] - synthetic_grasps(HAND.n_joints, 300, size_effect=0.0, seed=0)["posture"])[large_row]
+    size_effect = (td["posture"] - synthetic_grasps(HAND, 300, size_effect=0.0, seed=0)["posture"])[large_row]
     model = CVAE(HAND, 2, epochs=150).fit(td, seed=0, progress=False)
     shape = torch.tensor([0.0, 1.0, 0.0])
     small, large = (torch.cat([shape, torch.tensor([size])]) for size in (0.0, 1.0))

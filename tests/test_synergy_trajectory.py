@@ -20,7 +20,7 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 @pytest.fixture(scope="module")
 def data():
-    return synthetic_grasps(HAND.n_joints, 150)
+    return synthetic_grasps(HAND, 150)
 
 
 @pytest.fixture(scope="module")

@@ -26,7 +26,7 @@ def _held_grasp(td):
 
 def _verify(shadow, objects, physics, grasp, posture, command, position):
     spec = objects[objects.names()[int(grasp[schema.OBJECT_ID])]]
-    gtype = schema.GRASP_TYPES[int(grasp[schema.GRASP_TYPE].argmax())]
+    gtype = schema.decode(grasp[schema.GRASP_TYPE], shadow.grasp_type_names)[0]
     with GraspVerifier(shadow, physics, VerifyConfig()) as verifier:
         return verifier.verify([spec], [gtype], posture[None].double().numpy(), command[None].double().numpy(),
                                position[None].double().numpy(), grasp[schema.ROTATION][None].double().numpy())

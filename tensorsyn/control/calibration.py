@@ -38,7 +38,8 @@ def recorded_grasp(td: TensorDictBase, manifest: dict, grasp_type: str, obj: Obj
     if missing:
         raise ValueError(f"the dataset lacks {missing}: the force experiments need recorded object poses")
     objects = manifest["objects"]
-    rows = td.get(schema.GRASP_TYPE).argmax(-1) == schema.GRASP_TYPES.index(grasp_type)
+    wanted = schema.one_hot([grasp_type], manifest["grasp_types"], f"the dataset's grasp types (hand {manifest['hand']!r})")
+    rows = (td.get(schema.GRASP_TYPE) == wanted).all(-1)
     if schema.VERIFIED in td.keys():
         rows &= td.get(schema.VERIFIED)
     side = obj.sides[0]

@@ -6,7 +6,7 @@ File schema, one grasp per CSV row / NPZ array entry:
   prefix before ``:`` (``FFJ3``); every joint must be present. Angles in radians, or degrees with
   ``angle_unit="deg"``, within the hand's MJCF joint limits (1e-6 rad tolerance; ``clip=True``
   clips instead of failing).
-- ``grasp_type``: one of :data:`~tensorsyn.data.schema.GRASP_TYPES`.
+- ``grasp_type``: one of the hand's grasp types (``hand.grasp_type_names``, its YAML's ``grasp_types``).
 - ``object_shape``: one of :data:`~tensorsyn.data.schema.OBJECT_SHAPES`.
 - ``object_size``: a number in [0, 1] or ``small`` / ``medium`` / ``large`` (0, 0.5, 1).
 - optional ``side_size`` (object width along the opposition axis) and ``grasp_size`` (thumb-tip to
@@ -215,7 +215,7 @@ def load_grasps(path: str | Path, hand: HandSpec, *, angle_unit: str = "rad", cl
     n = table.n_rows
     td = TensorDict({
         S.POSTURE: posture.float(),
-        S.GRASP_TYPE: torch.eye(len(S.GRASP_TYPES))[_labels(table, S.GRASP_TYPE, S.GRASP_TYPES)],
+        S.GRASP_TYPE: torch.eye(len(hand.grasp_type_names))[_labels(table, S.GRASP_TYPE, hand.grasp_type_names)],
         S.OBJECT_SHAPE: torch.eye(len(S.OBJECT_SHAPES))[_labels(table, S.OBJECT_SHAPE, S.OBJECT_SHAPES)],
         S.OBJECT_SIZE: torch.as_tensor(_object_size(table), dtype=torch.float32),
     }, batch_size=[n])
@@ -227,7 +227,7 @@ def load_grasps(path: str | Path, hand: HandSpec, *, angle_unit: str = "rad", cl
     if S.GRASP_SIZE not in td.keys():
         with torch.no_grad():  # from the stored float32 posture, so it matches a recomputation from the dataset
             td[S.GRASP_SIZE] = HandKinematics(hand).grasp_size(td[S.POSTURE].double()).float()
-    check_tensors(td, hand.n_joints, path)
+    check_tensors(td, hand.n_joints, path, n_grasp_types=len(hand.grasp_type_names))
     return td
 
 
@@ -237,12 +237,12 @@ def write_grasps_csv(td: TensorDictBase, path: str | Path, hand: HandSpec, angle
     path = Path(path)
     if angle_unit not in ANGLE_UNITS:
         raise ValueError(f"angle_unit must be one of {ANGLE_UNITS}, got {angle_unit!r}")
-    check_tensors(td, hand.n_joints, f"grasps to write to {path}")
+    check_tensors(td, hand.n_joints, f"grasps to write to {path}", n_grasp_types=len(hand.grasp_type_names))
     posture = td[S.POSTURE].double().numpy() * (180 / math.pi if angle_unit == "deg" else 1.0)
     optional = [k for k in OPTIONAL_COLUMNS if k in td.keys()]
     columns = [
         *posture.T.tolist(),
-        [S.GRASP_TYPES[i] for i in td[S.GRASP_TYPE].argmax(-1).tolist()],
+        S.decode(td[S.GRASP_TYPE], hand.grasp_type_names),
         [S.OBJECT_SHAPES[i] for i in td[S.OBJECT_SHAPE].argmax(-1).tolist()],
         *(td[k].double().tolist() for k in (S.OBJECT_SIZE, *optional)),
     ]

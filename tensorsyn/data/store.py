@@ -33,11 +33,12 @@ UNITS = {
     S.VERIFIED: "bool",
 }
 
-# Per-grasp shape (None stands for n_joints) and dtype of every key the schema defines.
+# Per-grasp shape ("joints" / "types" stand for the hand's joint and grasp-type counts) and dtype of
+# every key the schema defines.
 _FIELDS = {
-    S.POSTURE: ((None,), torch.float32),
-    S.MEASURED_POSTURE: ((None,), torch.float32),
-    S.GRASP_TYPE: ((len(S.GRASP_TYPES),), torch.float32),
+    S.POSTURE: (("joints",), torch.float32),
+    S.MEASURED_POSTURE: (("joints",), torch.float32),
+    S.GRASP_TYPE: (("types",), torch.float32),
     S.OBJECT_SHAPE: ((len(S.OBJECT_SHAPES),), torch.float32),
     S.OBJECT_SIZE: ((), torch.float32),
     S.SIDE_SIZE: ((), torch.float32),
@@ -50,8 +51,8 @@ _FIELDS = {
     S.VERIFIED: ((), torch.bool),
 }
 _ONE_HOT = (S.GRASP_TYPE, S.OBJECT_SHAPE)
-# Manifest fields every dataset has; the caller must give the first two, the others default to null.
-_CALLER_FIELDS = ("hand", "joints")
+# Manifest fields every dataset has; the caller must give the first three, the others default to null.
+_CALLER_FIELDS = ("hand", "joints", "grasp_types")
 _OPTIONAL_FIELDS = {"seed": None, "generator_version": None, "objects": []}
 
 
@@ -64,10 +65,11 @@ def _fail(source: Any, key: str, problem: str, row: int | None = None) -> Datase
     return DatasetError(f"{source}: {where}field {key!r}: {problem}")
 
 
-def check_tensors(td: TensorDictBase, n_joints: int, source: Any, n_objects: int | None = None) -> None:
+def check_tensors(td: TensorDictBase, n_joints: int, source: Any, n_objects: int | None = None, *,
+                  n_grasp_types: int) -> None:
     """Raise :class:`DatasetError` unless ``td`` holds a non-empty dataset in the schema's keys,
-    shapes, dtypes, one-hot encodings and finite values; ``object_id`` is checked against ``n_objects``
-    when given. Keys the schema does not define are allowed."""
+    shapes, dtypes, one-hot encodings (``n_grasp_types`` wide for ``grasp_type``) and finite values;
+    ``object_id`` is checked against ``n_objects`` when given. Keys the schema does not define are allowed."""
     if td.batch_dims != 1 or td.batch_size[0] == 0:
         raise DatasetError(f"{source}: empty dataset (batch size {list(td.batch_size)}); need at least one grasp")
     missing = [k for k in S.REQUIRED_KEYS if k not in td.keys()]
@@ -77,7 +79,7 @@ def check_tensors(td: TensorDictBase, n_joints: int, source: Any, n_objects: int
         if key not in td.keys():
             continue
         value = td.get(key)
-        want = tuple(n_joints if d is None else d for d in shape)
+        want = tuple({"joints": n_joints, "types": n_grasp_types}.get(d, d) for d in shape)
         if not isinstance(value, torch.Tensor) or tuple(value.shape[1:]) != want or value.dtype != dtype:
             got = _describe(value.dtype, value.shape[1:]) if isinstance(value, torch.Tensor) else type(value).__name__
             raise _fail(source, key, f"expected {_describe(dtype, want)} per grasp, got {got}")
@@ -116,11 +118,11 @@ def dataset_fingerprint(td: TensorDictBase) -> str:
     return h.hexdigest()
 
 
-def _counts(td: TensorDictBase) -> dict[str, Any]:
+def _counts(td: TensorDictBase, grasp_types: list[str]) -> dict[str, Any]:
     def per(key, names):
         return {n: int(c) for n, c in zip(names, td[key].sum(0).round().long().tolist())}
 
-    counts = {"grasps": int(td.batch_size[0]), "grasp_type": per(S.GRASP_TYPE, S.GRASP_TYPES),
+    counts = {"grasps": int(td.batch_size[0]), "grasp_type": per(S.GRASP_TYPE, grasp_types),
               "object_shape": per(S.OBJECT_SHAPE, S.OBJECT_SHAPES)}
     if S.VERIFIED in td.keys():
         counts["verified"] = int(td[S.VERIFIED].sum())
@@ -129,19 +131,23 @@ def _counts(td: TensorDictBase) -> dict[str, Any]:
 
 def save_dataset(td: TensorDictBase, path: str | Path, manifest: dict[str, Any]) -> Path:
     """Write ``td`` and its manifest to the directory ``path``, replacing any dataset there only once
-    the new one is complete. ``manifest`` needs ``hand`` and ``joints``; ``seed``, ``generator_version``
-    and ``objects`` default to null/[]; extra fields are kept. Schema version, vocabularies, units,
-    counts and fingerprint are computed here and override the caller's."""
+    the new one is complete. ``manifest`` needs ``hand``, ``joints`` and ``grasp_types`` (the
+    vocabulary of the ``grasp_type`` one-hot, normally ``hand.grasp_type_names``); ``seed``,
+    ``generator_version`` and ``objects`` default to null/[]; extra fields are kept. Schema version,
+    the object vocabularies, units, counts and fingerprint are computed here and override the caller's."""
     path = Path(path)
     missing = [k for k in _CALLER_FIELDS if k not in manifest]
     if missing:
         raise ValueError(f"save_dataset({path}): manifest lacks {missing}")
-    manifest = {"hand": manifest["hand"], "joints": list(manifest["joints"]), **_OPTIONAL_FIELDS,
+    manifest = {"hand": manifest["hand"], "joints": list(manifest["joints"]),
+                "grasp_types": [str(t) for t in manifest["grasp_types"]], **_OPTIONAL_FIELDS,
                 **{k: v for k, v in manifest.items() if k not in _CALLER_FIELDS}}
-    check_tensors(td, len(manifest["joints"]), f"dataset to save at {path}", len(manifest["objects"] or []))
-    manifest.update(schema_version=S.SCHEMA_VERSION, grasp_types=list(S.GRASP_TYPES),
-                    object_shapes=list(S.OBJECT_SHAPES), size_labels=dict(S.SIZE_LABELS), units=UNITS,
-                    counts=_counts(td), fingerprint=dataset_fingerprint(td))
+    _check_vocabulary(manifest["grasp_types"], f"save_dataset({path}): manifest grasp_types")
+    check_tensors(td, len(manifest["joints"]), f"dataset to save at {path}", len(manifest["objects"] or []),
+                  n_grasp_types=len(manifest["grasp_types"]))
+    manifest.update(schema_version=S.SCHEMA_VERSION, object_shapes=list(S.OBJECT_SHAPES),
+                    size_labels=dict(S.SIZE_LABELS), units=UNITS,
+                    counts=_counts(td, manifest["grasp_types"]), fingerprint=dataset_fingerprint(td))
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex}")
     try:
@@ -174,7 +180,11 @@ def _swap_into_place(tmp: Path, path: Path) -> None:
 
 def load_dataset(path: str | Path, hand=None) -> tuple[TensorDict, dict[str, Any]]:
     """Read a dataset written by :func:`save_dataset` into memory and check it against the schema,
-    its own manifest (vocabularies, counts, fingerprint) and, if given, ``hand``'s joint order."""
+    its own manifest (vocabularies, counts, fingerprint) and, if given, ``hand``'s joint order.
+
+    With a ``hand``, the ``grasp_type`` one-hot is returned over ``hand.grasp_type_names`` (re-encoded
+    if the dataset used a subset or another order of them; ``grasp_types_on_disk`` then records the
+    stored vocabulary); a grasp type the hand does not declare is a :class:`DatasetError`."""
     path = Path(path)
     manifest_file = path / MANIFEST_FILE
     if not manifest_file.is_file():
@@ -190,14 +200,34 @@ def load_dataset(path: str | Path, hand=None) -> tuple[TensorDict, dict[str, Any
         raise DatasetError(f"{path / TENSORS_DIR}: cannot read the tensors ({type(e).__name__}: {e})") from None
     td = stored.clone()
     del stored
-    check_tensors(td, len(manifest["joints"]), path, len(manifest["objects"] or []))
+    check_tensors(td, len(manifest["joints"]), path, len(manifest["objects"] or []),
+                  n_grasp_types=len(manifest["grasp_types"]))
     if td.batch_size[0] != manifest["counts"]["grasps"]:
         raise DatasetError(f"{manifest_file}: counts.grasps is {manifest['counts']['grasps']} "
                            f"but {path / TENSORS_DIR} holds {td.batch_size[0]} grasps")
     if dataset_fingerprint(td) != manifest["fingerprint"]:
         raise DatasetError(f"{path / TENSORS_DIR}: tensors do not match the fingerprint in {manifest_file}; "
                            "the dataset was modified or is corrupt")
+    if hand is not None and list(manifest["grasp_types"]) != list(hand.grasp_type_names):
+        td, manifest = _to_hand_vocabulary(td, manifest, hand, manifest_file)
     return td, manifest
+
+
+def _check_vocabulary(types: Any, source: Any) -> None:
+    if not isinstance(types, list) or not types or not all(isinstance(t, str) for t in types) or len(set(types)) != len(types):
+        raise DatasetError(f"{source}: grasp_types must be a non-empty list of distinct names, got {types!r}")
+
+
+def _to_hand_vocabulary(td: TensorDict, manifest: dict[str, Any], hand, source: Path) -> tuple[TensorDict, dict[str, Any]]:
+    stored = list(manifest["grasp_types"])
+    used = [t for t, n in manifest["counts"]["grasp_type"].items() if n > 0]
+    unknown = [t for t in used if t not in hand.grasp_type_names]
+    if unknown:
+        raise DatasetError(f"{source}: grasp types {unknown} are not declared by hand {hand.name!r} "
+                           f"(conf/hand/{hand.name}.yaml grasp_types: {hand.grasp_type_names})")
+    names = S.decode(td[S.GRASP_TYPE], stored)
+    td.set(S.GRASP_TYPE, S.one_hot(names, hand.grasp_type_names, f"hand {hand.name!r} grasp types"))
+    return td, {**manifest, "grasp_types": list(hand.grasp_type_names), "grasp_types_on_disk": stored}
 
 
 def _check_manifest(manifest: Any, source: Path, hand) -> None:
@@ -208,10 +238,10 @@ def _check_manifest(manifest: Any, source: Path, hand) -> None:
     if manifest["schema_version"] != S.SCHEMA_VERSION:
         raise DatasetError(f"{source}: schema_version {manifest['schema_version']!r}; "
                            f"this tensorsyn reads schema version {S.SCHEMA_VERSION}")
-    for key, vocab in (("grasp_types", S.GRASP_TYPES), ("object_shapes", S.OBJECT_SHAPES)):
-        if list(manifest[key]) != list(vocab):
-            raise DatasetError(f"{source}: field {key!r} is {manifest[key]}, but the one-hot encoding of this "
-                               f"tensorsyn is {list(vocab)}")
+    _check_vocabulary(manifest["grasp_types"], f"{source}: field 'grasp_types'")
+    if list(manifest["object_shapes"]) != list(S.OBJECT_SHAPES):
+        raise DatasetError(f"{source}: field 'object_shapes' is {manifest['object_shapes']}, but the one-hot "
+                           f"encoding of this tensorsyn is {list(S.OBJECT_SHAPES)}")
     if hand is not None and list(manifest["joints"]) != list(hand.joints):
         raise DatasetError(f"{source}: joint order of dataset hand {manifest['hand']!r} {manifest['joints']} "
                            f"differs from hand {hand.name!r} joints {list(hand.joints)}")
@@ -236,13 +266,14 @@ def summarize(td: TensorDictBase, manifest: dict[str, Any]) -> str:
     gtype = td[S.GRASP_TYPE].argmax(-1)
     combo_keys = torch.stack([td[S.OBJECT_SHAPE].argmax(-1).double(), td[S.OBJECT_SIZE].double()], -1)
     combos, combo = combo_keys.unique(dim=0, return_inverse=True)
-    table = torch.zeros(len(S.GRASP_TYPES), len(combos), dtype=torch.long)
+    grasp_types = list(manifest["grasp_types"])
+    table = torch.zeros(len(grasp_types), len(combos), dtype=torch.long)
     table.index_put_((gtype, combo), torch.ones_like(gtype), accumulate=True)
     verified = td.get(S.VERIFIED, None)
     header = ["grasp type", *(f"{S.OBJECT_SHAPES[int(s)]}/{_size_name(v)}" for s, v in combos.tolist()),
               "total", "grasp size (cm)"] + (["verified"] if verified is not None else [])
     rows = []
-    for name, counts, mask in [*((n, table[g], gtype == g) for g, n in enumerate(S.GRASP_TYPES)),
+    for name, counts, mask in [*((n, table[g], gtype == g) for g, n in enumerate(grasp_types)),
                                ("total", table.sum(0), torch.ones_like(gtype, dtype=torch.bool))]:
         cells = [name, *map(str, counts.tolist()), str(int(mask.sum()))]
         if S.GRASP_SIZE in td.keys() and mask.any():

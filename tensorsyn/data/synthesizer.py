@@ -76,10 +76,10 @@ class SynthesisReport:
 def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] | None = None,
                     object_names: list[str] | None = None) -> list[Cell]:
     """Every grasp type x dataset object x side, optionally restricted to the named types/objects."""
-    types = list(grasp_types or schema.GRASP_TYPES)
-    unknown = [t for t in types if t not in hand.grasp_type_specs]
-    if unknown:
-        raise ValueError(f"dataset.grasp_types: {unknown} not defined for hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
+    types = hand.grasp_type_names if grasp_types is None else list(grasp_types)
+    if not types:
+        raise ValueError("dataset.grasp_types is empty; use null for all of the hand's grasp types")
+    schema.check_labels(types, hand.grasp_type_names, f"dataset.grasp_types for hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
     chosen = [objects[n] for n in object_names] if object_names else objects.dataset_objects()
     return [Cell(t, o, s) for t in types for o in chosen for s in o.sides]
 
@@ -129,7 +129,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     td = TensorDict({
         schema.POSTURE: command.float(),
         schema.MEASURED_POSTURE: measured.float(),
-        schema.GRASP_TYPE: torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(c.grasp_type) for c in chosen_cells]), len(schema.GRASP_TYPES)).float(),
+        schema.GRASP_TYPE: schema.one_hot([c.grasp_type for c in chosen_cells], hand.grasp_type_names),
         schema.OBJECT_SHAPE: torch.nn.functional.one_hot(torch.tensor([c.obj.shape_index for c in chosen_cells]), len(schema.OBJECT_SHAPES)).float(),
         schema.OBJECT_SIZE: torch.tensor([c.obj.size_value for c in chosen_cells], dtype=torch.float32),
         schema.SIDE_SIZE: torch.tensor([c.obj.side_width(c.side) for c in chosen_cells], dtype=torch.float32),
@@ -167,6 +167,7 @@ def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions
     return {
         "hand": hand.name,
         "joints": list(hand.joints),
+        "grasp_types": hand.grasp_type_names,
         "seed": int(seed),
         "generator_version": GENERATOR_VERSION,
         "objects": [{"name": o.name, "shape": o.shape, "size": o.size, "size_label": o.size_label,

@@ -62,7 +62,7 @@ def replay(executor: RegraspExecutor, grasps: TensorDictBase, start: int, trajec
     command = g[schema.POSTURE].double().numpy()
     settled = executor.settle([world], [pert], start_posture(g).double().numpy()[None], command[None],
                               g[schema.POSITION].double().numpy()[None], g[schema.ROTATION].double().numpy()[None],
-                              [grasp_type_names(grasps)[start]])
+                              [grasp_type_names(grasps, executor.scene.hand.grasp_type_names)[start]])
     if not settled.held[0]:
         return settled.outcome[0], None
     control = schedule(executor, targets(executor.scene, command), np.asarray(trajectory, dtype=float), noise_seed)
@@ -76,7 +76,7 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
     (``variant`` indexes ``list(trajectories)``), plus ``settle_*`` arrays per start grasp x run and
     the trajectories themselves."""
     cfg, scene, names = executor.cfg, executor.scene, list(trajectories)
-    types = grasp_type_names(grasps)
+    types = grasp_type_names(grasps, scene.hand.grasp_type_names)
     q0 = start_posture(grasps).double().numpy()
     command = grasps[schema.POSTURE].double().numpy()
     pos, quat = grasps[schema.POSITION].double().numpy(), grasps[schema.ROTATION].double().numpy()

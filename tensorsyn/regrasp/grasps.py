@@ -53,5 +53,6 @@ def ordered_pairs(n: int, pairs: int | Sequence[Sequence[int]] | None = None) ->
     return out
 
 
-def grasp_type_names(td: TensorDictBase) -> list[str]:
-    return [schema.GRASP_TYPES[i] for i in td[schema.GRASP_TYPE].argmax(-1).tolist()]
+def grasp_type_names(td: TensorDictBase, vocabulary: list[str]) -> list[str]:
+    """Each grasp's type name; ``vocabulary`` is the one-hot's (``hand.grasp_type_names`` for a dataset loaded with the hand)."""
+    return schema.decode(td[schema.GRASP_TYPE], vocabulary)

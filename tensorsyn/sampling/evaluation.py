@@ -33,10 +33,10 @@ def success_table(held: np.ndarray, object_names: Sequence[str], objects: Object
             "per_grasp_type": {t: pct(types == t) for t in dict.fromkeys(grasp_types)}}
 
 
-def heuristic_baseline(td: TensorDictBase, object_names: Sequence[str], objects: ObjectSet) -> dict:
+def heuristic_baseline(td: TensorDictBase, manifest: dict, objects: ObjectSet) -> dict:
     """The generation data's success rates: every row is one heuristic candidate executed in physics."""
-    names = [object_names[i] for i in td[schema.OBJECT_ID].tolist()]
-    types = [schema.GRASP_TYPES[i] for i in td[schema.GRASP_TYPE].argmax(-1).tolist()]
+    names = [manifest["objects"][i] for i in td[schema.OBJECT_ID].tolist()]
+    types = schema.decode(td[schema.GRASP_TYPE], manifest["grasp_types"])
     return success_table(td[schema.VERIFIED].numpy(), names, objects, types)
 
 

@@ -75,15 +75,17 @@ def pose_figure(obj: ObjectSpec, grasp_types: Sequence[str], position: torch.Ten
     return out
 
 
-def object_pose_figure(td, object_names: Sequence[str], objects, name: str, path: str | Path, title: str = "") -> Path | None:
-    """:func:`pose_figure` for the rows of ``td`` on object ``name`` (``object_type`` one-hot); None if none."""
+def object_pose_figure(td, manifest: dict, objects, name: str, path: str | Path, title: str = "") -> Path | None:
+    """:func:`pose_figure` for the rows of ``td`` on object ``name`` (``object_type`` one-hot over the
+    manifest's ``objects``, ``grasp_type`` over its ``grasp_types``); None if none."""
     from tensorsyn.data import schema
     from tensorsyn.sampling.keys import OBJECT_TYPE
 
+    object_names = manifest["objects"]
     if name not in object_names:
         return None
     rows = td[td[OBJECT_TYPE].argmax(-1) == list(object_names).index(name)]
     if not len(rows):
         return None
-    kinds = [schema.GRASP_TYPES[i] for i in rows[schema.GRASP_TYPE].argmax(-1).tolist()]
+    kinds = schema.decode(rows[schema.GRASP_TYPE], manifest["grasp_types"])
     return pose_figure(objects[name], kinds, rows[schema.POSITION], rows[schema.ROTATION], path, title=title)

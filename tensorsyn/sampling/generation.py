@@ -108,10 +108,11 @@ def train_prior(hand: HandSpec, dataset: TensorDict, grasp_types: list[str], con
     A requested type without any training grasp cannot be sampled (its one-hot was never seen): it
     is dropped with a warning rather than decoded into arbitrary postures.
     """
+    check_grasp_types(hand, grasp_types)
     if schema.VERIFIED in dataset.keys():
         dataset = dataset[dataset[schema.VERIFIED]]
-    counts = dataset[schema.GRASP_TYPE].sum(0)
-    usable = [t for t in grasp_types if counts[schema.GRASP_TYPES.index(t)] > 0]
+    counts = dict(zip(hand.grasp_type_names, dataset[schema.GRASP_TYPE].sum(0).tolist()))
+    usable = [t for t in grasp_types if counts[t] > 0]
     missing = [t for t in grasp_types if t not in usable]
     if missing:
         warnings.warn(f"the posture prior's dataset has no grasps of type {missing}; these are not generated")
@@ -123,9 +124,10 @@ def train_prior(hand: HandSpec, dataset: TensorDict, grasp_types: list[str], con
     return model, usable
 
 
-def sample_prior(prior: CVAE, grasp_type: str, n: int, generator: torch.Generator) -> torch.Tensor:
-    """n postures of one grasp type: latent points from the prior N(0, I) through the decoder."""
-    one_hot = torch.nn.functional.one_hot(torch.tensor(schema.GRASP_TYPES.index(grasp_type)), len(schema.GRASP_TYPES)).float()
+def sample_prior(prior: CVAE, grasp_types: list[str], grasp_type: str, n: int, generator: torch.Generator) -> torch.Tensor:
+    """n postures of one grasp type (one-hot over ``grasp_types``, the hand's vocabulary): latent
+    points from the prior N(0, I) through the decoder."""
+    one_hot = schema.one_hot([grasp_type], grasp_types, "grasp types")
     z = torch.randn(n, prior.latent_dim, generator=generator)
     with torch.no_grad():
         return prior.decode(z, one_hot.expand(n, -1)).double()
@@ -134,7 +136,7 @@ def sample_prior(prior: CVAE, grasp_type: str, n: int, generator: torch.Generato
 def heuristic_candidates(prior: CVAE, heuristic: OppositionHeuristic, grasp_type: str, n: int,
                          generator: torch.Generator):
     """n candidate grasps of one type: prior postures and their heuristic object poses."""
-    posture = sample_prior(prior, grasp_type, n, generator)
+    posture = sample_prior(prior, heuristic.hand.grasp_type_names, grasp_type, n, generator)
     return posture, heuristic.place(posture, [grasp_type] * n, generator)
 
 
@@ -147,7 +149,7 @@ def grasp_record(hand: HandSpec, fk: HandKinematics, objects: list[ObjectSpec], 
     return TensorDict({
         schema.POSTURE: posture.float(),
         schema.MEASURED_POSTURE: torch.as_tensor(result.measured_posture).float(),
-        schema.GRASP_TYPE: torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(t) for t in grasp_types]), len(schema.GRASP_TYPES)).float(),
+        schema.GRASP_TYPE: schema.one_hot(grasp_types, hand.grasp_type_names),
         schema.OBJECT_SHAPE: torch.nn.functional.one_hot(torch.tensor([o.shape_index for o in objects]), len(schema.OBJECT_SHAPES)).float(),
         schema.OBJECT_SIZE: torch.tensor([o.size_value for o in objects], dtype=torch.float32),
         schema.SIDE_SIZE: torch.tensor([side_width(o, int(a)) for o, a in zip(objects, axis)], dtype=torch.float32),
@@ -261,7 +263,7 @@ def merge_shards(hand: HandSpec, out_dir: str | Path, dataset_dir: str | Path) -
     if not names:
         raise RuntimeError(f"{out_dir}: no completed shards to merge")
     td = torch.cat([store.load(n) for n in names])
-    manifest = {"hand": hand.name, "joints": list(hand.joints), "seed": store.info["seed"],
+    manifest = {"hand": hand.name, "joints": list(hand.joints), "grasp_types": hand.grasp_type_names, "seed": store.info["seed"],
                 "generator_version": "graspgen-1", "objects": store.info["objects"],
                 "generation": store.info, "shards": len(names)}
     return save_dataset(td, dataset_dir, manifest), manifest

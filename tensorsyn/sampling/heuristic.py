@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import torch
 
+from tensorsyn.data import schema
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.sampling.rotations import axis_angle_quat, canonical, quat_between, quat_mul
@@ -21,13 +22,10 @@ from tensorsyn.sampling.rotations import axis_angle_quat, canonical, quat_betwee
 CHAPTER5_TYPES = ("tripod", "palmar_pinch", "parallel_extension", "writing_tripod", "lateral_tripod", "tip_pinch")
 
 
-def check_grasp_types(hand: HandSpec, types, known=None) -> list[str]:
-    """The names as a list, or a ValueError naming the unknown one and the known ones."""
-    known = list(known if known is not None else hand.grasp_type_names)
+def check_grasp_types(hand: HandSpec, types) -> list[str]:
+    """The names as a list, or a ValueError naming the unknown ones and the hand's grasp types."""
     types = [str(t) for t in types]
-    for t in types:
-        if t not in known:
-            raise ValueError(f"unknown grasp type {t!r}; known grasp types: {known}")
+    schema.check_labels(types, hand.grasp_type_names, f"grasp types of hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
     return types
 
 

@@ -88,6 +88,7 @@ class GraspSampler(nn.Module):
         super().__init__()
         self.n_joints = len(hand.joints)  # hydra passes ``hand`` as a structured config: fields only
         self.hand_name = str(hand.name)
+        self.grasp_type_vocabulary = [str(t) for t in hand.grasp_types]  # the one-hot order of the hand's datasets
         self.stages = {str(n): {"targets": [str(t) for t in s["targets"]], "condition": [str(c) for c in s["condition"]]}
                        for n, s in dict(stages).items()}
         self.rotation_head, self.latent_dim, self.hidden = str(rotation_head), int(latent_dim), [int(h) for h in hidden]
@@ -192,9 +193,9 @@ class GraspSampler(nn.Module):
                 asked = f"{float(s.min()) * 100:.2f}" + (f"-{float(s.max()) * 100:.2f}" if s.max() > s.min() else "")
                 warnings.warn(f"side size {asked} cm for object {o!r} "
                               f"is outside the trained range {lo * 100:.2f}-{hi * 100:.2f} cm: the sampler extrapolates")
-        gt = torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(t) for t in types]), len(schema.GRASP_TYPES))
+        gt = schema.one_hot(types, self.grasp_type_vocabulary, f"grasp types of hand {self.hand_name!r}")
         ot = torch.nn.functional.one_hot(torch.tensor([self.info["objects"].index(o) for o in objs]), len(self.info["objects"]))
-        return TensorDict({schema.GRASP_TYPE: gt.float(), OBJECT_TYPE: ot.float(), schema.SIDE_SIZE: side,
+        return TensorDict({schema.GRASP_TYPE: gt, OBJECT_TYPE: ot.float(), schema.SIDE_SIZE: side,
                            schema.GRASP_SIZE: side + self.test_offsets[schema.GRASP_SIZE],
                            schema.OBJECT_GRASP_SIZE: side + self.test_offsets[schema.OBJECT_GRASP_SIZE]},
                           batch_size=[len(types)])
@@ -217,7 +218,7 @@ class GraspSampler(nn.Module):
     def save(self, run_dir: str | Path) -> Path:
         widths = {k: int(m.shift.numel()) for k, m in self.norm.items()}
         payload = {"config": self.config(), "info": self.info, "widths": widths, "n_joints": self.n_joints,
-                   "hand": self.hand_name, "state_dict": {k: v.detach().clone() for k, v in self.state_dict().items()}}
+                   "hand": self.hand_name, "grasp_types": self.grasp_type_vocabulary, "state_dict": {k: v.detach().clone() for k, v in self.state_dict().items()}}
         buf = io.BytesIO()
         torch.save(payload, buf)
         return atomic_write(Path(run_dir) / CHECKPOINT, lambda f: f.write(buf.getvalue()))
@@ -229,6 +230,9 @@ def load_sampler(run_dir: str | Path, hand) -> GraspSampler:
     if payload["hand"] != hand.name:
         raise ValueError(f"{run_dir}: sampler trained for hand {payload['hand']!r}, not {hand.name!r}")
     model = GraspSampler(hand, **payload["config"])
+    if payload["grasp_types"] != model.grasp_type_vocabulary:
+        raise ValueError(f"{run_dir}: sampler trained with grasp types {payload['grasp_types']}, but hand "
+                         f"{hand.name!r} now declares {model.grasp_type_vocabulary}")
     widths = payload["widths"]
     for k, w in widths.items():
         model.norm[k] = _Normaliser(w)

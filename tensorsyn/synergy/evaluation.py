@@ -28,13 +28,14 @@ def evaluate(model: SynergyModel, td: TensorDictBase, grids=(5, 15, 25)) -> dict
     return out
 
 
-def latent_scatter(model: SynergyModel, td: TensorDictBase, path: Path) -> Path:
-    """The encoded dataset in the 2-D latent space, coloured by grasp type (thesis Figure 3.1a)."""
+def latent_scatter(model: SynergyModel, td: TensorDictBase, grasp_types: list[str], path: Path) -> Path:
+    """The encoded dataset in the 2-D latent space, coloured by grasp type (thesis Figure 3.1a);
+    ``grasp_types`` is the one-hot's vocabulary (the dataset manifest's)."""
     z = model.encode(td.get(schema.POSTURE), model.condition_of(td))[0].detach().numpy()
-    types = td.get(schema.GRASP_TYPE).argmax(-1).numpy()
+    types = np.asarray(schema.decode(td.get(schema.GRASP_TYPE), grasp_types))
     fig, ax = plt.subplots(figsize=(5, 4.5))
-    for t in np.unique(types):
-        ax.scatter(*z[types == t].T, s=10, label=schema.GRASP_TYPES[t])
+    for t in dict.fromkeys(types.tolist()):
+        ax.scatter(*z[types == t].T, s=10, label=t)
     ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: latent space")
     ax.legend(fontsize=7, markerscale=1.5)
     fig.tight_layout()

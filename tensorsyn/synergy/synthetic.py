@@ -17,13 +17,15 @@ LATENT = "latent"  # the true latent point, stored alongside the schema keys
 
 
 def synthetic_grasps(
-    n_joints: int, n: int, *, latent_dim: int = 2, size_effect: float = 0.3, noise: float = 0.0, seed: int = 0
+    hand, n: int, *, latent_dim: int = 2, size_effect: float = 0.3, noise: float = 0.0, seed: int = 0
 ) -> TensorDict:
-    """TensorDict [n] with the dataset schema's label keys, ``posture`` (radians) and ``latent`` [n, d].
+    """TensorDict [n] with the dataset schema's label keys, ``posture`` (radians, ``hand``'s joints)
+    and ``latent`` [n, d]; ``grasp_type`` is a random one-hot over ``hand.grasp_type_names``.
 
     posture = 0.7 + 0.5 tanh(u A + sin(pi u) B) + size_effect * object_size * s + 0.05 shape C + noise,
     with A, B, s, C fixed random matrices (seeded). ``size_effect=0`` makes the labels irrelevant.
     """
+    n_joints, n_types = len(hand.joints), len(hand.grasp_type_names)
     g = torch.Generator().manual_seed(seed)
     a = torch.randn(latent_dim, n_joints, generator=g)
     b = torch.randn(latent_dim, n_joints, generator=g)
@@ -31,7 +33,7 @@ def synthetic_grasps(
     c = torch.randn(len(S.OBJECT_SHAPES), n_joints, generator=g)
     u = torch.rand(n, latent_dim, generator=g)
     shape = torch.nn.functional.one_hot(torch.randint(len(S.OBJECT_SHAPES), (n,), generator=g), len(S.OBJECT_SHAPES))
-    grasp_type = torch.nn.functional.one_hot(torch.randint(len(S.GRASP_TYPES), (n,), generator=g), len(S.GRASP_TYPES))
+    grasp_type = torch.nn.functional.one_hot(torch.randint(n_types, (n,), generator=g), n_types)
     size = torch.randint(3, (n,), generator=g) / 2
     posture = 0.7 + 0.5 * torch.tanh(u @ a + torch.sin(torch.pi * u) @ b)
     posture = posture + size_effect * size[:, None] * s + 0.05 * shape.float() @ c

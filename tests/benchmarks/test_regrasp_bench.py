@@ -24,7 +24,7 @@ def setup(shadow, thesis_objects, grasp_physics):
         pert = StartPerturbation.sample(0, ex.cfg)
         world = ex.world(pert)
         settled = ex.settle([world], [pert], start_posture(g).double().numpy(), g[schema.POSTURE].double().numpy(),
-                            g[schema.POSITION].double().numpy(), g[schema.ROTATION].double().numpy(), grasp_type_names(g))
+                            g[schema.POSITION].double().numpy(), g[schema.ROTATION].double().numpy(), grasp_type_names(g, shadow.grasp_type_names))
         command = g[schema.POSTURE].double().numpy()[0]
         control = np.stack([schedule(ex, targets(ex.scene, command), np.repeat(command[None], 10, 0), seed)
                             for seed in range(BATCH)])

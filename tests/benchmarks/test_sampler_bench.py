@@ -19,6 +19,7 @@ from tensorsyn.sampling.keys import OBJECT_TYPE
 CONF = Path(__file__).resolve().parents[2] / "conf"
 OBJECTS = [f"object_{k}" for k in range(9)]
 TYPES = ["tripod", "palmar_pinch", "parallel_extension", "tip_pinch", "lateral_tripod"]
+VOCABULARY = list(OmegaConf.load(CONF / "hand/shadow.yaml").grasp_types)  # the one-hot order
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -31,7 +32,7 @@ def _data(n=512):
     return TensorDict({
         schema.POSTURE: torch.randn(n, 24, generator=g), schema.POSITION: 0.02 * torch.randn(n, 3, generator=g),
         schema.ROTATION: rot / rot.norm(dim=-1, keepdim=True),
-        schema.GRASP_TYPE: torch.nn.functional.one_hot(torch.tensor([schema.GRASP_TYPES.index(TYPES[k]) for k in kind]), 8).float(),
+        schema.GRASP_TYPE: schema.one_hot([TYPES[k] for k in kind], VOCABULARY),
         OBJECT_TYPE: torch.nn.functional.one_hot(obj, 9).float(), schema.SIDE_SIZE: side,
         schema.GRASP_SIZE: side - 0.005, schema.OBJECT_GRASP_SIZE: side + 0.01}, batch_size=[n])
 

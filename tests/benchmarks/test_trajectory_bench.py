@@ -27,7 +27,7 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 @pytest.fixture(scope="module")
 def data():
-    return synthetic_grasps(HAND.n_joints, 500)
+    return synthetic_grasps(HAND, 500)
 
 
 @pytest.mark.parametrize("name", list(THESIS_MS))
