@@ -24,9 +24,6 @@ from tasks.hand import HandEntity
 from tensorsyn.hands import HandSpec, hand_model
 from tensorsyn.rl.osc import OperationalSpaceController, solve_ik
 
-PALM_BODY = "robot0:palm"
-
-
 def _mul(a, b) -> np.ndarray:
     out = np.empty(4)
     mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
@@ -40,14 +37,12 @@ def _rot(q, v) -> np.ndarray:
 
 
 def palm_in_mount(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Palm body pose (pos, quat) in the hand's mount frame at the reference posture."""
+    """Palm body (``hand.palm_body``) pose (pos, quat) in the hand's mount frame at the reference posture."""
     model = hand_model(hand)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PALM_BODY)
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.palm_body)
     mount = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
-    if palm < 0:
-        raise ValueError(f"hand {hand.name!r}: no body {PALM_BODY!r} to control as the end effector")
     inv = np.empty(4)
     mujoco.mju_negQuat(inv, data.xquat[mount])
     return _rot(inv, data.xpos[palm] - data.xpos[mount]), _mul(inv, data.xquat[palm])
@@ -81,9 +76,10 @@ class _Robot:
     """What the task needs from a robot; ``bind`` after the model is compiled."""
 
     hand: HandEntity
+    spec: HandSpec
 
     def bind(self, physics) -> None:
-        self.palm_id = int(physics.bind(self.hand.mjcf_model.find("body", PALM_BODY)).element_id)
+        self.palm_id = int(physics.bind(self.hand.mjcf_model.find("body", self.spec.palm_body)).element_id)
 
     def palm_pose(self, physics) -> tuple[np.ndarray, np.ndarray]:
         d = physics.data.ptr

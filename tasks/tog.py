@@ -7,17 +7,17 @@ intent (use / handoff) is drawn each episode. Action = [end-effector displacemen
 
 Reward r = w1 (r_tips + r_palm) + w2 (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
 ``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance and the palm
-distance to the intent's grasp target; r_height is the object's rise as a fraction of
+distance to the intent's grasp target (the first three ``fingertips`` of the hand YAML); r_height is the object's rise as a fraction of
 ``lift_height`` (capped at 1), r_lifted ``lift_bonus`` once above it, both only while the tool
-is grasped: touched by the thumb and at least one finger (a first version counted any hand
-contact, and PPO learned to scoop the hammer up with the forearm); r_rot the cosine between the
-palm normal and world down. Success = lifted above ``lift_height`` while grasped, with the grasp
+is grasped: touched by the thumb (the digit of the first fingertip) and at least one other digit
+(``digits`` of the hand YAML; a first version counted any hand contact, and PPO learned to scoop
+the hammer up with the forearm); r_rot the cosine between the palm normal (``palm_normal``) and
+world down. Success = lifted above ``lift_height`` while grasped, with the grasp
 point (mean of the three fingertips, object frame) nearer this intent's target than the other's.
 """
 
 from __future__ import annotations
 
-import re
 from typing import Callable, Mapping, Sequence
 
 import mujoco
@@ -35,10 +35,7 @@ from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.tools import CATEGORIES, INTENTS, tool
 
-GRASP_TIPS = ("th", "ff", "mf")
-_DIGITS = ("th", "ff", "mf", "rf", "lf")
-_DIGIT_BODY = re.compile(r"robot0:(th|ff|mf|rf|lf)(proximal|hub|middle|distal)$")
-PALM_NORMAL = np.array([0.0, -1.0, 0.0])  # palm normal in the Shadow hand's mount frame
+N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the target is rewarded
 
 
 def _yaw_quat(yaw: float) -> np.ndarray:
@@ -152,17 +149,20 @@ class TogTask(composer.Task):
         self._act_ids = np.asarray(act.element_id)
         self._act_joint = np.array([joint_of[int(j)] for j in model.actuator_trnid[self._act_ids, 0]])
         self._ctrl_range = model.actuator_ctrlrange[self._act_ids].copy()
-        self._tip_ids = np.asarray(physics.bind([hand.fingertip_sites[list(self._hand_spec.fingertips).index(t)]
-                                                 for t in GRASP_TIPS]).element_id)
-        self._mount_id = int(physics.bind(hand.mount_body).element_id)
+        spec = self._hand_spec
+        self._tip_ids = np.asarray(physics.bind(hand.fingertip_sites[:N_GRASP_TIPS]).element_id)
+        self._frame_id = int(physics.bind(hand.mjcf_model.find("body", spec.frame_body)).element_id)
+        self._palm_normal = np.asarray(spec.palm_normal, dtype=float)
         self._prop_joints = [physics.bind(f.freejoint) for f in self._prop_frames]
         self._prop_bodies = [int(physics.bind(f).element_id) for f in self._prop_frames]
-        # Which digit each geom of the hand belongs to (-1: palm, wrist, forearm or not the hand)
-        self._digit = np.full(model.ngeom, -1)
-        for g in range(model.ngeom):
-            m = _DIGIT_BODY.search(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.geom_bodyid[g]) or "")
-            if m:
-                self._digit[g] = _DIGITS.index(m.group(1))
+        # Which digit each geom of the hand belongs to (-1: palm, wrist, forearm or not the hand);
+        # the thumb is the digit of the first fingertip
+        digits = list(spec.digits)
+        self._thumb = digits.index(next(iter(spec.fingertips)))
+        body_digit = np.full(model.nbody, -1)
+        for i, bodies in enumerate(spec.digits.values()):
+            body_digit[np.asarray(physics.bind([hand.mjcf_model.find("body", b) for b in bodies]).element_id)] = i
+        self._digit = body_digit[model.geom_bodyid]
         self._is_tool = [model.geom_bodyid == b for b in self._prop_bodies]
         self._bound = physics.data.ptr
 
@@ -219,7 +219,7 @@ class TogTask(composer.Task):
         g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
         tool = self._is_tool[self._active]
         digits = set(self._digit[g1[tool[g2]]].tolist()) | set(self._digit[g2[tool[g1]]].tolist())
-        return 0 in digits and bool(digits & {1, 2, 3, 4})
+        return self._thumb in digits and bool(digits - {self._thumb, -1})
 
     def _update(self, physics):
         d = physics.data.ptr
@@ -238,7 +238,7 @@ class TogTask(composer.Task):
         rise = float(obj_pos[2] - self._z0)
         grasped = self._grasped(physics)
         lifted = rise > self._lift_height and grasped
-        palm_down = float((d.xmat[self._mount_id].reshape(3, 3) @ PALM_NORMAL) @ np.array([0.0, 0.0, -1.0]))
+        palm_down = -float((d.xmat[self._frame_id].reshape(3, 3) @ self._palm_normal)[2])
         s = self._dist_scale
         r_dist = (1 - np.tanh(d_tips / s)) + (1 - np.tanh(d_palm / s))
         r_lift = (min(max(rise, 0.0) / self._lift_height, 1.0) + self._lift_bonus * lifted) if grasped else 0.0
