@@ -5,6 +5,7 @@
 #   python launchers/force.py synergy_run=outputs/synergy/<run> # reuse a trained cVAE
 defaults:
   - hand: shadow
+  - data: default
   - physics: grasp
   - objects@props: household
   - controller: grasp_size
@@ -23,7 +24,6 @@ model:
 seed: 0
 robot_base_offset: [-0.44, 0.27, 0.0]   # robot=jaco: the base this far along the fingers' horizontal direction, to their left,
                           # and height, from the start wrist pose (tasks/force.py); null: conf/robot/jaco.yaml base_pos
-dataset: null             # dataset dir; null = the bundled one for this hand
 synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
 methods: [feedback, no_release, open_loop]
 aperture: true            # grasp size = decoded fingertip aperture (m), see tensorsyn/control/policy.py

@@ -7,6 +7,7 @@
 # A killed run resumes from its completed shards: rerun the same command with the same out_dir.
 defaults:
   - hand: shadow
+  - data: default           # the grasps of the posture prior (data.path=...; null: the bundled dataset)
   - objects: thesis
   - physics: grasp
   - generation: chapter5
@@ -18,7 +19,6 @@ scale: small
 sizes:
   small: {per_cell: 48, shard_size: 48}      # 9 objects x 5 types x 48 = 2,160 evaluations
   paper: {per_cell: 5000, shard_size: 250}   # thesis 5.2.1: 5000 per object and grasp type
-prior_dataset: null      # grasps for the posture prior; null = the bundled dataset
 out_dir: null            # shard folder; null = <run dir>/data (set it to share/resume)
 shard_index: 0           # this job does shards k with k % num_shards == shard_index
 num_shards: 1

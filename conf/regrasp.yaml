@@ -9,6 +9,7 @@
 # joint-space interpolation baseline).
 defaults:
   - hand: shadow
+  - data: default
   - objects: thesis
   - physics: grasp
   - logger: csv
@@ -22,7 +23,6 @@ defaults:
   - _self_
 
 seed: 0
-dataset: null            # path of a dataset dir; null = the bundled one for this hand
 progress: true
 
 regrasp:

@@ -10,6 +10,7 @@
 # generation runs here first (resumable shards, shared by every job of a sweep).
 defaults:
   - hand: shadow
+  - data: default           # the grasps of the posture prior (data.path=...; null: the bundled dataset)
   - objects: thesis
   - physics: grasp
   - generation: chapter5
@@ -24,7 +25,6 @@ sizes:
   small: {per_cell: 48, shard_size: 48, eval_per_cell: 12}    # 2,160 generated, 540 evaluated per model
   paper: {per_cell: 5000, shard_size: 250, eval_per_cell: 500}  # thesis: 270,000 and 27,000
 data_dir: outputs/graspgen/${scale}_n${generation.per_cell}_seed${data_seed}   # shared by every run of these sizes
-prior_dataset: null      # grasps for the generation's posture prior; null = the bundled dataset
 eval_per_cell: ${sizes.${scale}.eval_per_cell}   # sampled grasps per object and grasp type
 figure_object: box_medium
 progress: true

@@ -5,12 +5,12 @@
 #   python launchers/report.py sweep_dir=outputs/multirun/synergy/<date>
 defaults:
   - hand: shadow
+  - data: default
   - model: cvae
   - logger: csv
   - _self_
 
 seed: 0
-dataset: null            # path of a dataset dir; null = the bundled one for this hand
 smoothness_grids: [5, 15, 25]
 figures: true            # decoded 5x5 grid (MuJoCo render) + latent scatter, 2-D latents only
 progress: true

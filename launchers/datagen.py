@@ -3,52 +3,42 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
-import hydra
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from tensorsyn.cli import hydra_main
 from tensorsyn.data import bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset, summarize
 from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesize
-from tensorsyn.logging import build_logger
-from tensorsyn.runs import write_run_record
+from tensorsyn.runs import start_run
 
 
-@hydra.main(config_path="../conf", config_name="datagen", version_base="1.3")
+@hydra_main("datagen")
 def main(cfg: DictConfig) -> None:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    hand = instantiate(cfg.hand)
-    if cfg.use_bundled:
-        td, manifest = load_dataset(bundled_dataset_path(hand.name), hand)
-        print(summarize(td, manifest))
-        write_run_record(run_dir, cfg, manifest, metrics={})
-        print(f"bundled dataset: {bundled_dataset_path(hand.name)}\nrun dir: {run_dir}")
-        return
-    objects, physics, config = instantiate(cfg.objects), instantiate(cfg.physics), instantiate(cfg.dataset)
-    logger = build_logger(cfg.logger, run_dir, "datagen")
-    start = time.perf_counter()
-    td, report = synthesize(hand, objects, physics, config, seed=cfg.seed, progress=cfg.progress)
-    seconds = time.perf_counter() - start
-    manifest = dataset_manifest(hand, objects, physics, config, cfg.seed, report)
-    out = save_dataset(td, run_dir / "dataset", manifest)
-    metrics = {"candidates": report.n_candidates, "verified": report.n_verified,
-               "verified_fraction": report.n_verified / max(1, report.n_candidates), "seconds": seconds}
-    for name, value in metrics.items():
-        logger.log_scalar(f"datagen/{name}", value)
-    print(summarize(td, load_dataset(out, hand)[1]))
-    print(format_report(report))
-    print(f"generated in {seconds:.1f} s")
-    if cfg.check_bundled:
-        bundled, _ = load_dataset(bundled_dataset_path(hand.name), hand)
-        same = dataset_fingerprint(bundled) == dataset_fingerprint(td)
-        metrics["matches_bundled"] = same
-        print(f"bit-for-bit equal to the bundled dataset: {same}")
-    if cfg.write_bundled:
-        print(f"installed as bundled dataset: {save_dataset(td, bundled_dataset_path(hand.name, must_exist=False), manifest)}")
-    write_run_record(run_dir, cfg, manifest, metrics)
-    print(f"dataset: {out}\nrun dir: {run_dir}")
+    with start_run(cfg, name="datagen") as run:
+        hand = instantiate(cfg.hand)
+        if cfg.use_bundled:
+            td, manifest = load_dataset(bundled_dataset_path(hand.name), hand)
+            print(summarize(td, manifest))
+            run.finish({"bundled": str(bundled_dataset_path(hand.name))}, manifest)
+            return
+        objects, physics, config = instantiate(cfg.objects), instantiate(cfg.physics), instantiate(cfg.dataset)
+        start = time.perf_counter()
+        td, report = synthesize(hand, objects, physics, config, seed=run.seed, progress=cfg.progress)
+        metrics = {"candidates": report.n_candidates, "verified": report.n_verified,
+                   "verified_fraction": report.n_verified / max(1, report.n_candidates),
+                   "seconds": time.perf_counter() - start}
+        manifest = dataset_manifest(hand, objects, physics, config, run.seed, report)
+        out = save_dataset(td, run.dir / "dataset", manifest)
+        print(summarize(td, load_dataset(out, hand)[1]), format_report(report), sep="\n")
+        if cfg.check_bundled:
+            metrics["matches_bundled"] = dataset_fingerprint(load_dataset(bundled_dataset_path(hand.name), hand)[0]) \
+                == dataset_fingerprint(td)
+            print(f"bit-for-bit equal to the bundled dataset: {metrics['matches_bundled']}")
+        if cfg.write_bundled:
+            print(f"installed as bundled dataset: {save_dataset(td, bundled_dataset_path(hand.name, must_exist=False), manifest)}")
+        run.finish({"dataset": str(out), **metrics}, manifest)
+    print(f"generated in {metrics['seconds']:.1f} s\ndataset: {out}\nrun dir: {run.dir}")
 
 
 if __name__ == "__main__":

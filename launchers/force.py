@@ -21,7 +21,7 @@ from tensorsyn.control import SynergyForcePolicy
 from tensorsyn.control.calibration import recorded_grasp
 from tensorsyn.control.plots import plot_signals
 from tensorsyn.control.results import results_table, success_and_drop_rates
-from tensorsyn.data import bundled_dataset_path, load_dataset, schema
+from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.logging import build_logger
 from tensorsyn.runs import atomic_write_text, write_run_record
 from tensorsyn.synergy import load
@@ -40,7 +40,7 @@ def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     hand, physics, props = instantiate(cfg.hand), instantiate(cfg.physics), instantiate(cfg.props)
-    td, manifest = load_dataset(cfg.dataset or bundled_dataset_path(hand.name), hand)
+    td, manifest = load_dataset_config(cfg.data, hand)
     logger = build_logger(cfg.logger, run_dir, "force")
     model = _synergy(cfg, hand, td, run_dir, logger)
     experiments = {name: instantiate(c) for name, c in cfg.experiments.items() if not cfg.only or name in cfg.only}

@@ -6,12 +6,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from tensorsyn.cli import hydra_main
 
-@hydra.main(config_path="../conf", config_name="report", version_base="1.3")
+
+@hydra_main("report")
 def main(cfg: DictConfig) -> None:
     sweep = Path(cfg.sweep_dir)
     if not sweep.is_dir():

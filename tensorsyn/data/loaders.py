@@ -28,14 +28,14 @@ import uuid
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 
 from tensorsyn.data import schema as S
-from tensorsyn.data.store import DatasetError, check_tensors
+from tensorsyn.data.store import DatasetError, bundled_dataset_path, check_tensors, dataset_fingerprint, load_dataset
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.hands.mjcf import joint_limits
 
@@ -257,3 +257,25 @@ def write_grasps_csv(td: TensorDictBase, path: str | Path, hand: HandSpec, angle
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def load_dataset_config(data: Any, hand: HandSpec) -> tuple[TensorDict, dict[str, Any]]:
+    """The grasps named by a ``data`` config (``conf/data/default.yaml``: ``path``, ``angle_unit``,
+    ``clip``, ``verified_only``) and their manifest. ``path`` is a dataset dir, a ``.csv`` or ``.npz``
+    grasp file, or null for the bundled dataset of ``hand``. A grasp file gets a manifest naming it
+    (hand, joints, source file, fingerprint). A path that is missing or unreadable raises
+    :class:`DatasetError` / :class:`FileNotFoundError` with a one-line message naming it."""
+    path = data.get("path") if data is not None else None
+    path = Path(path).expanduser() if path else bundled_dataset_path(hand.name)
+    if not path.exists():
+        raise FileNotFoundError(f"data.path={path}: no such file or directory")
+    if path.is_dir():
+        td, manifest = load_dataset(path, hand)
+    else:
+        td = load_grasps(path, hand, angle_unit=data.get("angle_unit", "rad"), clip=bool(data.get("clip", False)))
+        manifest = {"hand": hand.name, "joints": list(hand.joints), "objects": [], "grasp_types": list(hand.grasp_type_names), "source": str(path.resolve()),
+                    "angle_unit": data.get("angle_unit", "rad"), "counts": {"grasps": len(td)},
+                    "fingerprint": dataset_fingerprint(td)}
+    if (data is None or data.get("verified_only", True)) and S.VERIFIED in td.keys():
+        td = td[td[S.VERIFIED]]
+    return td, manifest
