@@ -4,10 +4,10 @@
 # its fingertip stiffness. Here K is metres of fingertip aperture per newton per 50 Hz sample, set
 # for the simulated Shadow hand: the grip stiffness times K should stay below 1 for a stable loop
 # with servo lag. At kp = 1 N m/rad the grip stiffness is about 100-300 N/m (K = 0.004); the force
-# task scales kp by actuator_scale = 5 (conf/force.yaml), so the grip is ~5x stiffer and
+# task scales kp by actuator_scale = 5 (conf/force_task/default.yaml), so the grip is ~5x stiffer and
 # K = 0.004 / 5 = 0.0008 keeps the same loop gain (K = 0.004 there oscillated: 0.037-0.061 m, kN spikes).
 _target_: tensorsyn.control.GraspSizeController
-_partial_: true           # n_tips, tips, g_min, g_max come from the hand, grasp type and prop
+_partial_: true           # n_tips, tips, g_min, g_max, release come from the runner (hand, grasp type, prop, method)
 f_offset: 0.05            # N, thesis: 50 mN (the empty plastic cup is not crushed)
 gain: 2.0                 # G of eq. 4.1, thesis 2.0
 K: 0.0008                 # m/N per sample (see above)
@@ -17,7 +17,7 @@ alpha_normal: 0.5         # thesis 4.3.2
 release: true             # false: the no-release baseline
 release_min_force: 0.03   # N, net world tangential force below which its direction is not trusted (sensor noise)
 gravity: [0.0, 0.0, -9.81]
-on_fault: error           # error | hold (keep the last posture on a NaN reading)
+on_fault: error           # error | hold (freeze the grasp size and state on a NaN reading)
 tangential: load          # f_t of eq. 4.1: load | mean (per-tip tangential norm, the thesis' literal reading).
                           # load = |net fingertip force| / n: in simulation the tripod's squeeze made per-tip tangential
                           # readings 0.5-1.5x the normal force, so with G = 2 the mean form closed to g_min at 30-900 N

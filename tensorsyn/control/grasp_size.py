@@ -61,10 +61,10 @@ class GraspSizeController(TensorDictModuleBase):
     Units: newtons, metres; ``K`` is metres of grasp size per newton per sample.
     """
 
-    def __init__(self, *, n_tips: int, tips: Sequence[int], f_offset: float = 0.05, gain: float = 2.0,
-                 K: float = 0.004, width: float = 0.1, alpha_tangential: float = 0.7, alpha_normal: float = 0.5,
-                 g_min: float = 0.0, g_max: float = 0.1, release: bool = True, release_min_force: float = 0.005, arm_samples: int = 10,
-                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "mean"):
+    def __init__(self, *, n_tips: int, tips: Sequence[int], g_min: float, g_max: float, f_offset: float = 0.05,
+                 gain: float = 2.0, K: float = 0.0008, width: float = 0.1, alpha_tangential: float = 0.7,
+                 alpha_normal: float = 0.5, release: bool = True, release_min_force: float = 0.03, arm_samples: int = 10,
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "load"):
         super().__init__()
         if tangential not in TANGENTIAL:
             raise ValueError(f"controller.tangential={tangential!r}: expected one of {TANGENTIAL}")

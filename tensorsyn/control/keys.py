@@ -1,4 +1,4 @@
-"""TensorDict keys of the force controller (DESIGN.md: controller reads fingertip_force, writes grasp_size)."""
+"""TensorDict keys of the force controller: it reads fingertip_force, writes grasp_size; the policy writes posture."""
 
 from tensorsyn.data.schema import GRASP_SIZE, GRASP_TYPE, POSTURE
 
@@ -14,6 +14,7 @@ RELEASE_ENABLED = ("controller", "release_enabled")  # the caller may gate the r
 F_LOW = ("controller", "f_low")              # thresholds of eq. 4.1 (N)
 F_HIGH = ("controller", "f_high")
 FAULT = ("controller", "fault")              # this step's reading was not finite: outputs held
+APERTURE_TABLE = ("policy", "aperture")     # [.., n_conditions] decoded fingertip aperture (m) per condition value
 
 __all__ = ["FINGERTIP_FORCE", "FINGERTIP_ROTATION", "GRASP_SIZE", "GRASP_STATE", "GRASP_TYPE", "POSTURE",
-           "F_TANGENTIAL", "F_NORMAL", "F_WORLD", "ARMED", "LOAD_COUNT", "RELEASE_ENABLED", "F_LOW", "F_HIGH", "FAULT"]
+           "F_TANGENTIAL", "F_NORMAL", "F_WORLD", "ARMED", "LOAD_COUNT", "RELEASE_ENABLED", "F_LOW", "F_HIGH", "FAULT", "APERTURE_TABLE"]

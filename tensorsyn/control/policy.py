@@ -1,44 +1,64 @@
 """Grasp-size controller + conditional synergy decoder: force reading in, posture out (thesis Fig. 4.4).
 
-The decoder is a cVAE conditioned on ``grasp_type`` and ``grasp_size``. **One latent point is
-sampled from the prior N(0, I) at GRASP start (``reset``) and kept for the whole episode**: only
-the grasp size (from the controller) and the grasp type change the decoded posture, so the hand
-closes and opens along one synergy-consistent family of postures.
+The decoder is a cVAE conditioned on ``grasp_type`` and ``grasp_size``. **Each row of the batch (an
+episode) keeps one latent point** from :meth:`SynergyForcePolicy.reset` for the whole grasp: a
+prior N(0, I) sample (:meth:`~SynergyForcePolicy.sample_prior`, thesis 4.2.3) or a dataset
+posterior mean (:meth:`~SynergyForcePolicy.encode`). Only the grasp size (from the controller) and
+the grasp type change the decoded posture, so the hand closes and opens along one
+synergy-consistent family of postures.
 
-``feedback=False`` is the open-loop baseline: the grasp size is whatever the caller wrote into
+``controller=None`` is the open-loop baseline: the grasp size is whatever the caller wrote into
 the TensorDict (e.g. a fixed dataset value), and no force is read.
 
-``aperture=hand``: the grasp size the controller commands is the decoded posture's fingertip
+``aperture=True``: the grasp size the controller commands is the decoded posture's fingertip
 aperture (``HandKinematics.grasp_size``, metres), not the raw condition value. A cVAE uses its
 grasp-size condition only loosely (here a condition sweep of 0-15 cm moved the decoded fingertips
 by about 3 cm), so eqs 4.2-4.3's metres would otherwise not be metres at the fingertips. At
-``reset`` the decoded family at the episode's latent point is tabulated over condition values and
-``decode`` inverts that table (its running maximum, so the map is monotone).
+``reset`` each row's decoded family is tabulated over condition values (the row's running maximum,
+so the map is monotone) and ``decode`` inverts that table per row.
 
-A posture that is not finite is never returned: with ``on_fault="hold"`` the last good posture is
-repeated (and ``controller.fault`` set), otherwise a ``ValueError`` is raised.
+A posture that is not finite is never returned: with ``on_fault="hold"`` the row's last good
+posture is repeated (and ``controller.fault`` set), otherwise a ``ValueError`` is raised.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Sequence
+
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 from tensorsyn.control.grasp_size import FAULT_POLICIES, GraspSizeController
-from tensorsyn.hands import HandKinematics, HandSpec
-from tensorsyn.control.keys import FAULT, GRASP_SIZE, GRASP_TYPE, POSTURE
+from tensorsyn.control.keys import APERTURE_TABLE, FAULT, GRASP_SIZE, GRASP_TYPE, POSTURE
+from tensorsyn.hands import HandKinematics
 from tensorsyn.synergy.keys import CONDITION, SYNERGY_Z
 
 REQUIRED_CONDITION = (GRASP_TYPE, GRASP_SIZE)
 
 
-class SynergyForcePolicy(TensorDictModuleBase):
-    """(fingertip_force, fingertip_rotation, controller state) -> grasp_size, grasp_state, posture."""
+def interp(x: torch.Tensor, xp: torch.Tensor, fp: torch.Tensor) -> torch.Tensor:
+    """Row-wise ``numpy.interp``: x [B], xp [B, N] non-decreasing, fp [N] -> [B] (clamped at the ends)."""
+    n = xp.shape[-1]
+    j = (torch.searchsorted(xp.contiguous(), x.unsqueeze(-1).contiguous(), right=True).squeeze(-1) - 1).clamp(0, n - 2)
+    x0, x1 = xp.gather(-1, j.unsqueeze(-1)).squeeze(-1), xp.gather(-1, (j + 1).unsqueeze(-1)).squeeze(-1)
+    f0, f1 = fp[j], fp[j + 1]
+    rise = x1 - x0
+    out = f0 + torch.where(rise > 0, (f1 - f0) / torch.where(rise > 0, rise, torch.ones_like(rise)), torch.zeros_like(rise)) * (x - x0)
+    return torch.where(x <= xp[..., 0], fp[0], torch.where(x >= xp[..., -1], fp[-1], out))
 
-    def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types, *,
-                 on_fault: str = "error", aperture: HandSpec | None = None, condition_range: tuple[float, float] = (0.0, 0.15)):
+
+class SynergyForcePolicy(TensorDictModuleBase):
+    """(fingertip_force, fingertip_rotation, controller state) [B] -> grasp_size, grasp_state, posture [B].
+
+    Built by Hydra as a partial (``conf/force_policy/synergy.yaml``): the driver completes it with
+    the trained ``model``, the episode's ``controller`` (None: open loop), ``grasp_type`` and the
+    dataset's ``grasp_types`` vocabulary.
+    """
+
+    def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types: Sequence[str], *,
+                 on_fault: str = "error", aperture: bool = True, condition_range: Sequence[float] = (0.0, 0.15),
+                 condition_points: int = 76):
         super().__init__()
         missing = [k for k in REQUIRED_CONDITION if k not in model.condition_keys]
         if missing:
@@ -50,9 +70,8 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if on_fault not in FAULT_POLICIES:
             raise ValueError(f"on_fault={on_fault!r}: expected one of {FAULT_POLICIES}")
         self.model, self.controller, self.on_fault = model, controller, on_fault
-        self._kinematics = HandKinematics(aperture) if aperture is not None else None
-        self._conditions = torch.linspace(*condition_range, 76)
-        self._table: tuple[torch.Tensor, torch.Tensor] | None = None
+        self._kinematics = HandKinematics(model.hand) if aperture else None
+        self._conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.grasp_type_name = grasp_type
         self.grasp_type = torch.nn.functional.one_hot(torch.tensor(grasp_types.index(grasp_type)), len(grasp_types)).float()
         self.conditioner = model.conditioner
@@ -64,77 +83,91 @@ class SynergyForcePolicy(TensorDictModuleBase):
     def feedback(self) -> bool:
         return self.controller is not None
 
-    def reset(self, generator: torch.Generator, grasp_size: float, z: torch.Tensor | None = None) -> TensorDict:
-        """Start of GRASP: controller state, the episode's latent point (a prior sample unless ``z``
-        is given) and its posture."""
-        td = self.controller.reset() if self.feedback else TensorDict({GRASP_SIZE: torch.tensor(float(grasp_size), dtype=torch.float64)}, [])
-        if self.feedback:
-            td.set(GRASP_SIZE, torch.tensor(float(grasp_size), dtype=torch.float64).clamp(self.controller.g_min, self.controller.g_max))
-        td.set(SYNERGY_Z, torch.randn(self.model.latent_dim, generator=generator) if z is None else z.float())
-        td.set(GRASP_TYPE, self.grasp_type)
-        td.set(POSTURE, torch.full((self.model.hand.n_joints,), float("nan")))
-        if self.aperture:
-            fk = self._kinematics.grasp_size(self.postures(td, self._conditions).double())
-            self._table = (torch.cummax(fk, 0).values, self._conditions.double())
-            if float(self._table[0][-1] - self._table[0][0]) < 1e-3:
-                raise ValueError(f"the cVAE's decoded {self.grasp_type_name!r} family spans "
-                                 f"under 1 mm of fingertip aperture over grasp_size condition "
-                                 f"{self._conditions[0].item():.3f}-{self._conditions[-1].item():.3f}: it ignores "
-                                 f"its grasp-size condition (train longer, or aperture=None)")
-        return self.decode(td, first=True)
-
     @property
     def aperture(self) -> bool:
         return self._kinematics is not None
 
-    @property
-    def aperture_range(self) -> tuple[float, float]:
-        """(smallest, largest) fingertip aperture (m) the episode's posture family reaches."""
-        if self._table is None:
-            raise RuntimeError("aperture_range needs aperture=hand and a reset")
-        return float(self._table[0][0]), float(self._table[0][-1])
+    def sample_prior(self, batch: int, generator: torch.Generator) -> torch.Tensor:
+        """[batch, latent_dim] latent points from the cVAE prior N(0, I)."""
+        return torch.randn(batch, self.model.latent_dim, generator=generator)
 
-    def condition(self, sizes: torch.Tensor) -> torch.Tensor:
-        """The cVAE grasp-size condition for commanded grasp sizes (the identity unless ``aperture``)."""
+    def encode(self, posture: torch.Tensor, grasp_size: torch.Tensor) -> torch.Tensor:
+        """[B, latent_dim] posterior means of ``posture`` [B, n_joints] at this grasp type and ``grasp_size`` [B]."""
+        batch = TensorDict({GRASP_SIZE: grasp_size.to(torch.float32), POSTURE: posture.float(),
+                            GRASP_TYPE: self.grasp_type.expand(len(posture), -1)}, [len(posture)])
+        with torch.no_grad():
+            return self.model.encode(batch.get(POSTURE), self.conditioner(batch).get(CONDITION))[0]
+
+    def reset(self, z: torch.Tensor, grasp_size: torch.Tensor) -> TensorDict:
+        """Start of GRASP for ``z`` [B, latent_dim] at ``grasp_size`` [B] (clamped to the controller's
+        bounds): controller state, latent points, aperture tables and the first postures."""
+        b = len(z)
+        grasp_size = torch.as_tensor(grasp_size, dtype=torch.float64).expand(b)
+        if self.feedback:
+            td = self.controller.reset((b,))
+            td.set(GRASP_SIZE, grasp_size.clamp(self.controller.g_min, self.controller.g_max))
+        else:
+            td = TensorDict({GRASP_SIZE: grasp_size.clone()}, [b])
+        td.set(SYNERGY_Z, z.float())
+        td.set(GRASP_TYPE, self.grasp_type.expand(b, -1))
+        td.set(POSTURE, torch.full((b, self.model.hand.n_joints), float("nan")))
+        if self.aperture:
+            fk = self._kinematics.grasp_size(self.postures(td, self._conditions.expand(b, -1)).flatten(0, 1).double())
+            table = torch.cummax(fk.reshape(b, -1), -1).values
+            span = table[:, -1] - table[:, 0]
+            if bool((span < 1e-3).any()):
+                raise ValueError(f"the cVAE's decoded {self.grasp_type_name!r} family spans under 1 mm of fingertip "
+                                 f"aperture over grasp_size condition {self._conditions[0].item():.3f}-"
+                                 f"{self._conditions[-1].item():.3f} (rows {torch.nonzero(span < 1e-3).flatten().tolist()}): "
+                                 f"it ignores its grasp-size condition (train longer, or aperture=false)")
+            td.set(APERTURE_TABLE, table)
+        return self.decode(td, first=True)
+
+    def aperture_range(self, td: TensorDictBase) -> torch.Tensor:
+        """[B, 2] (smallest, largest) fingertip aperture (m) each row's posture family reaches."""
+        table = td.get(APERTURE_TABLE)
+        return torch.stack([table[:, 0], table[:, -1]], -1)
+
+    def condition(self, td: TensorDictBase, sizes: torch.Tensor) -> torch.Tensor:
+        """The cVAE grasp-size condition for commanded grasp sizes [B, n] (the identity unless ``aperture``)."""
         if not self.aperture:
             return sizes
-        fk, cond = self._table
-        return torch.as_tensor(np.interp(sizes.double().numpy(), fk.numpy(), cond.numpy()), dtype=sizes.dtype)
+        table = td.get(APERTURE_TABLE)
+        cond = self._conditions.double()
+        cols = [interp(sizes[:, k].double(), table, cond) for k in range(sizes.shape[1])]
+        return torch.stack(cols, -1).to(sizes.dtype)
 
     def decode(self, td: TensorDictBase, first: bool = False) -> TensorDictBase:
-        """Posture for the TensorDict's grasp size and grasp type, at the episode's latent point."""
+        """Postures [B, n_joints] for the TensorDict's grasp sizes and grasp type, at the rows' latent points."""
         last = td.get(POSTURE)
         sizes = td.get(GRASP_SIZE)
-        td.set(GRASP_SIZE, self.condition(sizes).to(torch.float32))
-        with torch.no_grad():
-            self.decoder(self.conditioner(td))
-        td.set(GRASP_SIZE, sizes)
-        posture = td.get(POSTURE)
-        if not bool(torch.isfinite(posture).all()):
+        posture = self.postures(td, self.condition(td, sizes.unsqueeze(-1)))[:, 0]
+        bad = ~torch.isfinite(posture).all(-1)
+        if bool(bad.any()):
             if self.on_fault == "error" or first:
-                raise ValueError(f"the decoder returned a non-finite posture at grasp_size={sizes.tolist()}")
-            td.set(POSTURE, last)
-            td.set(FAULT, torch.ones_like(sizes, dtype=torch.bool))
-        td.exclude(CONDITION, inplace=True)
+                raise ValueError(f"the decoder returned a non-finite posture at grasp_size={sizes[bad].tolist()}")
+            posture = torch.where(bad.unsqueeze(-1), last, posture)
+            td.set(FAULT, bad | td.get(FAULT, torch.zeros_like(bad)))
+        td.set(POSTURE, posture)
         return td
 
-    def postures(self, td: TensorDictBase, sizes: torch.Tensor) -> torch.Tensor:
-        """Postures [n, n_joints] at condition values ``sizes`` [n], with ``td``'s latent point and grasp type."""
-        batch = TensorDict({GRASP_SIZE: sizes.to(torch.float32), GRASP_TYPE: self.grasp_type.expand(len(sizes), -1),
-                            SYNERGY_Z: td.get(SYNERGY_Z).expand(len(sizes), -1)}, [len(sizes)])
+    def postures(self, td: TensorDictBase, conditions: torch.Tensor) -> torch.Tensor:
+        """Postures [B, n, n_joints] at grasp-size condition values ``conditions`` [B, n], with each row's
+        latent point and the grasp type."""
+        b, n = conditions.shape
+        batch = TensorDict({GRASP_SIZE: conditions.reshape(-1).to(torch.float32),
+                            GRASP_TYPE: self.grasp_type.expand(b * n, -1),
+                            SYNERGY_Z: td.get(SYNERGY_Z).repeat_interleave(n, 0)}, [b * n])
         with torch.no_grad():
-            return self.decoder(self.conditioner(batch)).get(POSTURE)
-
-    def encode(self, posture: torch.Tensor, grasp_size: float) -> torch.Tensor:
-        """Posterior mean latent point of ``posture`` at this grasp type and ``grasp_size``."""
-        batch = TensorDict({GRASP_SIZE: torch.tensor([grasp_size], dtype=torch.float32), POSTURE: posture.float()[None],
-                            GRASP_TYPE: self.grasp_type[None]}, [1])
-        with torch.no_grad():
-            return self.model.encode(batch.get(POSTURE), self.conditioner(batch).get(CONDITION))[0][0]
+            return self.decoder(self.conditioner(batch)).get(POSTURE).reshape(b, n, -1)
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
-        if self.feedback:
-            self.controller(td)
-            if bool(td.get(FAULT).any()):
-                return td  # hold the last posture: nothing trustworthy to decode from
-        return self.decode(td)
+        if not self.feedback:
+            return self.decode(td)
+        last = td.get(POSTURE)
+        self.controller(td)
+        fault = td.get(FAULT)
+        td = self.decode(td)
+        if bool(fault.any()):  # nothing trustworthy to decode from: hold the row's last posture
+            td.set(POSTURE, torch.where(fault.unsqueeze(-1), last, td.get(POSTURE)))
+        return td

@@ -1,22 +1,23 @@
 """The manipulation experiments of thesis 4.3.3 as composer tasks: a hand on a mocap wrist follows a
-pre-recorded waypoint trajectory (``arm``: a free wrist welded to a mocap target, or the Kinova
-Jaco with the hand at its wrist, its end effector following the waypoints) while the force controller (outside the task) drives its fingers.
+pre-recorded waypoint trajectory (``robot``: None, a free wrist welded to a mocap target, or the
+Kinova Jaco with the hand at its wrist, its end effector following the waypoints) while the force
+controller (outside the task) drives its fingers.
 
-Experiments (``conf/task/force_*.yaml``): pick and place (tripod, every household prop), pick a
+Experiments (``conf/force_experiment/*.yaml``): pick and place (tripod, every household prop), pick a
 chips can, rotate 90 degrees about the grasp axis and place it on a box, the same then hand it to
-a simulated person (:class:`tasks.person.Person`: an external wrench from below, pushing up),
+a simulated person (:class:`tasks.force.person.Person`: an external wrench from below, pushing up),
 pinch a foam brick, turn it 180 degrees about the vertical and hand it over, and a cup held in the
 air whose mass grows in steps (coins) up to the heaviest prop before it is handed back.
 
 The task knows nothing about the controller: the action is the hand's actuator targets, and the
-driver (:mod:`tasks.force_episode`) calls :meth:`ForceTask.pause` while releasing (the arm stops,
+driver (:mod:`tensorsyn.control.experiment`) calls :meth:`ForceTask.pause` while releasing (the arm stops,
 thesis 4.2.3) and :meth:`ForceTask.retreat` once the object is free.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -28,10 +29,10 @@ from dm_env import specs
 from tasks.arena import GraspArena
 from tasks.arm import _conj, _mul
 from tasks.arm import _rot as _rot_vec
-from tasks.person import Person
+from tasks.force.person import Person
+from tasks.force.sensors import FingertipForceSensors
+from tasks.force.waypoints import WristTrajectory
 from tasks.scene import build_grasp_scene
-from tasks.sensors import FingertipForceSensors
-from tasks.waypoints import WristTrajectory
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
@@ -97,7 +98,7 @@ def _quat(mat: np.ndarray) -> np.ndarray:
 def grasp_tips(hand: HandSpec, grasp_type: str, tips: Sequence[str]) -> list[int]:
     """Indices into ``tips`` of the fingertips whose segments the grasp type's contact points lie on."""
     bodies = {hand.contact_points[p].body for p in hand.grasp_types[grasp_type].contacts}
-    used = [i for i, t in enumerate(tips) if hand.contact_points.get(f"{t}_pad") and hand.contact_points[f"{t}_pad"].body in bodies]
+    used = [i for i, t in enumerate(tips) if hand.contact_points[hand.pads[t]].body in bodies]
     if not used:
         raise ValueError(f"grasp type {grasp_type!r}: none of the sensed fingertips {list(tips)} touches the object")
     return used
@@ -111,14 +112,6 @@ def grasp_frame(hand: HandSpec, posture: torch.Tensor, grasp_type: str) -> tuple
     neg, pos = pts[sides < 0].mean(0), pts[sides > 0].mean(0)
     axis = (pos - neg) / (pos - neg).norm()
     return ((neg + pos) / 2).numpy(), axis.numpy()
-
-
-def contact_grasp_size(hand: HandSpec, postures: torch.Tensor, sizes: torch.Tensor, tip_distance: float) -> float:
-    """The grasp-size condition whose decoded posture puts the grasp-size fingertips ``tip_distance``
-    apart, interpolated over decoded ``postures`` [n, n_joints] at ``sizes`` [n]."""
-    gap = HandKinematics(hand).grasp_size(postures.to(torch.float64)).numpy()
-    order = np.argsort(gap)
-    return float(np.interp(tip_distance, gap[order], sizes.numpy()[order]))
 
 
 def lowest_point(obj: ObjectSpec, rot: np.ndarray) -> float:
@@ -145,17 +138,18 @@ class ForceTask(composer.Task):
     dataset's objects) press the props with middle segments, palm or resting fingers, forces the
     fingertip sensors cannot see, and the resting fingers jam against the props.
 
-    ``robot``: ``None`` (default) welds the free wrist to a mocap target on the waypoints; a robot
-    factory (``conf/robot/jaco.yaml``, called with the arena and the hand) attaches the hand at the
-    wrist of the Jaco (:class:`tasks.arm.JacoRobot`) whose operational space controller makes the
-    wrist follow them; ``base_offset`` then places its base per episode (None: the robot's base_pos).
+    Parts, each built by Hydra (``conf/force_task/``): ``sensor`` a partial
+    :class:`~tasks.force.sensors.FingertipForceSensors` (completed with the compiled model),
+    ``person`` a partial :class:`~tasks.force.person.Person`; ``robot``: None welds the free wrist
+    to a mocap target on the waypoints; a robot factory (``conf/robot/jaco.yaml``, called with the
+    arena and the hand) attaches the hand at the wrist of the Jaco (:class:`tasks.arm.JacoRobot`)
+    whose operational space controller makes the wrist follow them; ``base_offset`` then places
+    its base per episode (None: the robot's base_pos).
     """
 
-    def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, experiment: ForceExperiment, *,
-                 sensor_tips: Sequence[str] = ("th", "ff", "mf", "rf", "lf"), noise_std: float = 0.002,
-                 sensor_frame: str = "contact",
-                 person: Person | None = None, control_timestep: float = 0.02, condim: int = 4,
-                 actuator_scale: float = 1.0, robot=None, base_offset=(-0.44, 0.27, 0.0)):
+    def __init__(self, hand: HandSpec, obj: ObjectSpec, experiment: ForceExperiment, physics: PhysicsOptions, *,
+                 sensor: Callable[..., FingertipForceSensors], person: Callable[[], Person], robot: Callable | None,
+                 base_offset: Sequence[float] | None, control_timestep: float, condim: int, actuator_scale: float):
         if not actuator_scale > 0:
             raise ValueError(f"actuator_scale={actuator_scale} must be positive")
         self.experiment, self.obj = experiment, obj
@@ -181,11 +175,9 @@ class ForceTask(composer.Task):
                                            condim=condim, arena=arena)
         self.scene.prop.geom.priority = 1  # contacts use the prop's friction, not max(hand, prop)
         self._hand = self.scene.hand_entity
-        self.sensors = FingertipForceSensors(self.scene.model, hand, sensor_tips,
-                                             body_prefix=self._hand.mount_body.full_identifier[:-len(hand.root_body)], noise_std=noise_std,
-                                             frame=sensor_frame)
+        self.sensors = sensor(self.scene.model, hand, body_prefix=self._hand.mount_body.full_identifier[:-len(hand.root_body)])
         self.grasp_tips = grasp_tips(hand, experiment.grasp_type, self.sensors.tips)
-        self.person = person or Person()
+        self.person = person()
         n_sub = int(round(control_timestep / physics.timestep))
         if n_sub < 1 or abs(n_sub * physics.timestep - control_timestep) > 1e-9:
             raise ValueError(f"control_timestep={control_timestep} must be a multiple of physics.timestep={physics.timestep}")
@@ -439,6 +431,65 @@ class ForceTask(composer.Task):
     def done(self) -> bool:
         return self._tau >= self.trajectory.duration
 
+    # ---- what the driver reads ------------------------------------------------------------------
+    def environment(self, seed: int) -> composer.Environment:
+        """The composer environment the episode runs in.
+
+        ``legacy_step=False``: dm-control's legacy step ends with a collision pass that rebuilds the
+        contact list without recomputing contact forces, so forces read after a step (the fingertip
+        sensors, the divergence check) were stale, NaN for new contacts and spikes of hundreds of
+        newtons; the non-legacy step leaves contacts and their forces consistent.
+        """
+        return composer.Environment(self, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=False)
+
+    @property
+    def hand(self) -> HandSpec:
+        return self.scene.hand
+
+    @property
+    def carried_phases(self) -> set[str]:
+        """Trajectory phases in which the hand carries the object (slip counts, no release is right)."""
+        return {"lift", "transport", "hold", "let_go"} | {p for p in self.trajectory.phases if p.startswith("coin_")}
+
+    def posture_to_ctrl(self, posture: np.ndarray) -> np.ndarray:
+        """The hand action (actuator targets) holding ``posture`` [n_joints]."""
+        return self.scene.posture_to_ctrl(posture)[self.scene.actuator_ids]
+
+    def _hand_prop_contacts(self, data):
+        g, hand = self.scene.object_geom_id, self.scene.hand_geom_ids
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if (c.geom1 == g and c.geom2 in hand) or (c.geom2 == g and c.geom1 in hand):
+                yield c
+
+    def penetration(self, physics) -> float:
+        """Deepest hand-prop penetration (m) in the current state."""
+        return max([-float(c.dist) for c in self._hand_prop_contacts(physics.data.ptr)], default=0.0)
+
+    def measure(self, physics) -> dict[str, float | np.ndarray]:
+        """This step's noise-free measurements: mean normal and tangential force on the grasp's
+        fingertips (N), object position in the hand frame and the world (m), object speed (m/s),
+        any hand-prop contact, and the object mass (kg)."""
+        data = physics.data.ptr
+        b = self.scene.object_body_id
+        force = self.sensors.exact(data)[0][self.grasp_tips]
+        return {"f_n": float(force[:, 2].mean()), "f_t": float(np.linalg.norm(force[:, :2], axis=-1).mean()),
+                "pos_in_hand": self.scene.object_pose_in_hand(data)[0].copy(), "object_pos": data.xpos[b].copy(),
+                "speed": float(np.linalg.norm(data.qvel[self.scene.object_dof_adr[:3]])),
+                "contact": any(True for _ in self._hand_prop_contacts(data)), "mass": float(physics.model.body_mass[b])}
+
+    def diverged(self, physics) -> bool:
+        """The state is not finite or moves absurdly fast: the solver lost the contacts."""
+        d = physics.data.ptr
+        return not (np.isfinite(d.qvel).all() and np.isfinite(d.efc_force[:d.nefc]).all() and np.abs(d.qvel).max() < 1e4)
+
+    def on_target(self, physics, place_tolerance: float, handover_tolerance: float) -> bool:
+        """The object is at the placing target, or where the person took it (handover)."""
+        pos = physics.data.xpos[self.scene.object_body_id]
+        if self.experiment.ending == "place":
+            return float(np.linalg.norm(pos - self.place_target)) < place_tolerance
+        return self.person.target is not None and float(np.linalg.norm(pos - self.person.target)) < handover_tolerance
+
     # ---- physics hooks --------------------------------------------------------------------------
     def action_spec(self, physics):
         lo, hi = self.scene.ctrl_range.T
@@ -480,14 +531,3 @@ class ForceTask(composer.Task):
 
     def should_terminate_episode(self, physics):
         return self.done()
-
-
-def force_environment(task: "ForceTask", seed: int) -> composer.Environment:
-    """The composer environment a force experiment runs in.
-
-    ``legacy_step=False``: dm-control's legacy step ends with a collision pass that rebuilds the
-    contact list without recomputing contact forces, so forces read after a step (the fingertip
-    sensors, the divergence check) were stale, NaN for new contacts and spikes of hundreds of
-    newtons; the non-legacy step leaves contacts and their forces consistent.
-    """
-    return composer.Environment(task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=False)

@@ -3,8 +3,8 @@
 A reading is the sum of MuJoCo contact forces (``mj_contactForce``) acting on the geoms of a
 fingertip's distal segment, rotated into that fingertip's sensor frame: z is the inward pad
 normal (a pressing force has f_z > 0), x points along the finger (the distal body's z axis,
-made orthogonal to z), y = z cross x. The frame comes from the hand config's ``<tip>_pad``
-contact point. The sensor is sampled by the task at the control rate (50 Hz) while the physics
+made orthogonal to z), y = z cross x. The frame comes from the fingertip's pad contact point
+(the hand config's ``pads``). The sensor is sampled by the task at the control rate (50 Hz) while the physics
 runs faster; Gaussian noise of ``noise_std`` newtons per axis is added to each sample.
 World-frame forces use the fingertip poses from MuJoCo's forward kinematics (``xmat``).
 Contacts between two bodies of the hand (the Shadow model's neighbouring fingertips touch in
@@ -38,7 +38,7 @@ FRAMES = ("pad", "contact")
 class FingertipForceSensors:
     """Reads [n_tips, 3] fingertip-frame forces and [n_tips, 3, 3] frame-to-world rotations.
 
-    ``tips`` name fingertips of ``hand.fingertips``; ``body_prefix`` is the scope composer puts
+    ``tips`` name fingertips of ``hand.fingertips`` (None: all of them); ``body_prefix`` is the scope composer puts
     before the hand's names in the compiled model (``"shadow/"``).
 
     ``frame="pad"`` is the FTS-3's fixed frame (z = inward pad normal). ``frame="contact"`` turns z
@@ -47,19 +47,16 @@ class FingertipForceSensors:
     object touched off the pad centre reads as a large tangential force in the pad frame.
     """
 
-    def __init__(self, model: mujoco.MjModel, hand: HandSpec, tips: Sequence[str], *, body_prefix: str = "",
-                 noise_std: float = 0.0, frame: str = "pad"):
-        self.tips = list(tips)
+    def __init__(self, model: mujoco.MjModel, hand: HandSpec, tips: Sequence[str] | None = None, *, body_prefix: str = "",
+                 noise_std: float = 0.002, frame: str = "contact"):
+        self.tips = list(hand.fingertips) if tips is None else list(tips)
         if not self.tips:
             raise ValueError("fingertip sensors: no fingertips given")
         bodies, frames = [], []
         for tip in self.tips:
             if tip not in hand.fingertips:
                 raise ValueError(f"fingertip {tip!r} is not in hand {hand.name!r} fingertips {list(hand.fingertips)}")
-            pad = hand.contact_points.get(f"{tip}_pad")
-            if pad is None:
-                raise ValueError(f"hand {hand.name!r} has no contact point '{tip}_pad' to define the {tip} sensor frame "
-                                 f"(conf/hand/{hand.name}.yaml: points)")
+            pad = hand.contact_points[hand.pads[tip]]
             body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body_prefix + pad.body)
             if body < 0:
                 raise ValueError(f"fingertip {tip!r}: body {body_prefix + pad.body!r} is not in the compiled model")

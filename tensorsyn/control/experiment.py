@@ -1,0 +1,291 @@
+"""The chapter-4 experiment driver: force-control episodes on force tasks, scored one row per episode.
+
+:class:`ForceExperimentRunner` takes built components (Hydra builds them from ``conf/force.yaml``):
+a task factory (``task(obj=..., experiment=...)``, e.g. a partial ``tasks.force.ForceTask``), a
+policy factory (a partial :class:`~tensorsyn.control.SynergyForcePolicy`), a controller factory
+(a partial :class:`~tensorsyn.control.GraspSizeController`), a logger and an output directory.
+The task is used through the methods :class:`tasks.force.ForceTask` provides (``environment``,
+``set_grasp``, ``measure``, ``pause``, ``retreat``, ...); this module never imports it.
+
+Methods: ``feedback`` (grasp + release, thesis 4.2.3), ``no_release`` (the same controller without
+the release logic), ``open_loop`` (a fixed grasp size from the dataset, no force feedback: the
+hand closes to it at a constant rate over the ``close`` phase and opens to g_max at the recorded
+``open`` waypoint) and ``open_loop_tight`` (the same at the tightest grasp size the controller may
+command, g_min).
+
+Scores (per episode): ``valid`` (the prop moved less than ``pre_contact_tolerance`` before the
+first hand contact: otherwise the set-up failed, not the method), ``success`` (never dropped, and
+released onto the support or into the person's hand), ``dropped``, ``slip_mm`` (largest
+displacement of the object in the hand frame while carried), ``peak_normal_n`` (largest mean
+normal force on the grasp's fingertips, noise-free), ``release_time_s`` (from the RELEASE switch,
+or the open-loop opening, to the last hand-object contact), ``post_release_speed`` (largest
+object speed in the 0.5 s after that: a thrown object is fast), ``false_release`` (RELEASE entered
+while the object was carried), ``drop_mass_kg`` (the object's mass when it first slipped more
+than ``drop_slip``: coins) and ``physics_error`` (a diverging step ends the episode; the step and
+phase are logged and kept in ``physics_error_at``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from tensorsyn.control.calibration import RecordedGrasp, recorded_grasp
+from tensorsyn.control.grasp_size import RELEASE, GraspSizeController
+from tensorsyn.control.keys import (F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FINGERTIP_FORCE, FINGERTIP_ROTATION,
+                                    GRASP_SIZE, GRASP_STATE, POSTURE, RELEASE_ENABLED)
+from tensorsyn.control.plots import plot_signals
+from tensorsyn.control.policy import SynergyForcePolicy
+from tensorsyn.control.results import results_table, summary
+from tensorsyn.hands import HandKinematics
+from tensorsyn.runs import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+METHODS = ("feedback", "no_release", "open_loop", "open_loop_tight")
+LATENTS = ("prior", "dataset")
+SIGNALS = ("time", "f_n", "f_t", "f_n_filtered", "f_t_filtered", "f_low", "f_high", "grasp_size", "state",
+           "slip_mm", "contact", "object_z", "speed", "mass")
+LOGGED = ("f_n", "f_n_filtered", "f_t_filtered", "f_low", "f_high", "grasp_size", "state", "slip_mm")
+
+
+def contact_grasp_size(hand, postures: torch.Tensor, sizes: torch.Tensor, tip_distance: float) -> float:
+    """The grasp-size condition whose decoded posture puts the grasp-size fingertips ``tip_distance``
+    apart, interpolated over decoded ``postures`` [n, n_joints] at ``sizes`` [n]."""
+    gap = HandKinematics(hand).grasp_size(postures.to(torch.float64)).numpy()
+    order = np.argsort(gap)
+    return float(np.interp(tip_distance, gap[order], sizes.numpy()[order]))
+
+
+class ForceExperimentRunner:
+    """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
+    episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
+
+    Episode parameters (metres, newtons, seconds): the hand opens at g_c + ``open_margin`` (= g_max,
+    where g_c is the grasp size at which the recorded grasp touched the prop), the controller may
+    close to g_c - ``squeeze_range`` (= g_min); a release is complete after ``released_steps``
+    samples of filtered normal force under ``released_force`` or after ``release_timeout``.
+    """
+
+    def __init__(self, *, task: Callable[..., Any], policy: Callable[..., SynergyForcePolicy],
+                 controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
+                 latent: str, open_margin: float, squeeze_range: float, released_force: float, released_steps: int,
+                 release_timeout: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
+                 pre_contact_tolerance: float, plots: bool, logger=None, out_dir: str | Path | None = None):
+        bad = [m for m in methods if m not in METHODS]
+        if bad:
+            raise ValueError(f"runner.methods: {bad} not in {METHODS}")
+        if latent not in LATENTS:
+            raise ValueError(f"runner.latent={latent!r}: expected one of {LATENTS}")
+        self.task, self.policy, self.controller = task, policy, controller
+        self.methods, self.seeds, self.latent = list(methods), [int(s) for s in seeds], latent
+        self.open_margin, self.squeeze_range = float(open_margin), float(squeeze_range)
+        self.released_force, self.released_steps, self.release_timeout = float(released_force), int(released_steps), float(release_timeout)
+        self.drop_slip, self.place_tolerance, self.handover_tolerance = float(drop_slip), float(place_tolerance), float(handover_tolerance)
+        self.pre_contact_tolerance = float(pre_contact_tolerance)
+        self.plots, self.logger = bool(plots), logger
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+
+    # ---- the experiment set ------------------------------------------------------------------------
+    def run(self, model, experiments: Mapping[str, Any], props: Mapping[str, Any], td: TensorDictBase,
+            manifest: dict, only_props: Sequence[str] | None = None) -> list[dict]:
+        """All episodes; ``experiments`` maps names to ``ForceExperiment``-like objects (``name``,
+        ``props``, ``grasp_type``), ``props`` prop names to ObjectSpecs; ``only_props`` restricts
+        every experiment to those props."""
+        rows = []
+        for exp in experiments.values():
+            for prop in [p for p in exp.props if only_props is None or p in only_props]:
+                obj = props[prop]
+                task = self.task(obj=obj, experiment=exp)
+                recorded = recorded_grasp(td, manifest, exp.grasp_type, obj)
+                for method in self.methods:
+                    for seed in self.seeds:
+                        controller = None
+                        if method in ("feedback", "no_release"):
+                            controller = self.controller(n_tips=task.sensors.n_tips, tips=task.grasp_tips, g_min=0.0,
+                                                         g_max=1.0, release=method == "feedback")
+                        policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
+                                             grasp_types=manifest["grasp_types"])
+                        signals, metrics = self.episode(task, policy, method, recorded, seed)
+                        row = {"experiment": exp.name, "prop": prop, "method": method, "seed": seed, **metrics}
+                        if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
+                            row.update(task.tracking_error())
+                        self._log(row, signals)
+                        if self.plots and self.out_dir is not None:
+                            row["plot"] = str(plot_signals(
+                                signals, self.out_dir / "plots" / f"{exp.name}_{prop}_{method}_s{seed}.png",
+                                f"{exp.name} / {prop} ({obj.mass * 1000:.0f} g) / {method} / seed {seed}"))
+                        rows.append(row)
+        if self.out_dir is not None:
+            atomic_write_text(self.out_dir / "results.md", results_table(rows))
+            atomic_write_text(self.out_dir / "results.json", json.dumps(rows, indent=2))
+        return rows
+
+    def summary(self, rows: list[dict]) -> dict[str, float]:
+        return summary(rows, self.methods)
+
+    def _log(self, row: dict, signals: dict[str, np.ndarray]) -> None:
+        if self.logger is None:
+            return
+        tag = f"{row['experiment']}/{row['prop']}/{row['method']}/s{row['seed']}"
+        for k in range(len(signals["time"])):
+            for key in LOGGED:
+                if math.isfinite(signals[key][k]):
+                    self.logger.log_scalar(f"{tag}/{key}", float(signals[key][k]), step=k)
+        for key, value in row.items():
+            if isinstance(value, (int, float, bool)):
+                self.logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
+
+    # ---- one episode -------------------------------------------------------------------------------
+    def _start(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
+        """Latent point, grasp-size limits and the reset environment (opened further until the
+        pre-grasp hand clears the prop)."""
+        if self.latent == "dataset":
+            z = policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size]))
+        else:
+            z = policy.sample_prior(1, torch.Generator().manual_seed(seed))
+        td = policy.reset(z, torch.zeros(1))
+        open_margin = self.open_margin
+        if policy.aperture:  # grasp sizes are fingertip apertures: the recorded ones carry over as measured
+            lo, hi = (float(v) for v in policy.aperture_range(td)[0])
+            g_contact, g_fixed = min(recorded.tip_distance, hi - open_margin), recorded.grasp_size
+        else:
+            sizes = torch.linspace(0.0, 0.15, 76)
+            g_contact = contact_grasp_size(task.hand, policy.postures(td, sizes[None])[0], sizes, recorded.tip_distance)
+            g_fixed, lo = g_contact - (recorded.tip_distance - recorded.grasp_size), 0.0
+        g_min = max(lo, g_contact - self.squeeze_range)
+        if method == "open_loop_tight":
+            g_fixed = g_min
+        env = task.environment(seed)
+        for _ in range(5):
+            g_open = g_contact + open_margin
+            if policy.feedback:
+                policy.controller.set_limits(g_min, g_open)
+            td = policy.reset(z, torch.tensor([g_open]))
+            contact, start = policy.postures(td, policy.condition(td, torch.tensor([[g_contact, g_open]])))[0]
+            task.set_grasp(contact, policy.grasp_type_name, recorded.rotation.numpy(), start)
+            env.random_state.seed(seed)
+            ts = env.reset()
+            if task.penetration(env.physics) < 0.002:
+                break
+            open_margin += 0.01
+        return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed)
+
+    def episode(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
+                seed: int) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+        """One episode from the ``recorded`` grasp: (per-step signals, metrics)."""
+        env, ts, td, sizes = self._start(task, policy, method, recorded, seed)
+        physics = env.physics
+        feedback = policy.feedback
+        rows: dict[str, list] = {k: [] for k in SIGNALS}
+        phases: list[str] = []
+        start_pos = task.measure(physics)["object_pos"]
+        ref, slip, pre_contact, touched = None, 0.0, 0.0, False
+        switch_t = open_t = last_contact_t = None
+        quiet, released, false_release = 0, False, False
+        carried = task.carried_phases
+        speeds_after: list[tuple[float, float]] = []
+        drop_mass = None
+        error, step = None, 0
+        while not task.done() and ts is not None and not ts.last():
+            if task.diverged(physics):
+                error = "the simulation diverged"
+                break
+            if feedback:
+                # no release test while closing or lifting: at lift-off the support still carries the prop,
+                # which is exactly the release signature (support from below) of thesis 4.2.3
+                td.set(RELEASE_ENABLED, torch.tensor([task.phase not in ("close", "lift", "let_go")]))
+                td.set(FINGERTIP_FORCE, torch.as_tensor(np.asarray(ts.observation["fingertip_force"], dtype=float)).reshape(1, -1, 3))
+                td.set(FINGERTIP_ROTATION, torch.as_tensor(np.asarray(ts.observation["fingertip_rotation"], dtype=float)).reshape(1, -1, 3, 3))
+            else:
+                opening = task.clock >= task.open_time()
+                if opening and open_t is None:
+                    open_t = task.time
+                closing = min(1.0, task.clock / task.experiment.durations["close"])  # the recorded closing motion
+                g = sizes["g_open"] if opening else sizes["g_open"] + closing * (sizes["g_fixed"] - sizes["g_open"])
+                td.set(GRASP_SIZE, torch.tensor([g], dtype=torch.float64))
+            td = policy(td)
+            releasing = feedback and policy.controller.release and int(td.get(GRASP_STATE)[0]) == RELEASE
+            if releasing and switch_t is None:
+                switch_t = task.time
+                false_release = task.phase in carried
+            if releasing and not released:
+                quiet = quiet + 1 if float(td.get(F_NORMAL)[0]) < self.released_force else 0
+                if quiet >= self.released_steps or task.time - switch_t > self.release_timeout:
+                    released = True
+                    task.retreat(physics)
+                else:
+                    task.pause(True)
+            try:
+                ts = env.step(task.posture_to_ctrl(td.get(POSTURE)[0].numpy()))
+            except Exception as err:  # dm-control's PhysicsError (MuJoCo warnings): a failed episode, not a crash
+                if type(err).__name__ != "PhysicsError":
+                    raise
+                error = str(err)
+                break
+            step += 1
+            m = task.measure(physics)
+            phase = task.phase
+            if not touched:
+                pre_contact = max(pre_contact, float(np.linalg.norm(m["object_pos"] - start_pos)))
+                touched = m["contact"]
+            if phase in carried:
+                ref = m["pos_in_hand"] if ref is None else ref
+                slip = max(slip, float(np.linalg.norm(m["pos_in_hand"] - ref)))
+                if slip > self.drop_slip and drop_mass is None:
+                    drop_mass = m["mass"]
+            if m["contact"]:
+                last_contact_t = task.time
+            elif last_contact_t is not None and (switch_t is not None or open_t is not None):
+                speeds_after.append((task.time - last_contact_t, m["speed"]))
+            phases.append(phase)
+            for key, value in (("time", task.time), ("f_n", m["f_n"]), ("f_t", m["f_t"]),
+                               ("f_n_filtered", _get(td, F_NORMAL)), ("f_t_filtered", _get(td, F_TANGENTIAL)),
+                               ("f_low", _get(td, F_LOW)), ("f_high", _get(td, F_HIGH)),
+                               ("grasp_size", _get(td, GRASP_SIZE)), ("state", _get(td, GRASP_STATE, 0.0)),
+                               ("slip_mm", 1000 * slip), ("contact", m["contact"]), ("object_z", m["object_pos"][2]),
+                               ("speed", m["speed"]), ("mass", m["mass"])):
+                rows[key].append(float(value))
+        signals = {k: np.asarray(v) for k, v in rows.items()}
+        signals["phase"] = np.asarray(phases)
+        free = len(signals["contact"]) > 0 and not bool(signals["contact"][-1])
+        release_start = switch_t if feedback else open_t
+        release_time = (last_contact_t - release_start) if (release_start is not None and last_contact_t is not None
+                                                           and last_contact_t >= release_start and free) else float("nan")
+        after = [v for t, v in speeds_after if t <= 0.5]
+        dropped = slip > self.drop_slip or error is not None
+        on_target = error is None and task.on_target(physics, self.place_tolerance, self.handover_tolerance)
+        metrics = {
+            "valid": pre_contact < self.pre_contact_tolerance,
+            "success": float(free and on_target and not dropped),
+            "dropped": float(dropped),
+            "released": float(free),
+            "on_target": float(on_target),
+            "false_release": float(false_release),
+            "slip_mm": 1000 * slip,
+            "pre_contact_mm": 1000 * pre_contact,
+            "peak_normal_n": float(np.nanmax(signals["f_n"])) if len(signals["f_n"]) else float("nan"),
+            "release_time_s": float(release_time),
+            "post_release_speed": float(max(after)) if after else float("nan"),
+            "final_mass_kg": float(task.measure(physics)["mass"]) if error is None else float(rows["mass"][-1] if rows["mass"] else "nan"),
+            "drop_mass_kg": float("nan") if drop_mass is None else drop_mass,
+            "physics_error": error is not None,
+            **sizes,
+        }
+        if error is not None:
+            metrics["physics_error_at"] = f"step {step}, {task.phase}, t={task.time:.2f}s: {error}"
+            log.warning("physics error in %s / %s / %s / seed %d at %s", task.experiment.name, task.obj.name, method,
+                        seed, metrics["physics_error_at"])
+        return signals, metrics
+
+
+def _get(td: TensorDictBase, key, default: float = float("nan")) -> float:
+    value = td.get(key, None)
+    return default if value is None else float(value.reshape(-1)[0])
