@@ -38,7 +38,7 @@ runner:                   # tensorsyn/control/experiment.py
   policy: ${policy}
   controller: ${controller}
   methods: [feedback, no_release, open_loop]
-  seeds: [${seed}]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
+  seeds: ["${seed}"]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
   latent: dataset         # dataset: posterior mean of the recorded (verified) grasp; prior: one N(0, I) sample per episode (thesis).
                           # dataset by default: prior samples gave postures that missed the props with the distal pads
   open_margin: 0.005      # m of fingertip aperture: g_max = contact aperture + this (the open pre-grasp; the loop closes at ~5 mm/s)

@@ -10,10 +10,11 @@ import torch
 from tensorsyn.control import GRASP, RELEASE, GraspSizeController
 from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FAULT, FINGERTIP_FORCE,
                                     FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE)
+from tensorsyn.synergy.keys import SYNERGY_Z
 
 N_TIPS, TIPS = 5, [0, 1, 2]
 PARAMS = dict(f_offset=0.05, gain=2.0, K=0.002, width=0.1, alpha_tangential=0.7, alpha_normal=0.5,
-              g_min=0.02, g_max=0.08, release_min_force=0.005, arm_samples=3)
+              g_min=0.02, g_max=0.08, release_min_force=0.005, arm_samples=3, tangential="mean")
 
 
 def controller(**kw) -> GraspSizeController:
@@ -192,13 +193,13 @@ def test_policy_never_sends_a_nan_posture(shadow, policy_parts, on_fault):
     from tensorsyn.control.keys import POSTURE
 
     ctrl = controller(on_fault=on_fault)
-    policy = SynergyForcePolicy(policy_parts, ctrl, "tripod", shadow.grasp_type_names, on_fault=on_fault)
-    td = policy.reset(torch.Generator().manual_seed(0), 0.06)
-    td = policy(step_input(td, reading(0.01)))
+    policy = SynergyForcePolicy(policy_parts, ctrl, "tripod", shadow.grasp_type_names, on_fault=on_fault, aperture=False)
+    td = policy.reset(policy.sample_prior(1, torch.Generator().manual_seed(0)), torch.tensor([0.06]))
+    td = policy(step_input(td, reading(0.01)[None]))
     good = td[POSTURE].clone()
     assert torch.isfinite(good).all()
-    bad = reading(0.01)
-    bad[2, 0] = float("nan")
+    bad = reading(0.01)[None]
+    bad[0, 2, 0] = float("nan")
     if on_fault == "error":
         with pytest.raises(ValueError, match="non-finite"):
             policy(step_input(td, bad))
@@ -209,7 +210,7 @@ def test_policy_never_sends_a_nan_posture(shadow, policy_parts, on_fault):
 
 def step_input(td, forces):
     td.set(FINGERTIP_FORCE, forces)
-    td.set(FINGERTIP_ROTATION, torch.eye(3, dtype=torch.float64).expand(N_TIPS, 3, 3))
+    td.set(FINGERTIP_ROTATION, torch.eye(3, dtype=torch.float64).expand(*forces.shape[:-1], 3, 3))
     return td
 
 
@@ -218,9 +219,9 @@ def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
     from tensorsyn.synergy import CVAE
 
     with pytest.raises(ValueError, match="grasp_type,grasp_size"):
-        SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", shadow.grasp_type_names)
+        SynergyForcePolicy(CVAE(shadow, condition_keys=["object_shape"]), None, "tripod", shadow.grasp_type_names, hand=shadow)
     with pytest.raises(ValueError, match="grasp_type='grip'"):
-        SynergyForcePolicy(policy_parts, None, "grip", shadow.grasp_type_names)
+        SynergyForcePolicy(policy_parts, None, "grip", shadow.grasp_type_names, hand=shadow)
 
 
 def test_load_tangential_ignores_internal_squeeze_forces():
@@ -244,24 +245,29 @@ def test_load_tangential_ignores_internal_squeeze_forces():
 
 
 def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
-    """With aperture=hand the commanded grasp size is the decoded posture's fingertip distance; a
-    model that ignores its grasp-size condition (3 epochs) is refused."""
+    """With aperture the commanded grasp size is the decoded posture's fingertip distance, row by
+    row of a batch of episodes (one latent point each); a model that ignores its grasp-size
+    condition (3 epochs) is refused."""
     from tensorsyn.control import SynergyForcePolicy
     from tensorsyn.control.keys import POSTURE
     from tensorsyn.data import bundled_dataset_path, load_dataset
     from tensorsyn.hands import HandKinematics
     from tensorsyn.synergy import CVAE
 
+    gen = torch.Generator().manual_seed(0)
+    weak = SynergyForcePolicy(policy_parts, None, "tripod", shadow.grasp_type_names, hand=shadow)
     with pytest.raises(ValueError, match="ignores"):
-        SynergyForcePolicy(policy_parts, None, "tripod", shadow.grasp_type_names, aperture=shadow).reset(torch.Generator().manual_seed(0), 0.05)
+        weak.reset(weak.sample_prior(1, gen), torch.tensor([0.05]))
     data, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
     model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=150).fit(data, seed=0, progress=False)
-    policy = SynergyForcePolicy(model, None, "tripod", shadow.grasp_type_names, aperture=shadow)
-    td = policy.reset(torch.Generator().manual_seed(0), 0.05)
-    lo, hi = policy.aperture_range
-    assert lo < hi
-    target = lo + 0.5 * (hi - lo)
-    td.set(GRASP_SIZE, torch.tensor(target, dtype=torch.float64))
+    policy = SynergyForcePolicy(model, None, "tripod", shadow.grasp_type_names, hand=shadow)
+    td = policy.reset(policy.sample_prior(3, gen), torch.full((3,), 0.05))
+    lo, hi = policy.aperture_range(td).unbind(-1)
+    assert bool((lo < hi).all())
+    target = lo + torch.tensor([0.3, 0.5, 0.7], dtype=torch.float64) * (hi - lo)
+    td.set(GRASP_SIZE, target)
     posture = policy(td).get(POSTURE)
-    reached = float(HandKinematics(shadow).grasp_size(posture.double()[None])[0])
-    assert abs(reached - target) < 0.05 * (hi - lo) + 1e-3
+    reached = HandKinematics(shadow).grasp_size(posture.double())
+    assert bool(((reached - target).abs() < 0.05 * (hi - lo) + 1e-3).all())
+    alone = policy(policy.reset(td.get(SYNERGY_Z)[1:2], torch.full((1,), 0.05)).set(GRASP_SIZE, target[1:2])).get(POSTURE)
+    assert torch.allclose(alone[0], posture[1], atol=1e-5)  # a row does not depend on the others

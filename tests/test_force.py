@@ -14,9 +14,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+from tasks.force import FingertipForceSensors, WristTrajectory
+from tasks.force.sensors import _sensor_frame
 from tasks.scene import PALM_DOWN, build_grasp_scene
-from tasks.sensors import FingertipForceSensors, _sensor_frame
-from tasks.waypoints import WristTrajectory
 from tests.conftest import CONF
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,11 +78,12 @@ def test_force_launcher_smoke(tmp_path):
     cmd = [sys.executable, str(ROOT / "launchers" / "force.py"), "smoke=true", "model.epochs=40",
            f"hydra.run.dir={out}"]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=170,
-                         env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"})
+                         env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)})
     assert res.returncode == 0, res.stderr[-3000:]
     rows = json.loads((out / "results.json").read_text())
     assert [r["method"] for r in rows] == ["feedback", "open_loop"]
     for r in rows:
+        assert {"experiment", "prop", "method", "seed", "valid", "success", "physics_error"} <= set(r)
         assert Path(r["plot"]).stat().st_size > 10_000
         assert np.isfinite(r["slip_mm"]) and np.isfinite(r["peak_normal_n"])
     assert (out / "results.md").read_text().startswith("| experiment |")
@@ -116,7 +117,6 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    from tasks.force import ForceTask, force_environment
     from tensorsyn.control.calibration import recorded_grasp
     from tensorsyn.data import bundled_dataset_path, load_dataset
     from tests.conftest import load_conf
@@ -126,19 +126,18 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     exp = instantiate(cfg.experiments.pick_place)
     exp = replace(exp, lift_height=0.05, durations={**exp.durations, "close": 0.2, "lift": 1.0})
     obj = load_conf("objects", "household")["plastic_cup"]
-    task = ForceTask(shadow, obj, grasp_physics, exp, robot=instantiate(cfg.robot), base_offset=cfg.robot_base_offset,
-                     actuator_scale=5.0)
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
     assert task.scene.mount_qpos_adr.size == 0 and task.scene.mocap_id == -1
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
-    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)  # the launcher's grasp: it fixes the wrist pose
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)  # the runner's grasp: it fixes the wrist pose
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
-    env = force_environment(task, 0)
+    env = task.environment(0)
     env.reset()
     data, mount = env.physics.data, task.scene.mount_body_id
     start = task.trajectory.pose(0.0)[0]
     assert np.linalg.norm(data.xpos[mount] - start) < 0.01  # the start pose by IK
     arm_q0 = np.asarray(data.qpos[task.robot._qpos_ids]).copy()
-    ctrl = task.scene.posture_to_ctrl(rec.posture.numpy())[task.scene.actuator_ids]
+    ctrl = task.posture_to_ctrl(rec.posture.numpy())
     while task.clock < task.trajectory.phase_start("lift") + 1.0:
         env.step(ctrl)
     rise = float(data.xpos[mount][2] - start[2])

@@ -97,7 +97,7 @@ def _quat(mat: np.ndarray) -> np.ndarray:
 
 def grasp_tips(hand: HandSpec, grasp_type: str, tips: Sequence[str]) -> list[int]:
     """Indices into ``tips`` of the fingertips whose segments the grasp type's contact points lie on."""
-    bodies = {hand.contact_points[p].body for p in hand.grasp_types[grasp_type].contacts}
+    bodies = {hand.contact_points[p].body for p in hand.grasp_type_specs[grasp_type].contacts}
     used = [i for i, t in enumerate(tips) if hand.contact_points[hand.pads[t]].body in bodies]
     if not used:
         raise ValueError(f"grasp type {grasp_type!r}: none of the sensed fingertips {list(tips)} touches the object")
@@ -106,7 +106,7 @@ def grasp_tips(hand: HandSpec, grasp_type: str, tips: Sequence[str]) -> list[int
 
 def grasp_frame(hand: HandSpec, posture: torch.Tensor, grasp_type: str) -> tuple[np.ndarray, np.ndarray]:
     """(grasp centre, unit opposition axis thumb -> fingers), hand frame, from the type's contact points."""
-    contacts = hand.grasp_types[grasp_type].contacts
+    contacts = hand.grasp_type_specs[grasp_type].contacts
     pts, _ = HandKinematics(hand).points(posture.to(torch.float64), list(contacts))
     sides = torch.tensor(list(contacts.values()), dtype=torch.float64)
     neg, pos = pts[sides < 0].mean(0), pts[sides > 0].mean(0)

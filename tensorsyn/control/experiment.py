@@ -112,7 +112,7 @@ class ForceExperimentRunner:
                             controller = self.controller(n_tips=task.sensors.n_tips, tips=task.grasp_tips, g_min=0.0,
                                                          g_max=1.0, release=method == "feedback")
                         policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
-                                             grasp_types=manifest["grasp_types"])
+                                             grasp_types=manifest["grasp_types"], hand=task.hand)
                         signals, metrics = self.episode(task, policy, method, recorded, seed)
                         row = {"experiment": exp.name, "prop": prop, "method": method, "seed": seed, **metrics}
                         if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)

@@ -31,7 +31,7 @@ from tensordict.nn import TensorDictModuleBase
 
 from tensorsyn.control.grasp_size import FAULT_POLICIES, GraspSizeController
 from tensorsyn.control.keys import APERTURE_TABLE, FAULT, GRASP_SIZE, GRASP_TYPE, POSTURE
-from tensorsyn.hands import HandKinematics
+from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.synergy.keys import CONDITION, SYNERGY_Z
 
 REQUIRED_CONDITION = (GRASP_TYPE, GRASP_SIZE)
@@ -52,12 +52,12 @@ class SynergyForcePolicy(TensorDictModuleBase):
     """(fingertip_force, fingertip_rotation, controller state) [B] -> grasp_size, grasp_state, posture [B].
 
     Built by Hydra as a partial (``conf/force_policy/synergy.yaml``): the driver completes it with
-    the trained ``model``, the episode's ``controller`` (None: open loop), ``grasp_type`` and the
-    dataset's ``grasp_types`` vocabulary.
+    the trained ``model``, the episode's ``controller`` (None: open loop), ``grasp_type``, the
+    dataset's ``grasp_types`` vocabulary and the ``hand`` (its fingertip kinematics, for ``aperture``).
     """
 
     def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types: Sequence[str], *,
-                 on_fault: str = "error", aperture: bool = True, condition_range: Sequence[float] = (0.0, 0.15),
+                 hand: HandSpec | None = None, on_fault: str = "error", aperture: bool = True, condition_range: Sequence[float] = (0.0, 0.15),
                  condition_points: int = 76):
         super().__init__()
         missing = [k for k in REQUIRED_CONDITION if k not in model.condition_keys]
@@ -70,7 +70,9 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if on_fault not in FAULT_POLICIES:
             raise ValueError(f"on_fault={on_fault!r}: expected one of {FAULT_POLICIES}")
         self.model, self.controller, self.on_fault = model, controller, on_fault
-        self._kinematics = HandKinematics(model.hand) if aperture else None
+        if aperture and hand is None:
+            raise ValueError("SynergyForcePolicy(aperture=True) needs the hand (HandSpec) for its fingertip kinematics")
+        self._kinematics = HandKinematics(hand) if aperture else None
         self._conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.grasp_type_name = grasp_type
         self.grasp_type = torch.nn.functional.one_hot(torch.tensor(grasp_types.index(grasp_type)), len(grasp_types)).float()
