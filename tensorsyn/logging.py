@@ -48,5 +48,6 @@ def build_logger(cfg: DictConfig, run_dir: str | Path, exp_name: str, job: dict[
     (:func:`job_identity`) goes to loggers that take it."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    takes_job = "job" in inspect.signature(hydra.utils.get_class(cfg._target_)).parameters
-    return hydra.utils.instantiate(cfg, exp_name=exp_name, log_dir=str(run_dir), **({"job": job} if takes_job else {}))
+    takes_job = "job" in inspect.signature(hydra.utils.get_class(cfg._target_).__init__).parameters
+    make = hydra.utils.instantiate(cfg, _partial_=True)  # job holds the composed config: never instantiate it
+    return make(exp_name=exp_name, log_dir=str(run_dir), **({"job": job} if takes_job else {}))
