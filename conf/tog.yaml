@@ -46,10 +46,13 @@ train:
   iterations: 800               # PPO epochs (thesis: 20,000)
   max_minutes: 30               # wall-clock cap (null: none); stops after that iteration. Comparisons: null,
                                 # so every run gets the same frames whatever the machine's load
-  eval_every: 0                 # iterations between deterministic evaluations on eval.n_envs episodes (0: only at the end)
-  checkpoint_every: 10          # also rewrites curve.csv
+  eval_every: 25                # iterations between deterministic evaluations (eval.periodic_episodes); the best
+                                # is kept (checkpoint_best.pt) and is the policy the tables use (0: the last)
+  checkpoint_every: 10          # checkpoint_last.pt; also rewrites curve.csv
+  resume: false                 # true: continue from hydra.run.dir's checkpoint_last.pt (same overrides)
 eval:
-  episodes: 50                  # thesis: 5000
+  episodes: 1000                # final evaluation of the best and the last policy (thesis: 5000)
+  periodic_episodes: 50         # each train.eval_every evaluation
   n_envs: 10
   random_baseline: true         # the same evaluation with a uniformly random policy
   variants: false               # also the three unseen variants per trained category (Table 6.4)

@@ -12,8 +12,9 @@ distance to the intent's grasp target (the first three ``fingertips`` of the han
 is grasped: touched by the thumb (the digit of the first fingertip) and at least one other digit
 (``digits`` of the hand YAML; a first version counted any hand contact, and PPO learned to scoop
 the hammer up with the forearm); r_rot the cosine between the palm normal (``palm_normal``) and
-world down. Success = lifted above ``lift_height`` while grasped, with the grasp
-point (mean of the three fingertips, object frame) nearer this intent's target than the other's.
+world down. Success (Table 6.1) = lifted above ``lift_height`` while grasped; ``oriented`` = the
+grasp point (mean of the three fingertips, object frame) is nearer this intent's target than the
+other's, the task orientation of a successful grasp (Figures 6.7, 6.9).
 """
 
 from __future__ import annotations
@@ -120,7 +121,7 @@ class TogTask(composer.Task):
 
     def _build_observables(self):
         obs = {k: observable.Generic(lambda physics, key=k: self._metric(physics, key)) for k in ("robot_state", "hand_joints", "palm_position", "object_position",
-                                 "object_orientation", "intent", "category", "success", "lifted",
+                                 "object_orientation", "intent", "category", "success", "oriented",
                                  "target_distances")}
         for o in obs.values():
             o.enabled = True
@@ -252,8 +253,8 @@ class TogTask(composer.Task):
             "object_orientation": obj_quat,
             "intent": np.eye(len(INTENTS))[self._intent],
             "category": np.eye(len(CATEGORIES))[spec.category_index()],
-            "success": float(lifted and target_dist[self._intent] < target_dist[1 - self._intent]),
-            "lifted": float(lifted),
+            "success": float(lifted),
+            "oriented": float(target_dist[self._intent] < target_dist[1 - self._intent]),
             "target_distances": target_dist,  # grasp point to the (use, handoff) targets, m
         }
 

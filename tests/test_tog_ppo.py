@@ -58,18 +58,36 @@ def test_ppo_loop_runs_and_updates(shadow):
     assert all(s["episodes"] == 2 for _, _, s in log)          # each env ends one 5-step episode per batch
     assert all(torch.isfinite(torch.tensor([s["loss_objective"], s["loss_critic"], s["return"]])).all() for *_, s in log)
     assert any(not torch.equal(a, b) for a, b in zip(before, actor.parameters()))
-    out = summarize(evaluate(make_env(), actor, n_episodes=3, episode_steps=5))
-    assert out["episodes"] == 3 and 0.0 <= out["lift_rate"] <= 1.0
+    out = summarize(evaluate(make_env(), actor, n_episodes=3, episode_steps=5), ("use", "handoff"), ("hammer",))
+    assert out["episodes"] == 3 and 0.0 <= out["success_rate"] <= 1.0 and list(out["by_category"]) == ["hammer"]
 
 
 def test_episode_stats_read_the_ends_of_episodes():
     done = torch.tensor([[False, True, False, True]]).unsqueeze(-1)
     td = TensorDict({"next": {"done": done, "reward": torch.ones(1, 4, 1),
                               "episode_reward": torch.tensor([[[1.0], [2.0], [3.0], [6.0]]]),
-                              "lifted": torch.tensor([[[0.0], [1.0], [1.0], [0.0]]]),
-                              "success": torch.tensor([[[0.0], [1.0], [0.0], [0.0]]])}}, batch_size=[1, 4])
+                              "success": torch.tensor([[[0.0], [1.0], [1.0], [0.0]]]),
+                              "oriented": torch.tensor([[[1.0], [0.0], [1.0], [1.0]]])}}, batch_size=[1, 4])
     stats = episode_stats(td)
-    assert stats["episodes"] == 2 and stats["return"] == 4.0 and stats["lift_rate"] == 0.5 and stats["success_rate"] == 0.5
+    assert stats["episodes"] == 2 and stats["return"] == 4.0 and stats["success_rate"] == 0.5
+    assert stats["oriented_share"] == 0.0  # the one success (step 1) grasped nearer the other target
+
+
+def test_summary_counts_orientation_among_successes_per_intent_and_category():
+    import numpy as np
+
+    from tensorsyn.rl.ppo import wilson_interval
+
+    outcome = {"return": np.ones(6), "success": np.array([1, 1, 1, 0, 1, 0.0]), "oriented": np.array([1, 0, 1, 1, 1, 1.0]),
+               "intent": np.array([0, 0, 1, 1, 1, 0]), "category": np.array([0, 0, 0, 0, 2, 2]),
+               "target_distances": np.zeros((6, 2))}
+    s = summarize(outcome, ("use", "handoff"), ("hammer", "flashlight", "bulb"))
+    assert s["success_rate"] == 4 / 6 and s["oriented_share"] == 3 / 4
+    assert s["oriented_use"] == 0.5 and s["oriented_handoff"] == 1.0 and s["successes_use"] == 2
+    assert s["by_category"]["hammer"] == {"episodes": 4, "success_rate": 0.75, "oriented_use": 0.5, "oriented_handoff": 1.0}
+    assert np.isnan(s["by_category"]["bulb"]["oriented_use"])  # its one use episode failed: no share to report
+    lo, hi = wilson_interval(0, 1000)
+    assert lo == 0.0 and 0.002 < hi < 0.005 and s["success_ci95"][0] < 4 / 6 < s["success_ci95"][1]
 
 
 def test_collector_entries_build_torchrl_collectors():
@@ -96,3 +114,25 @@ def test_launcher_dry_run(overrides, tmp_path):
     assert all(torch.isfinite(torch.tensor(v)) for v in report["losses"].values())
     if "scale=paper" in overrides:
         assert report["n_envs"] == 2048 and report["iterations"] == 20000 and report["actor_parameters"] > 2_000_000
+
+
+def test_run_keeps_the_best_checkpoint_and_resumes(tmp_path):
+    """Periodic evaluations keep the best checkpoint, the tables' policy; a resumed run continues the
+    iteration count from checkpoint_last.pt instead of starting over; a time cap records what it did."""
+    from tensorsyn.logging import build_logger
+
+    small = [*SMALL, "action=joint", "train.n_envs=2", "train.iterations=4", "train.eval_every=2", "train.checkpoint_every=2",
+             "eval.episodes=6", "eval.periodic_episodes=2", "eval.n_envs=2", "eval.random_baseline=false"]
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("tog", overrides=small)
+    exp = experiment_from(cfg).setup(tmp_path)
+    m = exp.run(tmp_path, build_logger(cfg.logger, tmp_path, "tog"))
+    assert m["iterations"] == 4 and m["frames"] == 4 * 2 * 4 and not m["time_capped"]
+    assert m["best_iteration"] in (2, 4) and (tmp_path / "checkpoint_best.pt").is_file()
+    assert m["trained"]["episodes"] == 6 and m["last"]["episodes"] == 6 and "oriented_use" in m["trained"]
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("tog", overrides=[*small, "train.iterations=6", "train.resume=true"])
+    m = experiment_from(cfg).setup(tmp_path).run(tmp_path, build_logger(cfg.logger, tmp_path, "tog"))
+    assert m["iterations"] == 6 and m["frames"] == 6 * 2 * 4
+    curve = (tmp_path / "curve.csv").read_text().splitlines()
+    assert [int(float(r.split(",")[0])) for r in curve[1:]] == list(range(6))

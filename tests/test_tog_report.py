@@ -9,18 +9,24 @@ from tensorsyn.rl.report import write_report
 
 def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer",), robot="floating", frames=3200):
     d.mkdir(parents=True)
-    m = {"action_space": space, "latent_dim": dim, "observe_category": cat, "robot": robot, "tools": list(tools),
-         "seed": seed, "n_envs": 8, "iterations": 10, "frames": frames, "success_rate": success, "lift_rate": success + 0.1,
-         "mean_return": 30.0, "random": {"mean_return": 20.0, "lift_rate": 0.0, "success_rate": 0.0}}
+    def summary(rate, use=0.25, handoff=0.75):
+        return {"success_rate": rate, "success_ci95": [max(0, rate - 0.1), min(1, rate + 0.1)], "mean_return": 30.0,
+                "oriented_share": 0.5, "oriented_use": use, "oriented_handoff": handoff,
+                "by_category": {"hammer": {"success_rate": rate, "oriented_use": use, "oriented_handoff": handoff}}}
+
+    m = {"measures": "success = lifted; oriented share among successes", "action_space": space, "latent_dim": dim,
+         "observe_category": cat, "robot": robot, "tools": list(tools), "seed": seed, "n_envs": 8, "iterations": 10,
+         "frames": frames, "best_iteration": 5, "success_rate": success, "oriented_share": 0.5, "mean_return": 30.0,
+         "trained": summary(success), "last": summary(success / 2), "random": summary(0.0, float("nan"), float("nan"))}
     if variants:
-        m["variants"] = {k: {"success_rate": v} for k, v in variants.items()}
+        m["variants"] = {k: summary(v) for k, v in variants.items()}
     (d / "metrics.json").write_text(json.dumps(m))
-    rows = ["iteration,frames,seconds,episodes,reward_per_step,return,lift_rate,success_rate"]
-    rows += [f"{i},{320 * (i + 1)},{i},8,0.5,{20 + i},{0.01 * i},0.0" for i in range(10)]
+    rows = ["iteration,frames,seconds,episodes,reward_per_step,return,success_rate,oriented_share,eval_success_rate"]
+    rows += [f"{i},{320 * (i + 1)},{i},8,0.5,{20 + i},{0.01 * i},0.5," + ("0.1" if i % 5 == 4 else "") for i in range(10)]
     (d / "curve.csv").write_text("\n".join(rows) + "\n")
     n = 6
-    np.savez(d / "eval_outcomes.npz", **{"return": np.ones(n), "lifted": np.array([1, 1, 0, 1, 1, 0.0]),
-                                          "success": np.ones(n), "target_distances": np.full((n, 2), 0.05),
+    np.savez(d / "eval_outcomes.npz", **{"return": np.ones(n), "success": np.array([1, 1, 0, 1, 1, 0.0]),
+                                          "oriented": np.ones(n), "target_distances": np.full((n, 2), 0.05),
                                           "intent": np.array([0, 1, 0, 1, 0, 1]), "category": np.zeros(n, int)})
 
 
@@ -33,15 +39,25 @@ def test_tables_and_figures(tmp_path):
     fake_run(tmp_path / "5_pca_d1", "pca", 1, True, 0.9, variants={"hammer_1": 0.9})
     out = write_report(tmp_path)
     text = out["tables"].read_text()
-    assert "| vae | floating, hammer, 3k frames | 2 | 50% ± 10 |" in text and "| joint | floating, hammer, 3k frames | 1 | 20% |" in text
+    assert "| vae | floating, hammer, 3k frames | 2 | 50% ± 10 | 25% ± 5 | 25% ± 0 | 75% ± 0 | 0% ± 0 |" in text
+    assert "| joint | floating, hammer, 3k frames | 1 | 20% |" in text
     assert "| pca |" not in text.split("Table 6.2")[0]  # a PCA run at latent dim 1 is not a Table 6.1 row
     assert "Table 6.2" in text and "| 1 | floating, hammer, 3k frames | 1 | 10% |" in text
     assert "| without category | floating, hammer, 3k frames | 1 | 50% |" in text
     # Table 6.4 is the proposed policy's: the PCA run's variants are not pooled in
-    assert "| hammer_1 | floating, hammer, 3k frames | 1 | 30% |" in text and "| **hammer average** | floating, hammer, 3k frames | | **20%** |" in text
+    assert "| hammer_1 | floating, hammer, 3k frames | 1 | 30% | 25% | 75% |" in text
+    assert "| **hammer average** | floating, hammer, 3k frames | | **20%** |" in text
     for key in ("training curves", "training curves, action spaces", "training curves, latent dims",
                 "distances to targets (floating, hammer, 3k frames)", "distances to targets, no category (floating, hammer, 3k frames)"):
         assert out[key].stat().st_size > 1000
+
+
+def test_runs_before_the_thesis_measures_are_left_out(tmp_path):
+    fake_run(tmp_path / "0_vae", "vae", 2, True, 0.4)
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "metrics.json").write_text(json.dumps({"success_rate": 0.9}))  # success then also needed orientation
+    text = write_report(tmp_path)["tables"].read_text()
+    assert "90%" not in text and "| vae | floating, hammer, 3k frames | 1 | 40% |" in text
 
 
 def test_robots_tool_sets_and_budgets_are_not_pooled(tmp_path):

@@ -4,8 +4,10 @@
 partial, the action head, actor-critic, PPO and collector factories, the human-grasp source) and
 plain settings; it never imports ``tasks``. :meth:`TogExperiment.setup` builds the grasp targets,
 fits the action head on the retargeted grasps and builds actor and critic; :meth:`run` evaluates a
-random policy, trains, evaluates the trained policy (and the unseen variants) and writes the
-curves; :meth:`dry_run` checks the pieces with one PPO update.
+random policy, trains with a periodic deterministic evaluation (``train.eval_every``; the best
+checkpoint is kept), evaluates the best and the last policy on ``eval.episodes`` episodes (and the
+unseen variants with the best) and writes the curves; a run dir with ``checkpoint_last.pt``
+resumes (``train.resume``); :meth:`dry_run` checks the pieces with one PPO update.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from tensorsyn.data.contactpose import OBJECT_ID, load_contactpose
 from tensorsyn.data.demonstrations import generate_demonstrations
 from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.rl.policy import count_parameters
-from tensorsyn.rl.ppo import evaluate, summarize, train
+from tensorsyn.rl.ppo import evaluate, summarize as _summarize, train
 from tensorsyn.rl.targets import grasp_targets
 from tensorsyn.runs import atomic_write
 from tensorsyn.tools import CATEGORIES, INTENTS, tool, variants
@@ -60,6 +62,7 @@ class Training:
     max_minutes: float | None
     eval_every: int
     checkpoint_every: int
+    resume: bool
 
 
 @dataclass
@@ -67,9 +70,20 @@ class Evaluation:
     """``eval:`` of conf/tog.yaml."""
 
     episodes: int
+    periodic_episodes: int
     n_envs: int
     random_baseline: bool
     variants: bool
+
+
+def summarize(outcome: dict) -> dict:
+    return _summarize(outcome, INTENTS, CATEGORIES)
+
+
+def _score(summary: dict) -> tuple[float, float]:
+    """Best checkpoint: the highest success rate (the thesis' measure), then the higher oriented share."""
+    share = summary["oriented_share"]
+    return summary["success_rate"], share if math.isfinite(share) else 0.0
 
 
 class _Random(torch.nn.Module):
@@ -166,52 +180,65 @@ class TogExperiment:
                 "action_space": self.head.name, "robot": self.robot}
 
     def run(self, run_dir: Path, logger) -> dict:
-        """Random baseline, PPO training (curve.csv, checkpoints), final evaluation, plots; returns metrics."""
+        """Random baseline, PPO training (curve.csv, checkpoints), final evaluations, plots; returns metrics."""
         from tensorsyn.rl.report import plot_curves, plot_target_distances
 
         tr, ev, run_dir = self.train_cfg, self.eval_cfg, Path(run_dir)
         eval_env = self.make_env(n_envs=ev.n_envs, seed=self.seed + 10_000)
-        metrics: dict = {"action_space": self.head.name, "latent_dim": self.head.latent_dim,
-                         "observe_category": self.observe_category, "robot": self.robot,
+        metrics: dict = {"measures": "success = lifted; oriented share among successes", "action_space": self.head.name,
+                         "latent_dim": self.head.latent_dim, "observe_category": self.observe_category, "robot": self.robot,
                          "tools": self.tools, "seed": self.seed, "n_envs": tr.n_envs,
                          "iterations_planned": tr.iterations, "n_postures": self.n_postures}
         if ev.random_baseline:
             rand = evaluate(eval_env, _Random(self.act_dim), ev.episodes, self.episode_steps, deterministic=False)
             metrics["random"] = summarize(rand)
-        rows: list[dict] = []
         ppo = self.ppo_factory(self.actor, self.critic)
-        t0 = time.perf_counter()
+        rows, state = self._resume(run_dir, ppo) if tr.resume else ([], {"iteration": 0, "frames": 0, "best": None})
+        t0 = time.perf_counter() - state.get("seconds", 0.0)
 
-        def checkpoint(tag: str):
-            state = {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(), **ppo.state_dict()}
-            atomic_write(run_dir / f"checkpoint_{tag}.pt", lambda f: torch.save(state, f))
+        def save(tag: str, i: int, frames: int):
+            blob = {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(), "ppo": ppo.state_dict(),
+                    "iteration": i, "frames": frames, "best": state["best"], "seconds": time.perf_counter() - t0}
+            atomic_write(run_dir / f"checkpoint_{tag}.pt", lambda f: torch.save(blob, f))
 
         def on_iteration(i: int, frames: int, stats: dict):
             row = {"iteration": i, "frames": frames, "seconds": round(time.perf_counter() - t0, 2), **stats}
             if tr.eval_every and (i + 1) % tr.eval_every == 0:
-                row.update({f"eval_{k}": v for k, v in summarize(evaluate(eval_env, self.actor, ev.n_envs, self.episode_steps)).items()})
+                summary = summarize(evaluate(eval_env, self.actor, ev.periodic_episodes, self.episode_steps))
+                row.update({f"eval_{k}": summary[k] for k in ("success_rate", "oriented_share", "mean_return")})
+                if state["best"] is None or _score(summary) > tuple(state["best"]["score"]):
+                    state["best"] = {"iteration": i + 1, "frames": frames, "score": list(_score(summary))}
+                    save("best", i + 1, frames)
             rows.append(row)
             for k, v in stats.items():
                 if isinstance(v, float) and math.isfinite(v):
                     logger.log_scalar(f"train/{k}", v, step=frames)
             if tr.checkpoint_every and (i + 1) % tr.checkpoint_every == 0:
-                checkpoint("last")
+                save("last", i + 1, frames)
                 _write_csv(run_dir / "curve.csv", rows)
 
         frames, done = train(lambda: self.make_env(), ppo, frames_per_batch=tr.n_envs * tr.steps_per_batch,
                              iterations=tr.iterations, on_iteration=on_iteration, progress=self.progress, seed=self.seed,
-                             max_seconds=60 * float(tr.max_minutes) if tr.max_minutes else None, collector=self.collector)
+                             max_seconds=60 * float(tr.max_minutes) if tr.max_minutes else None, collector=self.collector,
+                             start_iteration=state["iteration"], start_frames=state["frames"])
         if done < tr.iterations:
-            log.warning("train.max_minutes=%s stopped training after %d of %d iterations (%d frames)",
-                        tr.max_minutes, done, tr.iterations, frames)
+            log.warning("train.max_minutes=%s stopped training after %d of %d iterations (%d frames); "
+                        "train.resume=true with the same run dir continues it", tr.max_minutes, done, tr.iterations, frames)
         metrics.update({"train_seconds": time.perf_counter() - t0, "frames": frames, "iterations": done,
                         "time_capped": done < tr.iterations})
-        metrics["env_steps_per_second_training"] = frames / metrics["train_seconds"]
-        checkpoint("last")
-        _write_csv(run_dir / "curve.csv", rows)
-        final = evaluate(eval_env, self.actor, ev.episodes, self.episode_steps)
-        metrics["trained"] = summarize(final)
-        metrics.update({k: metrics["trained"][k] for k in ("success_rate", "lift_rate", "mean_return")})
+        metrics["env_steps_per_second_training"] = frames / max(metrics["train_seconds"], 1e-9)
+        save("last", done, frames)
+        if rows:
+            _write_csv(run_dir / "curve.csv", rows)
+        last = evaluate(eval_env, self.actor, ev.episodes, self.episode_steps)
+        metrics["last"] = summarize(last)
+        final, metrics["best_iteration"] = last, done
+        if state["best"] is not None and (run_dir / "checkpoint_best.pt").is_file():
+            best = torch.load(run_dir / "checkpoint_best.pt", weights_only=True)
+            self.actor.load_state_dict(best["actor"])
+            final, metrics["best_iteration"] = evaluate(eval_env, self.actor, ev.episodes, self.episode_steps), best["iteration"]
+        metrics["trained"] = summarize(final)  # the best checkpoint's (the last one's without periodic evaluation)
+        metrics.update({k: metrics["trained"][k] for k in ("success_rate", "oriented_share", "mean_return")})
         np.savez(run_dir / "eval_outcomes.npz", **final)
         eval_env.close()
         if ev.variants:
@@ -221,12 +248,30 @@ class TogExperiment:
                     env = self.make_env(tools=[v.name], n_envs=ev.n_envs, seed=self.seed + 20_000)
                     metrics["variants"][v.name] = summarize(evaluate(env, self.actor, ev.episodes, self.episode_steps))
                     env.close()
-        for k, v in metrics["trained"].items():
-            logger.log_scalar(f"eval/{k}", float(v), step=frames)
+        for k in ("success_rate", "oriented_share", "mean_return"):
+            logger.log_scalar(f"eval/{k}", float(metrics["trained"][k]), step=frames)
         plot_curves({"trained": rows}, run_dir / "curve.png", random=metrics.get("random"))
         plot_target_distances(final, run_dir / "target_distances.png", title=", ".join(self.tools))
         metrics["categories"], metrics["intents"] = list(CATEGORIES), list(INTENTS)
         return metrics
+
+    def _resume(self, run_dir: Path, ppo) -> tuple[list[dict], dict]:
+        """Curve rows and counters from ``checkpoint_last.pt`` + ``curve.csv``; nothing there: a fresh start."""
+        path = run_dir / "checkpoint_last.pt"
+        if not path.is_file():
+            log.info("train.resume: no %s, starting fresh", path)
+            return [], {"iteration": 0, "frames": 0, "best": None}
+        blob = torch.load(path, weights_only=True)
+        self.actor.load_state_dict(blob["actor"])
+        self.critic.load_state_dict(blob["critic"])
+        ppo.load_state_dict(blob["ppo"])
+        rows = []
+        if (run_dir / "curve.csv").is_file():
+            from tensorsyn.rl.report import read_curve
+
+            rows = [r for r in read_curve(run_dir / "curve.csv") if r["iteration"] < blob["iteration"]]
+        log.info("train.resume: %s at iteration %d (%d frames)", path, blob["iteration"], blob["frames"])
+        return rows, {k: blob[k] for k in ("iteration", "frames", "best", "seconds")}
 
 
 __all__ = ["TogExperiment", "Training", "Evaluation", "human_grasps"]

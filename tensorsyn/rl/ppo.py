@@ -2,14 +2,14 @@
 
 The actor is recurrent, so a minibatch is a set of environments' full [T] rollouts (never shuffled
 steps) and the loss runs the recurrent layer in recurrent mode over them, starting from the
-states the collector stored. Episode statistics (return, lift, success) are read at the steps
-where episodes ended, so they are the task's own outcome, not a proxy.
+states the collector stored. Episode statistics (return, success = lifted, orientation) are read
+at the steps where episodes ended, so they are the task's own outcome, not a proxy.
 """
 
 from __future__ import annotations
 
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -21,12 +21,15 @@ from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
 def episode_stats(data: TensorDictBase) -> dict[str, float]:
-    """Mean return, lift and success over the episodes that ended in ``data`` (NaN if none did)."""
+    """Mean return, success (lifted) rate and the oriented share of the successes over the episodes
+    that ended in ``data`` (NaN if none did / none succeeded)."""
     done = data["next", "done"].squeeze(-1)
     n = int(done.sum())
     out = {"episodes": float(n), "reward_per_step": float(data["next", "reward"].mean())}
-    for key, name in (("episode_reward", "return"), ("lifted", "lift_rate"), ("success", "success_rate")):
-        out[name] = float(data["next", key].squeeze(-1)[done].float().mean()) if n else float("nan")
+    ret, success, oriented = (data["next", k].squeeze(-1)[done].float() for k in ("episode_reward", "success", "oriented"))
+    out["return"] = float(ret.mean()) if n else float("nan")
+    out["success_rate"] = float(success.mean()) if n else float("nan")
+    out["oriented_share"] = float(oriented[success > 0].mean()) if success.sum() else float("nan")
     return out
 
 
@@ -70,23 +73,30 @@ class PPO:
     def state_dict(self) -> dict:
         return {"loss": self.loss.state_dict(), "optim": self.optim.state_dict()}
 
+    def load_state_dict(self, state: dict) -> None:
+        self.loss.load_state_dict(state["loss"])
+        self.optim.load_state_dict(state["optim"])
+
 
 def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: int, collector: Callable,
           on_iteration: Callable[[int, int, dict], None] | None = None, progress: bool = True, seed: int = 0,
-          max_seconds: float | None = None):
-    """Collect ``iterations`` batches and update after each; ``on_iteration(i, frames, stats)`` logs.
+          max_seconds: float | None = None, start_iteration: int = 0, start_frames: int = 0):
+    """Collect batches up to ``iterations`` and update after each; ``on_iteration(i, frames, stats)`` logs.
 
     ``collector`` is a TorchRL collector factory (``conf/collector/*.yaml``: ``Collector`` with its
-    backend). ``max_seconds`` stops after the iteration that crosses that wall-clock budget; the
-    return value is (frames, iterations done).
+    backend). ``max_seconds`` stops after the iteration that crosses that wall-clock budget. A resumed
+    run starts at ``start_iteration`` / ``start_frames``. Returns (frames, iterations done), both totals.
     """
     start = time.perf_counter()
-    coll = collector(make_env, ppo.actor, frames_per_batch=frames_per_batch, total_frames=frames_per_batch * iterations)
-    coll.set_seed(seed)
-    frames, done = 0, 0
-    bar = tqdm(total=iterations, desc="ppo", disable=not progress)
+    remaining = iterations - start_iteration
+    frames, done = start_frames, start_iteration
+    if remaining <= 0:
+        return frames, done
+    coll = collector(make_env, ppo.actor, frames_per_batch=frames_per_batch, total_frames=frames_per_batch * remaining)
+    coll.set_seed(seed + start_iteration)
+    bar = tqdm(total=iterations, initial=start_iteration, desc="ppo", disable=not progress)
     try:
-        for i, data in enumerate(coll):
+        for i, data in enumerate(coll, start=start_iteration):
             if data.batch_dims == 1:  # a single env: [T] -> [1, T]
                 data = data.unsqueeze(0)
             frames += data.numel()
@@ -94,7 +104,7 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
             stats.update(ppo.update(data))
             coll.update_policy_weights_()
             bar.update(1)
-            bar.set_postfix(ret=f"{stats['return']:.2f}", lift=f"{stats['lift_rate']:.2f}", refresh=False)
+            bar.set_postfix(ret=f"{stats['return']:.2f}", success=f"{stats['success_rate']:.2f}", refresh=False)
             done = i + 1
             if on_iteration is not None:
                 on_iteration(i, frames, stats)
@@ -111,10 +121,10 @@ def evaluate(env, policy, n_episodes: int, episode_steps: int, deterministic: bo
     """Per-episode outcome arrays over ``n_episodes`` on a batched ``env`` (each env runs whole episodes).
 
     The first episode end of each env in a rollout of ``episode_steps`` is its outcome; rollouts
-    repeat until ``n_episodes`` are in. Keys: return, lifted, success, target_distances [n, 2],
-    intent, category (indices).
+    repeat until ``n_episodes`` are in. Keys: return, success (lifted), oriented, target_distances
+    [n, 2] (grasp point to the use / handoff target), intent, category (indices).
     """
-    out: dict[str, list] = {k: [] for k in ("return", "lifted", "success", "target_distances", "intent", "category")}
+    out: dict[str, list] = {k: [] for k in ("return", "success", "oriented", "target_distances", "intent", "category")}
     mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
     while len(out["return"]) < n_episodes:
         with set_exploration_type(mode):
@@ -125,20 +135,49 @@ def evaluate(env, policy, n_episodes: int, episode_steps: int, deterministic: bo
             ends = done[e].nonzero().flatten()
             if len(ends) == 0:
                 continue
-            t = int(ends[0])
-            step = r[e, t]
+            step = r[e, int(ends[0])]
             out["return"].append(float(step["next", "episode_reward"]))
-            out["lifted"].append(float(step["next", "lifted"]))
             out["success"].append(float(step["next", "success"]))
+            out["oriented"].append(float(step["next", "oriented"]))
             out["target_distances"].append(step["next", "target_distances"].numpy())
             out["intent"].append(int(step["intent"].argmax()))
             out["category"].append(int(step["category"].argmax()))
     return {k: np.asarray(v[:n_episodes]) for k, v in out.items()}
 
 
-def summarize(outcome: dict[str, np.ndarray]) -> dict[str, float]:
-    return {"episodes": int(len(outcome["return"])), "mean_return": float(outcome["return"].mean()),
-            "lift_rate": float(outcome["lifted"].mean()), "success_rate": float(outcome["success"].mean())}
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a rate (sensible at 0 and 1, unlike the normal approximation)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = successes / n
+    centre, half = (p + z * z / (2 * n)) / (1 + z * z / n), z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(centre - half), float(centre + half)
 
 
-__all__ = ["PPO", "train", "evaluate", "summarize", "episode_stats"]
+def _rate(mask: np.ndarray) -> float:
+    return float(mask.mean()) if mask.size else float("nan")
+
+
+def summarize(outcome: dict[str, np.ndarray], intents: Sequence[str], categories: Sequence[str]) -> dict:
+    """The thesis' measures: success = lifted (Table 6.1, with its 95% interval); orientation = among the
+    successful episodes, the share whose grasp point is nearer the intent's target, per intent and
+    per object category (Figures 6.7, 6.9). NaN where no episode of that kind succeeded."""
+    success, oriented = outcome["success"] > 0, outcome["oriented"] > 0
+    n = int(len(success))
+    out = {"episodes": n, "mean_return": float(outcome["return"].mean()), "success_rate": _rate(success),
+           "success_ci95": list(wilson_interval(int(success.sum()), n)), "successes": int(success.sum()),
+           "oriented_share": _rate(oriented[success])}
+    for i, name in enumerate(intents):
+        out[f"oriented_{name}"] = _rate(oriented[success & (outcome["intent"] == i)])
+        out[f"successes_{name}"] = int((success & (outcome["intent"] == i)).sum())
+    out["by_category"] = {}
+    for c in sorted(set(outcome["category"].tolist())):
+        here = outcome["category"] == c
+        row = {"episodes": int(here.sum()), "success_rate": _rate(success[here])}
+        for i, name in enumerate(intents):
+            row[f"oriented_{name}"] = _rate(oriented[success & here & (outcome["intent"] == i)])
+        out["by_category"][categories[c]] = row
+    return out
+
+
+__all__ = ["PPO", "train", "evaluate", "summarize", "episode_stats", "wilson_interval"]

@@ -1,14 +1,17 @@
 """Chapter-6 report from a multirun of ``launchers/tog.py``: Tables 6.1-6.4 and Figures 6.6-6.8.
 
-Every run leaves ``metrics.json`` (success and lift rates of the trained and the random policy,
-per unseen variant), ``curve.csv`` (training episodes per iteration) and ``eval_outcomes.npz``
-(per-episode grasp-point distances to both targets). Rows are grouped by what the sweep varied.
+Every run leaves ``metrics.json`` (the best checkpoint's, the last policy's and the random policy's
+success = lift rate and oriented share among successes per intent and category, per unseen
+variant), ``curve.csv`` (training episodes per iteration) and ``eval_outcomes.npz`` (per-episode
+grasp-point distances to both targets). Rows are grouped by what the sweep varied.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import logging
+import math
 from collections import defaultdict
 from pathlib import Path
 
@@ -21,11 +24,16 @@ import numpy as np  # noqa: E402
 from tensorsyn.tools import CATEGORIES, INTENTS  # noqa: E402
 
 THESIS = {"joint": 0.66, "pca": 0.71, "vae": 0.83}
+log = logging.getLogger(__name__)
 
 
 def collect(sweep_dir: Path) -> list[tuple[Path, dict]]:
+    """The runs under ``sweep_dir`` with the thesis' measures (runs before them counted success differently)."""
     runs = [(p.parent, json.loads(p.read_text())) for p in sorted(Path(sweep_dir).rglob("metrics.json"))]
-    runs = [(d, m) for d, m in runs if "success_rate" in m]
+    old = [d for d, m in runs if "success_rate" in m and "measures" not in m]
+    if old:
+        log.warning("%d tog runs under %s predate success = lifted (first: %s); left out", len(old), sweep_dir, old[0])
+    runs = [(d, m) for d, m in runs if "measures" in m]
     if not runs:
         raise FileNotFoundError(f"{sweep_dir}: no tog metrics.json (run launchers/tog.py --multirun first)")
     return runs
@@ -33,12 +41,29 @@ def collect(sweep_dir: Path) -> list[tuple[Path, dict]]:
 
 def read_curve(path: Path) -> list[dict]:
     with open(path) as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return [{k: float(v) if v != "" else math.nan for k, v in row.items()} for row in csv.DictReader(f)]
 
 
 def _mean_std(values) -> str:
+    """Mean ± std over runs, in percent; runs with no value (no success to orient) are left out."""
     v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return "–"
     return f"{100 * v.mean():.0f}%" + (f" ± {100 * v.std():.0f}" if len(v) > 1 else "")
+
+
+def _categories(ms: list[dict], key: str = "trained") -> str:
+    """Per category: success, oriented share for use / handoff (means over runs)."""
+    cats = sorted({c for m in ms for c in m[key]["by_category"]})
+    if len(cats) < 2:
+        return ""
+    cells = []
+    for c in cats:
+        rows = [m[key]["by_category"][c] for m in ms if c in m[key]["by_category"]]
+        cells.append(f"{c} {_mean_std([r['success_rate'] for r in rows])}, oriented "
+                     f"{_mean_std([r['oriented_use'] for r in rows])} / {_mean_std([r['oriented_handoff'] for r in rows])}")
+    return "; ".join(cells)
 
 
 def _tools(m: dict) -> str:
@@ -51,14 +76,18 @@ def _setting(m: dict) -> str:
 
 
 def _table(title: str, key_name: str, groups: dict, thesis: dict | None = None) -> str:
-    """One row per (setting, key) of ``groups``: mean ± std over the runs in it."""
-    header = f"| {key_name} | setting | runs | success (trained) | lift (trained) | success (random) | lift (random) |"
-    lines = [f"### {title}", "", header + (" thesis |" if thesis else ""), "|---" * (7 + bool(thesis)) + "|"]
+    """One row per (setting, key) of ``groups``: mean ± std over the runs in it, of the best checkpoint
+    (the last policy's success next to it); oriented = share of the successes nearer the intent's target."""
+    header = (f"| {key_name} | setting | runs | success (best) | success (last) | oriented, use | oriented, handoff "
+              f"| success (random) | per category |")
+    lines = [f"### {title}", "", header + (" thesis success |" if thesis else ""), "|---" * (9 + bool(thesis)) + "|"]
     for setting, key in sorted(groups, key=str):
         ms = groups[setting, key]
-        cells = [str(key), setting, str(len(ms)), _mean_std([m["success_rate"] for m in ms]), _mean_std([m["lift_rate"] for m in ms]),
-                 _mean_std([m.get("random", {}).get("success_rate", np.nan) for m in ms]),
-                 _mean_std([m.get("random", {}).get("lift_rate", np.nan) for m in ms])]
+        t = [m["trained"] for m in ms]
+        cells = [str(key), setting, str(len(ms)), _mean_std([x["success_rate"] for x in t]),
+                 _mean_std([m.get("last", {}).get("success_rate", np.nan) for m in ms]),
+                 _mean_std([x["oriented_use"] for x in t]), _mean_std([x["oriented_handoff"] for x in t]),
+                 _mean_std([m.get("random", {}).get("success_rate", np.nan) for m in ms]), _categories(ms)]
         if thesis:
             cells.append(f"{100 * thesis[key]:.0f}%" if key in thesis else "")
         lines.append("| " + " | ".join(cells) + " |")
@@ -75,15 +104,18 @@ def _variant_table(ms: list[dict]) -> str:
     by_variant = defaultdict(list)
     for m in ms:
         for name, v in (m.get("variants") or {}).items():
-            by_variant[name, _setting(m)].append(v["success_rate"])
-    lines = ["### Table 6.4: unseen variants (VAE d2, category observed)", "",
-             "| object | setting | runs | success |", "|---|---|---|---|"]
+            by_variant[name, _setting(m)].append(v)
+    lines = ["### Table 6.4: unseen variants (VAE d2, category observed, best checkpoint)", "",
+             "| object | setting | runs | success | oriented, use | oriented, handoff |", "|---|---|---|---|---|---|"]
     by_category = defaultdict(dict)
     for (name, setting), v in by_variant.items():
         by_category[setting, name.partition("_")[0]][name] = v
     for (setting, category), rows in sorted(by_category.items()):
-        lines += [f"| {name} | {setting} | {len(v)} | {_mean_std(v)} |" for name, v in sorted(rows.items())]
-        lines.append(f"| **{category} average** | {setting} | | **{100 * np.mean([np.mean(v) for v in rows.values()]):.0f}%** |")
+        for name, v in sorted(rows.items()):
+            lines.append(f"| {name} | {setting} | {len(v)} | {_mean_std([x['success_rate'] for x in v])} | "
+                         f"{_mean_std([x['oriented_use'] for x in v])} | {_mean_std([x['oriented_handoff'] for x in v])} |")
+        mean = np.mean([np.mean([x["success_rate"] for x in v]) for v in rows.values()])
+        lines.append(f"| **{category} average** | {setting} | | **{100 * mean:.0f}%** | | |")
     return "\n".join(lines)
 
 
@@ -113,22 +145,27 @@ def tables(runs: list[tuple[Path, dict]]) -> str:
     proposed = [m for m in ms if _is_proposed(m) and m.get("variants")]
     if proposed:
         out.append(_variant_table(proposed))
-    lines = ["| run | robot | tools | envs | frames | training min | success | lift |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| run | robot | tools | envs | frames | iterations | training min | best at | success (best, 95% CI) | "
+             "success (last) | oriented (best) |", "|---" * 11 + "|"]
     for d, m in runs:
-        lines.append(f"| {d.name} | {m['robot']} | {_tools(m)} | {m['n_envs']} | {m.get('frames')} | "
-                     f"{m.get('train_seconds', float('nan')) / 60:.1f} | {100 * m['success_rate']:.0f}% | {100 * m['lift_rate']:.0f}% |")
+        lo, hi = m["trained"]["success_ci95"]
+        capped = " (time-capped)" if m.get("time_capped") else ""
+        lines.append(f"| {d.name} | {m['robot']} | {_tools(m)} | {m['n_envs']} | {m.get('frames')} | {m['iterations']}{capped} | "
+                     f"{m.get('train_seconds', float('nan')) / 60:.1f} | {m.get('best_iteration')} | "
+                     f"{100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
+                     f"{_mean_std([m.get('last', {}).get('success_rate', np.nan)])} | {_mean_std([m['oriented_share']])} |")
     out.append("### Runs\n\n" + "\n".join(lines))
     return "\n\n".join(out)
 
 
 def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None = None) -> Path:
-    """Mean episode return and lift rate against frames, one line per run (Fig. 6.6 / 6.8)."""
+    """Mean episode return, success rate and oriented share against frames, one line per run (Fig. 6.6 / 6.8)."""
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
     for name, rows in curves.items():
         if not rows:
             continue
         frames = np.array([r["frames"] for r in rows]) / 1000
-        for ax, key in zip(axes, ("return", "lift_rate", "success_rate")):
+        for ax, key in zip(axes, ("return", "success_rate", "oriented_share")):
             y = np.array([r[key] for r in rows], dtype=float)
             k = max(1, len(y) // 20)
             valid = np.isfinite(y)
@@ -137,8 +174,9 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None =
             count = np.convolve(valid.astype(float), np.ones(k))[:len(y)]
             smooth = total / np.maximum(count, 1)
             ax.plot(frames, smooth, label=name, lw=1.2)
-    for ax, key, label in zip(axes, ("mean_return", "lift_rate", "success_rate"), ("episode return", "lift rate", "success rate")):
-        if random:
+    for ax, key, label in zip(axes, ("mean_return", "success_rate", "oriented_share"),
+                              ("episode return", "success (lift) rate", "oriented share of successes")):
+        if random and math.isfinite(random.get(key, math.nan)):
             ax.axhline(random[key], color="k", ls="--", lw=1, label="random policy")
         ax.set(xlabel="env steps (thousands)", ylabel=label)
     axes[0].legend(fontsize=7)
@@ -149,9 +187,9 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, random: dict | None =
 
 
 def plot_target_distances(outcome: dict, path: Path, title: str) -> Path:
-    """Grasp point distance to the use vs the handoff target of lifted episodes: a row per object
-    category in ``outcome``, a column per intent (Fig. 6.7)."""
-    d, intent, lifted, category = outcome["target_distances"], outcome["intent"], outcome["lifted"] > 0, outcome["category"]
+    """Grasp point distance to the use vs the handoff target of successful (lifted) episodes: a row per
+    object category in ``outcome``, a column per intent (Fig. 6.7)."""
+    d, intent, lifted, category = outcome["target_distances"], outcome["intent"], outcome["success"] > 0, outcome["category"]
     present = sorted(set(category.tolist()))
     fig, axes = plt.subplots(len(present), 2, figsize=(8, 3.2 * len(present)), sharey=True, squeeze=False)
     for row, c in zip(axes, present):
@@ -193,7 +231,7 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
     table = sweep_dir / "tog_tables.md"
     table.write_text(tables(runs) + "\n")
     randoms = [m["random"] for _, m in runs if "random" in m]
-    random = {k: float(np.mean([r[k] for r in randoms])) for k in randoms[0]} if randoms else None
+    random = {k: float(np.nanmean([r[k] for r in randoms])) for k in ("mean_return", "success_rate", "oriented_share")} if randoms else None
     figures = {"training curves": ("tog_curves.png", lambda m: True),
                "training curves, action spaces": ("tog_curves_action_spaces.png",
                                                   lambda m: m["observe_category"] and m["latent_dim"] in (None, 2)),
