@@ -4,42 +4,39 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
-import hydra
 import torch
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from tensorsyn.logging import build_logger
+from tensorsyn.cli import hydra_main
 from tensorsyn.rl.experiment import Evaluation, TogExperiment, Training
-from tensorsyn.runs import atomic_write_text, write_run_record
+from tensorsyn.runs import atomic_write_text, start_run
 
 
-@hydra.main(config_path="../conf", config_name="tog", version_base="1.3")
+@hydra_main("tog")
 def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
-    torch.manual_seed(cfg.seed)
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    exp = TogExperiment(hand=instantiate(cfg.hand), physics=instantiate(cfg.physics), env=instantiate(cfg.task),
-                        action=instantiate(cfg.action), policy=instantiate(cfg.policy), ppo=instantiate(cfg.ppo),
-                        collector=instantiate(cfg.collector), retarget=instantiate(cfg.retarget, _partial_=True),
-                        grasps=instantiate(cfg.grasps), tools=list(cfg.task.task.tools), episode_steps=cfg.task.episode_steps,
-                        train=Training(**cfg.train), eval=Evaluation(**cfg.eval), seed=cfg.seed, progress=cfg.progress)
-    exp.setup(run_dir)
-    if cfg.dry_run:
-        report = exp.dry_run()
-        atomic_write_text(run_dir / "dry_run.json", json.dumps(report, indent=2))
-        print(json.dumps(report, indent=2))
-        return
-    start = time.perf_counter()
-    metrics = exp.run(run_dir, build_logger(cfg.logger, run_dir, "tog"))
-    metrics["wall_seconds"] = time.perf_counter() - start
-    atomic_write_text(run_dir / "metrics.json", json.dumps(metrics, indent=2))
-    write_run_record(run_dir, cfg, exp.manifest, metrics)
-    print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (list, dict))}, indent=2))
-    print(f"run dir: {run_dir}")
+    with start_run(cfg, name="tog") as run:
+        exp = TogExperiment(hand=instantiate(cfg.hand), physics=instantiate(cfg.physics), env=instantiate(cfg.task),
+                            action=instantiate(cfg.action), policy=instantiate(cfg.policy), ppo=instantiate(cfg.ppo),
+                            collector=instantiate(cfg.collector), retarget=instantiate(cfg.retarget, _partial_=True),
+                            grasps=instantiate(cfg.grasps), tools=list(cfg.task.task.tools),
+                            episode_steps=cfg.task.episode_steps, train=Training(**cfg.train), eval=Evaluation(**cfg.eval),
+                            seed=run.seed, progress=cfg.progress)
+        exp.setup(run.dir)
+        if cfg.dry_run:
+            report = exp.dry_run()
+            atomic_write_text(run.dir / "dry_run.json", json.dumps(report, indent=2))
+            run.finish({"dry_run": report}, exp.manifest)
+            print(json.dumps(report, indent=2))
+            return
+        start = time.perf_counter()
+        metrics = exp.run(run.dir, run.logger)
+        metrics["wall_seconds"] = time.perf_counter() - start
+        run.finish(metrics, exp.manifest)
+        print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (list, dict))}, indent=2))
+    print(f"run dir: {run.dir}")
 
 
 if __name__ == "__main__":
