@@ -6,9 +6,9 @@ Both robots give a task the same calls: :meth:`reset` puts the palm at a world p
 whichever robot carries the hand. Each is a ``conf/robot/`` entry (``_target_`` with ``_partial_``: the
 task calls it with its arena and the hand); a new robot is a class with these calls and a YAML file.
 
-* :class:`JacoHand` is a reusable composer entity: ``JacoArm`` with a :class:`~tasks.hand.HandEntity`
+* :class:`JacoHand` is a reusable composer entity: ``JacoArm`` with a :class:`~tensorsyn.sim.hand.HandEntity`
   attached at its wrist site. :class:`JacoRobot` drives it with the operational space controller
-  (:mod:`tensorsyn.rl.osc`) through the Jaco's velocity actuators.
+  (:mod:`tensorsyn.sim.osc`) through the Jaco's velocity actuators.
 * :class:`FloatingRobot`: the hand on a free joint, welded to a mocap body (a 6-DoF base that
   yields to contacts instead of pushing through the table).
 """
@@ -20,20 +20,10 @@ import numpy as np
 from dm_control import composer, mjcf
 from dm_control.entities.manipulators.kinova import JacoArm
 
-from tasks.hand import HandEntity
+from tensorsyn.sim.hand import HandEntity
 from tensorsyn.hands import HandSpec, hand_model
-from tensorsyn.rl.osc import OperationalSpaceController, solve_ik
-
-def _mul(a, b) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
-    return out
-
-
-def _rot(q, v) -> np.ndarray:
-    out = np.empty(3)
-    mujoco.mju_rotVecQuat(out, np.asarray(v, float), np.asarray(q, float))
-    return out
+from tensorsyn.rotations import axis_angle_quat, quat_conj, quat_mul, quat_rotate
+from tensorsyn.sim.osc import OperationalSpaceController, solve_ik
 
 
 def palm_in_mount(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -43,9 +33,8 @@ def palm_in_mount(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
     mujoco.mj_kinematics(model, data)
     palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.palm_body)
     mount = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root_body)
-    inv = np.empty(4)
-    mujoco.mju_negQuat(inv, data.xquat[mount])
-    return _rot(inv, data.xpos[palm] - data.xpos[mount]), _mul(inv, data.xquat[palm])
+    inv = quat_conj(data.xquat[mount])
+    return quat_rotate(inv, data.xpos[palm] - data.xpos[mount]), quat_mul(inv, data.xquat[palm])
 
 
 class JacoHand(composer.Entity):
@@ -108,8 +97,8 @@ class FloatingRobot(_Robot):
 
     def reset(self, physics, palm_pos, palm_quat) -> None:
         """Base and target such that the palm is at (``palm_pos``, ``palm_quat``) in the world."""
-        mount_quat = _mul(palm_quat, _conj(self._palm_quat))
-        mount_pos = np.asarray(palm_pos, float) - _rot(mount_quat, self._palm_pos)
+        mount_quat = quat_mul(palm_quat, quat_conj(self._palm_quat))
+        mount_pos = np.asarray(palm_pos, float) - quat_rotate(mount_quat, self._palm_pos)
         self._joint.qpos = np.concatenate([mount_pos, mount_quat])
         self._joint.qvel = 0.0
         self._target.mocap_pos, self._target.mocap_quat = mount_pos, mount_quat
@@ -119,9 +108,8 @@ class FloatingRobot(_Robot):
         target = np.asarray(self._target.mocap_pos) + np.asarray(dpos, float)
         self._target.mocap_pos = actual + np.clip(target - actual, -self.max_lead, self.max_lead)
         if drot is not None and np.any(drot):
-            dq = np.empty(4)
-            mujoco.mju_axisAngle2Quat(dq, drot / np.linalg.norm(drot), float(np.linalg.norm(drot)))
-            self._target.mocap_quat = _mul(dq, self._target.mocap_quat)
+            dq = axis_angle_quat(drot / np.linalg.norm(drot), float(np.linalg.norm(drot)))
+            self._target.mocap_quat = quat_mul(dq, self._target.mocap_quat)
 
     def observation(self, physics) -> np.ndarray:
         """Base pose (position, quaternion): the floating robot's 'arm joints'."""
@@ -179,7 +167,3 @@ class JacoRobot(_Robot):
         return np.asarray(physics.data.ptr.qpos[self._qpos_ids], dtype=float).copy()
 
 
-def _conj(q) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_negQuat(out, np.asarray(q, float))
-    return out

@@ -9,7 +9,7 @@ from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from tasks.scene import build_grasp_scene
+from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions

@@ -12,7 +12,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import torch
 from tasks.grasp_task import GraspSceneTask
-from tasks.scene import IDENTITY, PALM_DOWN
+from tensorsyn.sim.scene import IDENTITY, PALM_DOWN
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions

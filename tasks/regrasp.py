@@ -16,7 +16,7 @@ from typing import Sequence
 import mujoco
 import numpy as np
 from tasks.grasp_task import GraspSceneTask
-from tasks.scene import PALM_DOWN
+from tensorsyn.sim.scene import PALM_DOWN
 from tensorsyn.data import bundled_dataset_path, load_dataset, schema
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec

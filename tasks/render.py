@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from tasks.scene import build_grasp_scene
+from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.hands import HandSpec
 from tensorsyn.physics import PhysicsOptions
 

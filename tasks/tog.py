@@ -28,11 +28,12 @@ from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from tasks.arena import GraspArena
+from tensorsyn.sim.arena import GraspArena
 from tasks.arm import palm_in_mount
-from tasks.scene import PALM_DOWN
+from tensorsyn.sim.scene import PALM_DOWN
 from tasks.tools import ToolProp
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rotations import quat_mul, quat_to_matrix
 from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.tools import CATEGORIES, INTENTS, tool
 
@@ -41,12 +42,6 @@ N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the t
 
 def _yaw_quat(yaw: float) -> np.ndarray:
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-
-
-def _mul(a, b) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
-    return out
 
 
 class TogTask(composer.Task):
@@ -186,13 +181,11 @@ class TogTask(composer.Task):
         self._prop_joints[self._active].qvel = 0.0
         # Palm above the middle of the tool's two targets, palm down, fingers across the tool.
         centre = self._targets[spec.name].mean(0)
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, quat)
-        above = np.array([*xy, self._table_top]) + rot.reshape(3, 3) @ centre
+        above = np.array([*xy, self._table_top]) + quat_to_matrix(quat) @ centre
         above[2] = self._table_top + self._start_height
         above[:2] += random_state.normal(0, start_noise, 2)
-        mount_quat = _mul(_yaw_quat(self._hand_yaw), PALM_DOWN)
-        palm_quat = _mul(mount_quat, self._palm_quat)
+        mount_quat = quat_mul(_yaw_quat(self._hand_yaw), PALM_DOWN)
+        palm_quat = quat_mul(mount_quat, self._palm_quat)
         physics.data.qpos[self._hand_qpos] = 0.0
         physics.data.ctrl[self._act_ids] = np.clip(0.0, *self._ctrl_range.T)
         self._robot.reset(physics, above, palm_quat)

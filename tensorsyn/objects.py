@@ -1,6 +1,6 @@
 """Primitive grasp objects (sphere, box, cylinder): geometry, graspable sides, signed distance.
 
-An object is described once (``conf/objects/*.yaml``) and used by the composer props (``tasks/``),
+An object is described once (``conf/objects/*.yaml``) and used by the composer props (:mod:`tensorsyn.sim.props`),
 the grasp synthesizer (its torch signed-distance function) and the dataset labels.
 """
 
@@ -11,7 +11,10 @@ from typing import Mapping, Sequence
 
 import torch
 
-from tensorsyn.data.schema import OBJECT_SHAPES, SIZE_LABELS
+# The object vocabulary: shapes (one-hot order in datasets) and size labels (thesis 3.2.1).
+OBJECT_SHAPES = ("sphere", "box", "cylinder")
+SIZE_LABELS = {"small": 0.0, "medium": 0.5, "large": 1.0}
+
 
 # Object-frame axis of the opposition for each graspable side, and which size entry gives its half width.
 _SIDES = {

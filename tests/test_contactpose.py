@@ -7,9 +7,10 @@ import pytest
 import torch
 
 from tensorsyn.data.contactpose import (INTENT, KEYPOINTS, OBJECT_ID, OBJECT_POSITION, OBJECT_ROTATION, PARTICIPANT,
-                                        load_contactpose, quat_to_matrix_np)
+                                        load_contactpose)
 from tensorsyn.data.demonstrations import generate_demonstrations
 from tensorsyn.data.store import DatasetError
+from tensorsyn.rotations import quat_to_matrix
 
 Q90Z = [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]   # 90 degrees about z, (w, x, y, z)
 
@@ -48,7 +49,7 @@ def test_loads_every_grasp_in_the_object_frame(fixture_root):
     # a static hand's joints are already in the object frame
     assert torch.allclose(td[KEYPOINTS][1], torch.as_tensor(j["a"], dtype=torch.float32))
     # a moving hand's joints are moved by inv(hTo): x_o = R^T (x_h - t)
-    r, t = quat_to_matrix_np(Q90Z), np.array([0.0, 0.0, 0.5])
+    r, t = quat_to_matrix(Q90Z), np.array([0.0, 0.0, 0.5])
     assert torch.allclose(td[KEYPOINTS][0], torch.as_tensor((j["b"] - t) @ r, dtype=torch.float32), atol=1e-6)
     # the object's world pose is inv(oTw)
     assert torch.allclose(td[OBJECT_POSITION][1], torch.tensor([-0.1, -0.2, -0.3]))

@@ -16,7 +16,7 @@ from omegaconf import OmegaConf
 
 from tasks.force import FingertipForceSensors, WristTrajectory
 from tasks.force.sensors import _sensor_frame
-from tasks.scene import PALM_DOWN, build_grasp_scene
+from tensorsyn.sim.scene import PALM_DOWN, build_grasp_scene
 from tests.conftest import CONF
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import torch
 
 from tensorsyn.hands import hand_model
 from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, side_width
-from tensorsyn.sampling.rotations import hand_pose_in_world, quat_conj, quat_mul, quat_rotate
+from tensorsyn.rotations import hand_pose_in_world, quat_conj, quat_mul, quat_rotate
 
 
 def _mujoco_points(hand, posture, names):

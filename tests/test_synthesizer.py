@@ -6,9 +6,10 @@ import torch
 
 from tensorsyn.data import dataset_fingerprint, load_dataset, save_dataset
 from tensorsyn.data import schema
-from tensorsyn.data.synthesizer import SynthesisConfig, _matrix_to_quat, dataset_manifest, synthesize
+from tensorsyn.data.synthesizer import SynthesisConfig, dataset_manifest, synthesize
 from tensorsyn.data.verify import GraspVerifier, VerifyConfig
 from tensorsyn.objects import ObjectSet
+from tensorsyn.rotations import canonical, matrix_to_quat
 
 SMALL = dict(grasps_per_cell=2, attempts_per_grasp=2, grasp_types=["tip_pinch", "lateral"], objects=["box_small", "cylinder_small"])
 
@@ -94,5 +95,5 @@ def test_impossible_combination_is_reported_not_forced(shadow, grasp_physics):
 
 def test_quaternions_are_in_the_upper_hemisphere():
     rot = torch.tensor([[[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]]]).numpy()
-    q = _matrix_to_quat(rot)
+    q = canonical(matrix_to_quat(rot))
     assert q[0, 0] >= 0 and np.isclose(np.linalg.norm(q), 1.0)

@@ -14,10 +14,11 @@ from dm_control import mjcf
 from mujoco import rollout
 from omegaconf import OmegaConf
 
-from tasks.arena import GraspArena
+from tensorsyn.sim.arena import GraspArena
 from tasks.hold import HoldTask
-from tasks.props import Prop
-from tasks.scene import PALM_DOWN, build_grasp_scene
+from tensorsyn.sim.props import Prop
+from tensorsyn.sim.scene import PALM_DOWN, build_grasp_scene
+from tensorsyn.rotations import quat_to_matrix
 from tensorsyn.hands import HandKinematics
 from tensorsyn.hands.mjcf import joint_limits
 
@@ -45,12 +46,6 @@ def scene(hand, objects, physics):
     return build_grasp_scene(hand, objects["box_small"], physics, hand_pose=POSE)
 
 
-def _rot(quat):
-    r = np.zeros(9)
-    mujoco.mju_quat2Mat(r, np.asarray(quat, dtype=float) / np.linalg.norm(quat))
-    return r.reshape(3, 3)
-
-
 def _random_posture(hand, seed=0):
     lim = joint_limits(hand).double()
     g = torch.Generator().manual_seed(seed)
@@ -58,7 +53,7 @@ def _random_posture(hand, seed=0):
 
 
 def test_palm_down_turns_palm_normal_to_world_minus_z():
-    r = _rot(PALM_DOWN)
+    r = quat_to_matrix(PALM_DOWN)
     np.testing.assert_allclose(r @ [0, -1, 0], [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(r @ [0, 0, 1], [1, 0, 0], atol=1e-12)
 
@@ -69,7 +64,7 @@ def test_fingertips_match_kinematics_under_hand_pose(hand, scene):
     scene.set_state(data, posture.numpy())
     mujoco.mj_kinematics(scene.model, data)
     tips = HandKinematics(hand).fingertips(posture).numpy()
-    expected = np.asarray(POSE[0]) + tips @ _rot(POSE[1]).T
+    expected = np.asarray(POSE[0]) + tips @ quat_to_matrix(POSE[1]).T
     np.testing.assert_allclose(data.site_xpos[scene.fingertip_site_ids], expected, atol=1e-6)
 
 

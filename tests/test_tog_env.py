@@ -7,7 +7,7 @@ import torch
 from dm_control import composer, mjcf
 from torchrl.envs.utils import check_env_specs
 
-from tasks.arena import GraspArena
+from tensorsyn.sim.arena import GraspArena
 from tasks.arm import FloatingRobot, JacoRobot
 from functools import partial
 

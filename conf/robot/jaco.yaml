@@ -1,6 +1,6 @@
 # Kinova Jaco (dm_control.entities.manipulators.kinova, 6 DoF) with the hand at its wrist: our
 # stand-in for the thesis' Kinova Gen3 (7 DoF). The palm is under operational space control
-# (tensorsyn/rl/osc.py) through the Jaco's velocity actuators. The base stands on the floor beside
+# (tensorsyn/sim/osc.py) through the Jaco's velocity actuators. The base stands on the floor beside
 # the table. Chapter 4 uses the same entry (conf/force.yaml robot_base_offset places its base).
 _target_: tasks.arm.JacoRobot
 _partial_: true

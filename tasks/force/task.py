@@ -26,17 +26,16 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from tasks.arena import GraspArena
-from tasks.arm import _conj, _mul
-from tasks.arm import _rot as _rot_vec
+from tensorsyn.sim.arena import GraspArena
 from tasks.force.person import Person
 from tasks.force.sensors import FingertipForceSensors
 from tasks.force.waypoints import WristTrajectory
-from tasks.scene import build_grasp_scene
+from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rl.osc import orientation_error
+from tensorsyn.rotations import axis_angle_quat, matrix_to_quat, quat_conj, quat_mul, quat_rotate, quat_to_matrix
+from tensorsyn.sim.osc import orientation_error
 
 ENDINGS = ("place", "handover")
 STARTS = ("table", "person")
@@ -82,17 +81,7 @@ class ForceExperiment:
 
 
 def _rot(axis: np.ndarray, deg: float) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_axisAngle2Quat(q, np.asarray(axis, dtype=float), np.deg2rad(deg))
-    m = np.zeros(9)
-    mujoco.mju_quat2Mat(m, q)
-    return m.reshape(3, 3)
-
-
-def _quat(mat: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(mat).ravel())
-    return q
+    return quat_to_matrix(axis_angle_quat(axis, np.deg2rad(deg)))
 
 
 def grasp_tips(hand: HandSpec, grasp_type: str, tips: Sequence[str]) -> list[int]:
@@ -238,9 +227,7 @@ class ForceTask(composer.Task):
         decoded postures can self-intersect slightly, and starting inside them makes the solver blow up."""
         self._start_posture = start_posture.double().numpy()
         centre, axis = grasp_frame(self.scene.hand, posture, grasp_type)
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(obj_quat, dtype=float) / np.linalg.norm(obj_quat))
-        rot = rot.reshape(3, 3)
+        rot = quat_to_matrix(obj_quat)
         side = rot @ self.obj.side_axis(self.obj.sides[0]).numpy()
         side = side if side @ axis >= 0 else -side
         cross, dot = np.cross(side, axis), float(np.clip(side @ axis, -1.0, 1.0))
@@ -250,7 +237,7 @@ class ForceTask(composer.Task):
 
     def _wrist_for(self, centre_world: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wrist (mount) position and quaternion putting the object centre at ``centre_world`` with hand rotation ``rot``."""
-        return centre_world - rot @ self._grasp[0], _quat(rot)
+        return centre_world - rot @ self._grasp[0], matrix_to_quat(rot)
 
     def _resting_rotation(self) -> tuple[np.ndarray, np.ndarray]:
         """(object world rotation, hand world rotation): the prop rests on a face (a cylinder on an end)
@@ -318,7 +305,7 @@ class ForceTask(composer.Task):
             return
         self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
-        fingers = _rot_vec(quat, [0.0, 0.0, 1.0])[:2]
+        fingers = quat_rotate(quat, [0.0, 0.0, 1.0])[:2]
         if np.linalg.norm(fingers) < 1e-6:
             raise ValueError("robot_base_offset: the hand points straight down at the first waypoint; give base_pos instead")
         along = fingers / np.linalg.norm(fingers)
@@ -347,7 +334,7 @@ class ForceTask(composer.Task):
             self.robot.reset(physics, *self._palm_target(data, pos, quat))
         self._wrist = (pos, quat)
         self._err_sum, self._err_max, self._err_n = 0.0, 0.0, 0
-        data.qpos[self.scene.object_qpos_adr] = np.concatenate([centre, _quat(obj_rot)])
+        data.qpos[self.scene.object_qpos_adr] = np.concatenate([centre, matrix_to_quat(obj_rot)])
         data.qvel[self.scene.object_dof_adr] = 0.0
         data.ctrl[self.scene.actuator_ids] = self.scene.posture_to_ctrl(self._start_posture)[self.scene.actuator_ids]
         self._tau, self._paused, self._time = 0.0, False, 0.0
@@ -375,9 +362,9 @@ class ForceTask(composer.Task):
         """The palm pose (the arm's end effector) that puts the wrist (mount) at (``pos``, ``quat``)
         with the hand's wrist joints as they are now: the palm moves relative to the mount."""
         m, p = self.scene.mount_body_id, self.robot.palm_id
-        inv = _conj(data.xquat[m])
-        rel_pos, rel_quat = _rot_vec(inv, data.xpos[p] - data.xpos[m]), _mul(inv, data.xquat[p])
-        return np.asarray(pos, float) + _rot_vec(quat, rel_pos), _mul(quat, rel_quat)
+        inv = quat_conj(data.xquat[m])
+        rel_pos, rel_quat = quat_rotate(inv, data.xpos[p] - data.xpos[m]), quat_mul(inv, data.xquat[p])
+        return np.asarray(pos, float) + quat_rotate(quat, rel_pos), quat_mul(quat, rel_quat)
 
     def _drive_wrist(self, physics, pos, quat) -> None:
         """Command the wrist pose: the mocap target, or the Jaco's OSC target and joint velocities."""

@@ -17,6 +17,7 @@ from tensordict import TensorDictBase
 
 from tensorsyn.data import schema
 from tensorsyn.objects import ObjectSpec
+from tensorsyn.rotations import quat_mul
 
 
 @dataclass
@@ -67,11 +68,3 @@ _AXIS_TURNS = {(a, b): torch.tensor(q, dtype=torch.float64) for (a, b), q in {
     ("x", "y"): (_H, 0.0, 0.0, _H), ("x", "z"): (_H, 0.0, -_H, 0.0),
     ("y", "x"): (_H, 0.0, 0.0, -_H), ("y", "z"): (_H, _H, 0.0, 0.0),
     ("z", "x"): (_H, 0.0, _H, 0.0), ("z", "y"): (_H, -_H, 0.0, 0.0)}.items()}
-
-
-def quat_mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Hamilton product of (w, x, y, z) quaternions."""
-    w1, x1, y1, z1 = a.unbind(-1)
-    w2, x2, y2, z2 = b.unbind(-1)
-    return torch.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], dim=-1)

@@ -27,6 +27,7 @@ import torch
 from tensordict import TensorDict
 
 from tensorsyn.data.store import DatasetError
+from tensorsyn.rotations import matrix_to_quat, quat_to_matrix
 from tensorsyn.tools import INTENTS
 
 KEYPOINTS = "keypoints"               # [21, 3] f32, hand keypoints in the object frame (m)
@@ -40,22 +41,6 @@ HANDS = ("left", "right")
 _SESSION = re.compile(r"^full(\d+)_(use|handoff)$")
 
 
-def quat_to_matrix_np(q) -> np.ndarray:
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def matrix_to_quat_np(r: np.ndarray) -> np.ndarray:
-    """(w, x, y, z) of a rotation matrix (Shepperd's method through MuJoCo's helper)."""
-    import mujoco
-
-    q = np.empty(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(r, dtype=float).reshape(9))
-    return q
-
-
 def pose_matrix(pose: dict, where: str) -> np.ndarray:
     """4x4 transform of a ContactPose pose dict; ``where`` names it in errors."""
     try:
@@ -65,7 +50,7 @@ def pose_matrix(pose: dict, where: str) -> np.ndarray:
     if t.shape != (3,) or q.shape != (4,) or not np.isfinite(q).all() or np.linalg.norm(q) < 1e-9:
         raise DatasetError(f"{where}: bad pose translation {t.tolist()} / rotation {q.tolist()}")
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = quat_to_matrix_np(q), t
+    T[:3, :3], T[:3, 3] = quat_to_matrix(q), t
     return T
 
 
@@ -139,7 +124,7 @@ def grasp_tensordict(keypoints, object_pose, intent, participant, object_id) -> 
     return TensorDict({
         KEYPOINTS: keypoints,
         OBJECT_POSITION: torch.as_tensor(pose[:, :3, 3], dtype=torch.float32),
-        OBJECT_ROTATION: torch.as_tensor(np.stack([matrix_to_quat_np(T[:3, :3]) for T in pose]), dtype=torch.float32),
+        OBJECT_ROTATION: torch.as_tensor(np.stack([matrix_to_quat(T[:3, :3]) for T in pose]), dtype=torch.float32),
         INTENT: torch.nn.functional.one_hot(torch.as_tensor(intent), len(INTENTS)).float(),
         PARTICIPANT: torch.as_tensor(participant, dtype=torch.int64),
         OBJECT_ID: torch.as_tensor(object_id, dtype=torch.int64),

@@ -16,7 +16,8 @@ from typing import Sequence
 import numpy as np
 from tensordict import TensorDict
 
-from tensorsyn.data.contactpose import grasp_tensordict, quat_to_matrix_np
+from tensorsyn.data.contactpose import grasp_tensordict
+from tensorsyn.rotations import quat_to_matrix
 from tensorsyn.tools import INTENTS, ToolPart, ToolSpec, tool
 
 # Human skeleton at scale 1 (m): fingers along +z, palm facing -y, thumb on the +x side.
@@ -115,7 +116,7 @@ def generate_demonstrations(tools: Sequence[str] = ("hammer", "flashlight", "bul
                     kp = _place(kp, point, rng.normal(0.0, 0.5), rng.normal(0.0, 0.15))
                     yaw = rng.uniform(-np.pi, np.pi)
                     pose = np.eye(4)
-                    pose[:3, :3] = quat_to_matrix_np([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)])
+                    pose[:3, :3] = quat_to_matrix([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)])
                     pose[:3, 3] = [0.5 + rng.normal(0, 0.03), rng.normal(0, 0.03), spec.rest_height]
                     rows["keypoints"].append(kp)
                     rows["object_pose"].append(pose)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import torch
 
 from tensorsyn.hands import HandKinematics, HandSpec
-from tensorsyn.hands.kinematics import rotvec_to_matrix
+from tensorsyn.rotations import quat_to_matrix, rotvec_to_matrix
 from tensorsyn.hands.mjcf import joint_limits
 from tensorsyn.objects import ObjectSpec, batched_normal, batched_sdf
 
@@ -107,7 +107,6 @@ class GraspIK:
         import numpy as np
 
         from tensorsyn.hands.mjcf import hand_model
-        from tensorsyn.hands.kinematics import quat_to_matrix
 
         model = hand_model(hand)
         contact_geoms = {p.geom for p in hand.contact_points.values()}

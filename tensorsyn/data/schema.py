@@ -31,8 +31,7 @@ from typing import Sequence
 
 import torch
 
-OBJECT_SHAPES = ("sphere", "box", "cylinder")
-SIZE_LABELS = {"small": 0.0, "medium": 0.5, "large": 1.0}
+from tensorsyn.objects import OBJECT_SHAPES, SIZE_LABELS  # the object vocabulary lives with the objects
 
 POSTURE = "posture"
 MEASURED_POSTURE = "measured_posture"

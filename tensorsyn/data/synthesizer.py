@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import mujoco
-import numpy as np
 import torch
 from tensordict import TensorDict
 from tqdm.auto import tqdm
@@ -23,6 +21,7 @@ from tensorsyn.data.verify import GraspVerifier, VerifyConfig
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rotations import canonical, matrix_to_quat
 
 GENERATOR_VERSION = "precision-synth-2"
 
@@ -84,14 +83,6 @@ def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] |
     return [Cell(t, o, s) for t in types for o in chosen for s in o.sides]
 
 
-def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) with w >= 0 from rotation matrices [B, 3, 3]."""
-    out = np.zeros((rot.shape[0], 4))
-    for i, r in enumerate(rot.astype(np.float64)):
-        mujoco.mju_mat2Quat(out[i], r.reshape(-1))
-    return out * np.where(out[:, :1] < 0, -1.0, 1.0)
-
-
 def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig, seed: int,
                progress: bool = True, scene_builder=None) -> tuple[TensorDict, SynthesisReport]:
     """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags)."""
@@ -118,7 +109,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     idx = torch.tensor(chosen)
     cat = lambda name: torch.cat([getattr(s, name) for s in solutions])[idx]
     posture, command, position, rotation = cat("posture"), cat("command"), cat("position"), cat("rotation")
-    quat = _matrix_to_quat(rotation.numpy())
+    quat = canonical(matrix_to_quat(rotation.numpy()))
     chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
     with GraspVerifier(hand, physics, config.verify, scene_builder) as verifier:
         result = verifier.verify([c.obj for c in chosen_cells], [c.grasp_type for c in chosen_cells],

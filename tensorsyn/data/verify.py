@@ -17,7 +17,9 @@ import numpy as np
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rollouts import RolloutOwner, weightless
+from tensorsyn.rotations import quat_difference
+from tensorsyn.sim.rollouts import RolloutOwner, weightless
+from tensorsyn.sim.scene import build_grasp_scene
 
 
 @dataclass
@@ -45,7 +47,7 @@ class GraspVerifier(RolloutOwner):
 
     def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: VerifyConfig | None = None, scene_builder=None):
         if scene_builder is None:
-            from tasks.scene import build_grasp_scene as scene_builder  # the world composer tasks use too
+            scene_builder = build_grasp_scene  # the world the composer tasks use too
 
         self.hand, self.physics, self.cfg = hand, physics, config or VerifyConfig()
         self._build = scene_builder
@@ -98,8 +100,7 @@ class GraspVerifier(RolloutOwner):
             mujoco.mj_forward(s.model, data)
             p0, q0 = start_pose[k]
             p1, q1 = s.object_pose_in_hand(data)
-            dq = np.zeros(3)
-            mujoco.mju_subQuat(dq, q1, q0)
+            dq = quat_difference(q1, q0)
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(dq)
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])

@@ -14,37 +14,7 @@ from torch import nn
 
 from tensorsyn.hands.mjcf import hand_model
 from tensorsyn.hands.spec import HandSpec
-
-
-def quat_to_matrix(q: torch.Tensor) -> torch.Tensor:
-    """Rotation matrices [..., 3, 3] from unit quaternions [..., 4] in (w, x, y, z) order."""
-    q = q / q.norm(dim=-1, keepdim=True)
-    w, x, y, z = q.unbind(-1)
-    return torch.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], dim=-1).reshape(q.shape[:-1] + (3, 3))
-
-
-def axis_angle_to_matrix(axis: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
-    """Rodrigues' formula: rotation by ``angle`` [...] about the unit ``axis`` [3]."""
-    kx, ky, kz = axis.unbind(-1)
-    zero = torch.zeros_like(kx)
-    k = torch.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero]).reshape(3, 3)
-    s, c = torch.sin(angle)[..., None, None], torch.cos(angle)[..., None, None]
-    return torch.eye(3, dtype=angle.dtype) + s * k + (1 - c) * (k @ k)
-
-
-def rotvec_to_matrix(omega: torch.Tensor) -> torch.Tensor:
-    """Rotation matrices [..., 3, 3] from rotation vectors [..., 3] (axis * angle), batched Rodrigues."""
-    angle = omega.norm(dim=-1, keepdim=True)
-    k = omega / angle.clamp(min=1e-12)
-    kx, ky, kz = k.unbind(-1)
-    zero = torch.zeros_like(kx)
-    K = torch.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero], dim=-1).reshape(omega.shape[:-1] + (3, 3))
-    s, c = torch.sin(angle)[..., None], torch.cos(angle)[..., None]
-    return torch.eye(3, dtype=omega.dtype) + s * K + (1 - c) * (K @ K)
+from tensorsyn.rotations import axis_angle_to_matrix, quat_to_matrix
 
 
 class HandKinematics(nn.Module):

@@ -18,7 +18,8 @@ import numpy as np
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rollouts import RolloutOwner, weightless
+from tensorsyn.sim.rollouts import RolloutOwner, weightless
+from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.regrasp.protocol import HoldOutcome, RegraspConfig, StartPerturbation, hold_outcome, scale_friction
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -52,7 +53,7 @@ class RegraspExecutor(RolloutOwner):
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, cfg: RegraspConfig,
                  hand_quat=(0.5, 0.5, 0.5, 0.5), *, nthread: int = 2, chunk: int = 120, scene_builder=None):
         if scene_builder is None:
-            from tasks.scene import build_grasp_scene as scene_builder  # the world the composer task uses too
+            scene_builder = build_grasp_scene  # the world the composer tasks use too
 
         self.cfg, self.chunk, self.dt = cfg, int(chunk), physics.timestep
         self.scene = scene_builder(hand, obj, physics, "fixed", ((0.0, 0.0, 0.0), hand_quat))

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from tensorsyn.data.verify import virtual_fingers_touch
+from tensorsyn.rotations import axis_angle_quat, quat_difference, quat_mul
 
 
 @dataclass
@@ -70,11 +71,9 @@ class StartPerturbation:
 
     def object_pose(self, pos, quat) -> tuple[np.ndarray, np.ndarray]:
         """The perturbed start pose (hand frame, quaternion w, x, y, z)."""
-        dq, out = np.empty(4), np.empty(4)
         angle = float(np.linalg.norm(self.rotation))
-        mujoco.mju_axisAngle2Quat(dq, self.rotation / angle if angle > 0 else np.array([1.0, 0, 0]), angle)
-        mujoco.mju_mulQuat(out, dq, np.asarray(quat, dtype=float))
-        return np.asarray(pos, dtype=float) + self.position, out
+        dq = axis_angle_quat(self.rotation / angle if angle > 0 else np.array([1.0, 0, 0]), angle)
+        return np.asarray(pos, dtype=float) + self.position, quat_mul(dq, quat)
 
 
 def actuator_noise(seed: int, cfg: RegraspConfig, n_waypoints: int, nu: int) -> np.ndarray:
@@ -136,8 +135,7 @@ def hold_outcome(scene, data: mujoco.MjData, ref_pos, ref_quat, cfg: RegraspConf
     """Whether ``data`` (collision computed) still holds the object (``pinched``) within the
     drift limits from the reference pose (hand frame)."""
     pos, quat = scene.object_pose_in_hand(data)
-    dq = np.zeros(3)
-    mujoco.mju_subQuat(dq, quat, np.asarray(ref_quat, dtype=float))
+    dq = quat_difference(quat, ref_quat)
     drift, rotation = float(np.linalg.norm(pos - ref_pos)), float(np.linalg.norm(dq))
     contacts = pinched(scene, data, grasp_types)
     return HoldOutcome(contacts and drift < cfg.max_drift and rotation < cfg.max_rotation, contacts, drift, rotation)

@@ -6,8 +6,7 @@ the posture -> position -> rotation cVAE cascade with its von Mises-Fisher rotat
 
 from tensorsyn.sampling.execution import ExecutionConfig, ExecutionResult, GraspExecutor
 from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic
-from tensorsyn.sampling.rotations import hand_pose_in_world
 from tensorsyn.sampling.sampler import GraspSampler, load_sampler
 
 __all__ = ["CHAPTER5_TYPES", "ExecutionConfig", "ExecutionResult", "GraspExecutor", "GraspSampler",
-           "OppositionHeuristic", "hand_pose_in_world", "load_sampler"]
+           "OppositionHeuristic", "load_sampler"]

@@ -30,7 +30,8 @@ from tensorsyn.data.verify import touching_geoms
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rollouts import RolloutOwner, weightless
+from tensorsyn.sim.rollouts import RolloutOwner, weightless
+from tensorsyn.sim.scene import build_grasp_scene
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -66,7 +67,7 @@ class GraspExecutor(RolloutOwner):
     def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: ExecutionConfig | None = None,
                  scene_builder=None):
         if scene_builder is None:
-            from tasks.scene import build_grasp_scene as scene_builder
+            scene_builder = build_grasp_scene  # the world the composer tasks use too
         self.cfg = config or ExecutionConfig()
         if self.cfg.timestep is not None:
             physics = dataclasses.replace(physics, timestep=float(self.cfg.timestep))

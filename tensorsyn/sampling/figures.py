@@ -10,7 +10,7 @@ import torch
 
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.runs import atomic_write
-from tensorsyn.sampling.rotations import quat_conj, quat_rotate
+from tensorsyn.rotations import quat_conj, quat_rotate
 
 _AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 

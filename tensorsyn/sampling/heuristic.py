@@ -17,7 +17,7 @@ import torch
 from tensorsyn.data import schema
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
-from tensorsyn.sampling.rotations import axis_angle_quat, canonical, quat_between, quat_mul
+from tensorsyn.rotations import axis_angle_quat, canonical, quat_between, quat_mul
 
 CHAPTER5_TYPES = ("tripod", "palmar_pinch", "parallel_extension", "writing_tripod", "lateral_tripod", "tip_pinch")
 

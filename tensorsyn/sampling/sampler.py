@@ -31,7 +31,7 @@ from tensorsyn.data import schema
 from tensorsyn.runs import atomic_write
 from tensorsyn.sampling.cvae import ROTATION, PartsCVAE
 from tensorsyn.sampling.keys import OBJECT_TYPE
-from tensorsyn.sampling.rotations import canonical
+from tensorsyn.rotations import canonical
 from tensorsyn.synergy.training import optimize
 
 PARTS = {schema.POSTURE: None, schema.POSITION: 3, ROTATION: 4}

@@ -13,14 +13,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from tensorsyn.rotations import axis_angle_quat, quat_difference, quat_mul, quat_to_matrix
+
 
 def orientation_error(target_quat: np.ndarray, quat: np.ndarray) -> np.ndarray:
     """Rotation vector [3] (world frame) that takes ``quat`` to ``target_quat``."""
-    err = np.empty(3)
-    mujoco.mju_subQuat(err, target_quat, quat)  # in the frame of quat
-    rot = np.empty(9)
-    mujoco.mju_quat2Mat(rot, quat)
-    return rot.reshape(3, 3) @ err
+    return quat_to_matrix(quat) @ quat_difference(target_quat, quat)  # the difference is in the frame of quat
 
 
 class OperationalSpaceController:
@@ -62,11 +60,8 @@ class OperationalSpaceController:
         lead = np.clip(self.target_pos + np.asarray(dpos, dtype=float) - pos, -self.max_lead, self.max_lead)
         self.target_pos = pos + lead
         if drot is not None and np.any(drot):
-            dq = np.empty(4)
-            mujoco.mju_axisAngle2Quat(dq, np.asarray(drot, dtype=float) / max(np.linalg.norm(drot), 1e-12),
-                                      float(np.linalg.norm(drot)))
-            target = np.empty(4)
-            mujoco.mju_mulQuat(target, dq, self.target_quat)
+            angle = float(np.linalg.norm(drot))
+            target = quat_mul(axis_angle_quat(np.asarray(drot, dtype=float) / max(angle, 1e-12), angle), self.target_quat)
             if np.linalg.norm(orientation_error(target, quat)) <= self.max_lead_rot:
                 self.target_quat = target
 

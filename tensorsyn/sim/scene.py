@@ -20,12 +20,13 @@ import mujoco
 import numpy as np
 from dm_control import composer, mjcf
 
-from tasks.arena import GraspArena
-from tasks.hand import HandEntity
-from tasks.props import Prop
+from tensorsyn.sim.arena import GraspArena
+from tensorsyn.sim.hand import HandEntity
+from tensorsyn.sim.props import Prop
 from tensorsyn.hands import HandSpec, hand_model
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
+from tensorsyn.rotations import quat_conj, quat_mul, quat_rotate
 
 # Rotation taking mount (x, y, z) to world (y, z, x): 120 degrees about (1, 1, 1).
 PALM_DOWN = (0.5, 0.5, 0.5, 0.5)
@@ -52,18 +53,6 @@ def _in_subtree(model: mujoco.MjModel, root: int) -> np.ndarray:
     for b in range(root + 1, model.nbody):  # MuJoCo orders bodies parent before child
         inside[b] = inside[model.body_parentid[b]]
     return inside
-
-
-def _quat_mul(a, b) -> np.ndarray:
-    out = np.empty(4)
-    mujoco.mju_mulQuat(out, np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return out
-
-
-def _rotate(quat, vec) -> np.ndarray:
-    out = np.empty(3)
-    mujoco.mju_rotVecQuat(out, np.asarray(vec, dtype=float), np.asarray(quat, dtype=float))
-    return out
 
 
 @dataclass
@@ -121,7 +110,7 @@ class GraspScene:
 
     def hand_to_world(self, pos, quat=IDENTITY) -> tuple[np.ndarray, np.ndarray]:
         """A pose in the hand frame (at the mount's initial pose) expressed in the world."""
-        return self.hand_pos + _rotate(self.hand_quat, pos), _quat_mul(self.hand_quat, quat)
+        return self.hand_pos + quat_rotate(self.hand_quat, pos), quat_mul(self.hand_quat, quat)
 
     def set_state(self, data: mujoco.MjData, posture, obj_pos=None, obj_quat=IDENTITY) -> None:
         """Reset ``data``, then put the hand at ``posture`` (also as ctrl) and the object at its pose.
@@ -143,10 +132,9 @@ class GraspScene:
     def object_pose_in_hand(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Object position and orientation (w, x, y, z) in the current mount frame (needs kinematics)."""
         mount_pos, mount_quat = data.xpos[self.mount_body_id], data.xquat[self.mount_body_id]
-        inv = np.empty(4)
-        mujoco.mju_negQuat(inv, mount_quat)
+        inv = quat_conj(mount_quat)
         b = self.object_body_id
-        return _rotate(inv, data.xpos[b] - mount_pos), _quat_mul(inv, data.xquat[b])
+        return quat_rotate(inv, data.xpos[b] - mount_pos), quat_mul(inv, data.xquat[b])
 
     def object_variant(self, obj: ObjectSpec) -> mujoco.MjModel:
         """A copy of ``model`` holding ``obj`` instead (same shape): new size, mass, friction, rgba.
@@ -209,7 +197,7 @@ def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOp
         hand_frame = hand_entity.attach_to(arena, pos, quat)
     else:
         hand_frame, mount = mjcf.get_attachment_frame(hand_entity.mjcf_model), hand_entity.mount
-    centre = pos + _rotate(quat, _hand_centre(hand))
+    centre = pos + quat_rotate(quat, _hand_centre(hand))
     arena.add_camera("hand", centre + np.asarray(camera_offset, dtype=float), centre)
     prop = prop_frame = None
     if obj is not None:

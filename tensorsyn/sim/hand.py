@@ -12,12 +12,11 @@ Touch: the Shadow MJCF that ``reach.xml`` includes carries five fingertip touch 
 
 from __future__ import annotations
 
-import mujoco
-import numpy as np
 from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 
 from tensorsyn.hands import HandSpec, hand_spec_to_mjspec
+from tensorsyn.rotations import quat_to_matrix
 
 MOUNTS = ("fixed", "mocap", "slides", "weld")
 
@@ -76,9 +75,7 @@ class HandEntity(composer.Entity):
             parent.mjcf_model.equality.add("weld", name=f"{self.mjcf_model.model}_mount_weld",
                                            body1=self._mount_target, body2=frame, solref=[0.005, 1.0])
         elif self._mount == "slides":
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, np.asarray(quat, dtype=float) / np.linalg.norm(quat))
-            world_axes = rot.reshape(3, 3)  # row i of R = R^T e_i: world axis i in frame coordinates
+            world_axes = quat_to_matrix(quat)  # row i of R = R^T e_i: world axis i in frame coordinates
             actuator = frame.root.actuator
             r = self._slide["range"]
             for axis_name, axis in zip("xyz", world_axes):
