@@ -19,7 +19,7 @@ from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rl.action_space import JointActionHead
 from tensorsyn.rl.experiment import Evaluation, TogExperiment, Training
 from tensorsyn.rl.policy import ActorCritic
-from tensorsyn.rl.ppo import PPO, episode_stats, evaluate, summarize, train
+from tensorsyn.rl.ppo import PPO, episode_stats, evaluate, ray_collector, summarize, train
 from tensorsyn.rl.targets import grasp_targets
 from tests.conftest import CONF
 
@@ -98,8 +98,57 @@ def test_collector_entries_build_torchrl_collectors():
     allowed = get_args(get_args(get_type_hints(Collector.__init__)["backend"])[0])
     for path in sorted((CONF / "collector").glob("*.yaml")):
         factory = instantiate(OmegaConf.load(path))
+        if factory.func is ray_collector:
+            inspect.signature(ray_collector).bind_partial(None, None, frames_per_batch=1, total_frames=1, **factory.keywords)
+            continue
         assert factory.func is Collector and factory.keywords["backend"] in allowed, path.name
         inspect.signature(Collector.__init__).bind_partial(None, **factory.keywords)
+
+
+@pytest.mark.slow
+def test_ray_collection_trains(shadow):
+    """collector=ray: a local Ray cluster with 2 workers feeds PPO; every batch arrives whole (both
+    workers' envs) and the critic's error on the first batch's returns falls after training on the stream."""
+    pytest.importorskip("ray")
+    import ray
+
+    torch.manual_seed(0)
+    grasps, names = generate_demonstrations(("hammer",), n_participants=3, grasps_per_session=2)
+    targets, head = grasp_targets(grasps, names), JointActionHead(shadow)
+    policy = ActorCritic(46, 23, recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
+    env_fn = partial(make_tog_env, partial(TogTask, robot=FloatingRobot), hand=shadow, physics=PhysicsOptions(timestep=0.005),
+                     hand_action=head, targets=targets, episode_steps=5, seed=0)
+
+    def make_env():
+        return SerialEnv(2, env_fn).append_transform(policy.primer())
+
+    ppo = PPO(policy.actor, policy.critic, epochs=4, minibatches=1, lr=3e-3)
+    initial = {k: v.clone() for k, v in policy.critic.state_dict().items()}
+    batches, update = [], ppo.update
+    ppo.update = lambda data: (batches.append(data.clone()), update(data))[1]
+    collector = partial(ray_collector, address=None, num_collectors=2, cpus_per_collector=0.5, memory_per_collector=5e8,
+                        sync=True, local_cpus=2)
+    try:
+        frames, done = train(make_env, ppo, frames_per_batch=20, iterations=4, collector=collector, progress=False)
+    finally:
+        ray.shutdown()
+    assert done == 4 and frames == 80
+    trained = {k: v.clone() for k, v in policy.critic.state_dict().items()}
+    assert all(b.batch_size == torch.Size([4, 5]) for b in batches)  # 2 workers x 2 envs, 5 steps each
+    first = batches[0]  # whole 5-step episodes: the discounted return-to-go is the critic's exact target
+    reward = first["next", "reward"].squeeze(-1)
+    target = torch.zeros_like(reward)
+    running = torch.zeros(reward.shape[0])
+    for t in reversed(range(reward.shape[1])):
+        running = reward[:, t] + 0.99 * running
+        target[:, t] = running
+
+    def critic_error(state):
+        policy.critic.load_state_dict(state)
+        with torch.no_grad():
+            return float(((policy.critic(first.clone())["state_value"].squeeze(-1) - target) ** 2).mean())
+
+    assert critic_error(trained) < 0.5 * critic_error(initial)
 
 
 @pytest.mark.parametrize("overrides", [["action=vae", "action.model.epochs=2"], ["action=joint", "robot=jaco"],

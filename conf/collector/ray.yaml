@@ -1,8 +1,11 @@
-# Distributed collection through TorchRL's Ray backend (pip install ray, or the project's [cluster] extra).
-_target_: torchrl.collectors.Collector
+# Distributed collection through TorchRL's Ray backend (tensorsyn/rl/ppo.py ray_collector; ray is in
+# the project's [cluster] extra). No address: the launcher starts a local Ray cluster in its process;
+#   python launchers/tog.py collector=ray collector.address=auto        # join a running cluster
+_target_: tensorsyn.rl.ppo.ray_collector
 _partial_: true
-backend: ray
-num_collectors: 16
-backend_options:
-  ray_init_config: {address: auto}
-  remote_configs: {num_cpus: 4, num_gpus: 0, memory: 8.0e9}
+address: null                   # null: local cluster | auto | ray://<head>:10001
+num_collectors: 2               # remote workers, each stepping train.n_envs environments
+cpus_per_collector: 1
+memory_per_collector: 2.0e9     # bytes
+sync: true                      # true: each batch concatenates one rollout per worker
+local_cpus: null                # CPUs of the local cluster (null: all of this machine)

@@ -14,6 +14,7 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 from tensordict import TensorDictBase
+from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
@@ -31,6 +32,26 @@ def episode_stats(data: TensorDictBase) -> dict[str, float]:
     out["success_rate"] = float(success.mean()) if n else float("nan")
     out["oriented_share"] = float(oriented[success > 0].mean()) if success.sum() else float("nan")
     return out
+
+
+def ray_collector(create_env_fn: Callable, policy, *, frames_per_batch: int, total_frames: int, address: str | None,
+                  num_collectors: int, cpus_per_collector: float, memory_per_collector: float, sync: bool,
+                  local_cpus: int | None = None) -> Collector:
+    """TorchRL's Ray collection (``collector=ray``): ``num_collectors`` remote workers, each with its own
+    batch of environments, policy weights sent from here after every update. With ``sync`` the workers
+    share ``frames_per_batch`` (each rolls its envs for a share of the steps) and train() gets them stacked.
+
+    ``address`` None starts a local Ray cluster in this process (``local_cpus`` CPUs; None: all);
+    ``auto`` or ``ray://head:10001`` joins a running one (e.g. started by ``ray start`` in a SLURM job).
+    """
+    init = {"address": address, "ignore_reinit_error": True, "include_dashboard": False, "log_to_driver": False}
+    if address is None:
+        init.update({"num_cpus": local_cpus, "object_store_memory": 200 * 1024**2})
+    return Collector(create_env_fn, policy, backend="ray", num_collectors=num_collectors, sync=sync,
+                     frames_per_batch=frames_per_batch, total_frames=total_frames,
+                     backend_options={"ray_init_config": init,
+                                      "remote_configs": {"num_cpus": cpus_per_collector, "num_gpus": 0,
+                                                         "memory": memory_per_collector}})
 
 
 class PPO:
@@ -99,6 +120,8 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
         for i, data in enumerate(coll, start=start_iteration):
             if data.batch_dims == 1:  # a single env: [T] -> [1, T]
                 data = data.unsqueeze(0)
+            elif data.batch_dims > 2:  # several workers' [n_envs, T] batches stacked: [workers * n_envs, T]
+                data = data.reshape(-1, data.shape[-1])
             frames += data.numel()
             stats = episode_stats(data)
             stats.update(ppo.update(data))
@@ -180,4 +203,4 @@ def summarize(outcome: dict[str, np.ndarray], intents: Sequence[str], categories
     return out
 
 
-__all__ = ["PPO", "train", "evaluate", "summarize", "episode_stats", "wilson_interval"]
+__all__ = ["PPO", "ray_collector", "train", "evaluate", "summarize", "episode_stats", "wilson_interval"]
