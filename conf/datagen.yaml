@@ -14,6 +14,7 @@ use_bundled: false     # load the dataset shipped in the package instead of gene
 write_bundled: false   # also install the generated dataset as the package's bundled one
 check_bundled: false   # regenerate and compare fingerprints with the bundled dataset
 progress: true
+shards_root: outputs/datagen/shards   # resumable checkpoints (IK batches, verification chunks), one folder per config
 
 hydra:
   run:

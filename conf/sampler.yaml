@@ -6,8 +6,9 @@
 #   python launchers/sampler.py -m sampler=model1,model2,model3,variant2,variant3,variant4,variant5,variant6,variant7 hydra.sweep.dir=$S
 #   python launchers/sampler.py -m sampler=model3 sampler.rotation_head=nn hydra.sweep.dir=$S
 #   python launchers/report.py report=sampler sweep_dir=$S
-# The data come from launchers/graspgen.py's out_dir; if it has no merged dataset yet the same
-# generation runs here first (resumable shards, shared by every job of a sweep).
+# The data come from launchers/graspgen.py's folder for the same generation config (same rule:
+# <shards_root>/n<per_cell>_seed<data_seed>_<hash>); if it has no merged dataset yet, the sampler says
+# so and runs the generation first (resumable shards, shared by every job of a sweep).
 defaults:
   - hand: shadow
   - data: default           # the grasps of the posture prior (data.path=...; null: the bundled dataset)
@@ -24,7 +25,8 @@ scale: small
 sizes:
   small: {per_cell: 48, shard_size: 48, eval_per_cell: 12}    # 2,160 generated, 540 evaluated per model
   paper: {per_cell: 5000, shard_size: 250, eval_per_cell: 500}  # thesis: 270,000 and 27,000
-data_dir: outputs/graspgen/${scale}_n${generation.per_cell}_seed${data_seed}   # shared by every run of these sizes
+shards_root: outputs/graspgen/data   # as in conf/graspgen.yaml
+data_dir: null           # generated data folder; null = the one graspgen uses for this generation config
 eval_per_cell: ${sizes.${scale}.eval_per_cell}   # sampled grasps per object and grasp type
 figure_object: box_medium
 progress: true

@@ -9,7 +9,8 @@ from omegaconf import DictConfig
 
 from tensorsyn.cli import hydra_main
 from tensorsyn.data import bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset, summarize
-from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesize
+from tensorsyn.data.shards import ShardDir, identity_dir
+from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesis_identity, synthesize
 from tensorsyn.runs import start_run
 
 
@@ -23,8 +24,10 @@ def main(cfg: DictConfig) -> None:
             run.finish({"bundled": str(bundled_dataset_path(hand.name))}, manifest)
             return
         objects, physics, config = instantiate(cfg.objects), instantiate(cfg.physics), instantiate(cfg.dataset)
-        start = time.perf_counter()
-        td, report = synthesize(hand, objects, physics, config, seed=run.seed, progress=cfg.progress)
+        identity = synthesis_identity(hand, objects, physics, config, run.seed)
+        checkpoint = ShardDir(identity_dir(cfg.shards_root, identity, f"seed{run.seed}"), identity)
+        start = time.perf_counter()  # a killed run resumes from the checkpoint folder of the same config
+        td, report = synthesize(hand, objects, physics, config, seed=run.seed, progress=cfg.progress, checkpoint=checkpoint)
         metrics = {"candidates": report.n_candidates, "verified": report.n_verified,
                    "verified_fraction": report.n_verified / max(1, report.n_candidates),
                    "seconds": time.perf_counter() - start}
@@ -37,7 +40,7 @@ def main(cfg: DictConfig) -> None:
             print(f"bit-for-bit equal to the bundled dataset: {metrics['matches_bundled']}")
         if cfg.write_bundled:
             print(f"installed as bundled dataset: {save_dataset(td, bundled_dataset_path(hand.name, must_exist=False), manifest)}")
-        run.finish({"dataset": str(out), **metrics}, manifest)
+        run.finish({"dataset": str(out), "checkpoint": str(checkpoint.dir), **metrics}, manifest)
     print(f"generated in {metrics['seconds']:.1f} s\ndataset: {out}\nrun dir: {run.dir}")
 
 

@@ -14,23 +14,24 @@ from tensorsyn.data import load_dataset, load_dataset_config, schema
 from tensorsyn.runs import start_run
 from tensorsyn.sampling.evaluation import heuristic_baseline
 from tensorsyn.sampling.figures import object_pose_figure
-from tensorsyn.sampling.generation import generate, merge_shards
+from tensorsyn.sampling.generation import generate, generation_dir, generation_identity, merge_shards
 
 
 @hydra_main("graspgen")
 def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     with start_run(cfg, name="graspgen") as run:
-        out_dir = Path(cfg.out_dir) if cfg.out_dir else run.dir / "data"
         hand, objects = instantiate(cfg.hand), instantiate(cfg.objects)
         physics, config = instantiate(cfg.physics), instantiate(cfg.generation)
         prior_data, manifest = load_dataset_config(cfg.data, hand)
-        metrics: dict = {"out_dir": str(out_dir)}
-        if not cfg.merge_only:
-            metrics.update(generate(hand, objects, physics, config, prior_data, out_dir, run.seed,
-                                    shard_index=cfg.shard_index, num_shards=cfg.num_shards, progress=cfg.progress))
+        identity = generation_identity(hand, objects, physics, config, prior_data, run.seed)
+        out_dir = Path(cfg.out_dir) if cfg.out_dir else generation_dir(cfg.shards_root, identity)
+        merging = cfg.merge_only or (cfg.merge and cfg.num_shards == 1)  # a sharded job leaves merging to merge_only
+        share = (0, 1) if merging else (cfg.shard_index, cfg.num_shards)  # merging first redoes missing/damaged shards
+        metrics: dict = {"out_dir": str(out_dir), **generate(hand, objects, physics, config, prior_data, out_dir, run.seed,
+                         shard_index=share[0], num_shards=share[1], progress=cfg.progress)}
         td = None
-        if cfg.merge_only or (cfg.merge and cfg.num_shards == 1):  # a sharded job leaves merging to merge_only
+        if merging:
             path, _ = merge_shards(hand, out_dir, out_dir / "dataset")
             td, manifest = load_dataset(path, hand)
             metrics.update(dataset=str(path), grasps=len(td), held=int(td[schema.VERIFIED].sum()),

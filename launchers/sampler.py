@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import time
 from pathlib import Path
 
@@ -17,7 +18,9 @@ from tensorsyn.runs import start_run
 from tensorsyn.sampling.evaluation import evaluate_sampler, heuristic_baseline
 from tensorsyn.sampling.execution import GraspExecutor
 from tensorsyn.sampling.figures import object_pose_figure
-from tensorsyn.sampling.generation import generate, merge_shards
+from tensorsyn.sampling.generation import generate, generation_dir, generation_identity, merge_shards
+
+log = logging.getLogger(__name__)
 
 
 @hydra_main("sampler")
@@ -25,11 +28,15 @@ def main(cfg: DictConfig) -> None:
     torch.set_num_threads(1)
     with start_run(cfg, name="sampler") as run:
         hand, objects, physics = instantiate(cfg.hand), instantiate(cfg.objects), instantiate(cfg.physics)
-        generation, data_dir = instantiate(cfg.generation), Path(cfg.data_dir)
+        generation, (prior, _) = instantiate(cfg.generation), load_dataset_config(cfg.data, hand)
+        identity = generation_identity(hand, objects, physics, generation, prior, cfg.data_seed)
+        data_dir = Path(cfg.data_dir) if cfg.data_dir else generation_dir(cfg.shards_root, identity)
         if not (data_dir / "dataset" / "manifest.json").is_file():
-            prior, _ = load_dataset_config(cfg.data, hand)
+            log.warning("no generated data for this generation config in %s: generating %d shards first",
+                        data_dir, len(identity["shards"]))
             generate(hand, objects, physics, generation, prior, data_dir, cfg.data_seed, progress=cfg.progress)
             merge_shards(hand, data_dir, data_dir / "dataset")
+        log.info("generated data: %s", data_dir / "dataset")
         td, manifest = load_dataset(data_dir / "dataset", hand)
         train = td[td[schema.VERIFIED]]
         types = [t for t, n in zip(manifest["grasp_types"], train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]

@@ -97,6 +97,20 @@ def test_overwrite_replaces_dataset_and_leaves_no_temp_dirs(tmp_path, hand):
     assert os.listdir(tmp_path) == ["ds"]
 
 
+def test_replacing_a_dataset_is_one_atomic_exchange(tmp_path, hand, monkeypatch):
+    """On Linux the new dataset and the old one swap in one renameat2: no moment without a dataset."""
+    save_dataset(make_dataset(seed=0), tmp_path / "ds", manifest_for(hand))
+
+    def no_replace(src, dst):
+        raise AssertionError(f"os.replace({src}, {dst}): the dataset was not exchanged atomically")
+    monkeypatch.setattr(store.os, "replace", no_replace)
+    new = make_dataset(n=5, seed=1)
+    save_dataset(new, tmp_path / "ds", manifest_for(hand))
+    monkeypatch.undo()
+    assert load_dataset(tmp_path / "ds")[1]["fingerprint"] == dataset_fingerprint(new)
+    assert os.listdir(tmp_path) == ["ds"]
+
+
 def _fail_manifest_write(monkeypatch):
     def boom(*args, **kwargs):
         raise OSError("disk full")
@@ -111,6 +125,7 @@ def _fail_final_rename(monkeypatch):
             raise OSError("rename failed")
         return real(src, dst)
     monkeypatch.setattr(store.os, "replace", replace)
+    monkeypatch.setattr(store, "_exchange", lambda a, b: False)  # the fallback without renameat2
 
 
 @pytest.mark.parametrize("break_write", [_fail_manifest_write, _fail_final_rename])

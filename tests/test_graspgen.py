@@ -1,9 +1,12 @@
-"""Sharded grasp generation: a killed run resumes from its completed shards without redoing them."""
+"""Sharded grasp generation: a killed run resumes from its completed shards without redoing them; a
+truncated or corrupted shard is found, named and regenerated; a merge is all shards or nothing."""
 
 import pytest
 
 from tensorsyn.data import bundled_dataset_path, dataset_fingerprint, load_dataset, schema
-from tensorsyn.sampling.generation import GenerationConfig, ShardStore, generate, merge_shards
+from tensorsyn.data import DatasetError
+from tensorsyn.data.shards import ShardDir
+from tensorsyn.sampling.generation import GenerationConfig, generate, merge_shards
 from tensorsyn.sampling.keys import OBJECT_TYPE
 
 TINY = dict(grasp_types=["tip_pinch", "tripod"], objects=["ball_medium"], per_cell=4, shard_size=2,
@@ -41,11 +44,12 @@ def test_resume_after_kill_matches_uninterrupted_run(tmp_path, shadow, thesis_ob
 
     with pytest.raises(Killed):
         _run(shadow, thesis_objects, grasp_physics, prior_data, out, on_shard=die_after_two)
-    store = ShardStore(out)
-    assert store.done() == sorted(calls)
+    store = ShardDir(out)
+    names = store.identity["shards"]
+    assert sorted(store.done(names)) == sorted(calls)
     # A kill during a shard write leaves at most a temp file, which is not a shard.
     (out / "shards" / ".x__y__00000.pt.123.tmp").write_bytes(b"partial")
-    before = {n: store.path(n).stat().st_mtime_ns for n in store.done()}
+    before = {n: store.path(n).stat().st_mtime_ns for n in store.done(names)}
     resumed = []
     stats = _run(shadow, thesis_objects, grasp_physics, prior_data, out, on_shard=lambda s: resumed.append(s.name))
     assert stats["shards_skipped"] == 2 and len(resumed) == 2 and not set(resumed) & set(calls)
@@ -58,12 +62,46 @@ def test_split_over_jobs_and_config_mismatch(tmp_path, shadow, thesis_objects, g
     out = tmp_path / "split"
     a = _run(shadow, thesis_objects, grasp_physics, prior_data, out, shard_index=0, num_shards=2)
     b = _run(shadow, thesis_objects, grasp_physics, prior_data, out, shard_index=1, num_shards=2)
-    assert a["shards_this_job"] == b["shards_this_job"] == 2 and len(ShardStore(out).done()) == 4
+    store = ShardDir(out)
+    assert a["shards_this_job"] == b["shards_this_job"] == 2 and len(store.done(store.identity["shards"])) == 4
     bad = GenerationConfig(**{**TINY, "per_cell": 6})
-    with pytest.raises(ValueError, match="different generation config"):
+    with pytest.raises(ValueError, match=r"different run \(differs in \['per_cell', 'shards'\]\)"):
         generate(shadow, thesis_objects, grasp_physics, bad, prior_data, out, seed=7, progress=False)
-    with pytest.raises(ValueError, match="different generation config"):  # the prior's data changed
+    with pytest.raises(ValueError, match=r"differs in \['prior_data'\]"):  # the prior's data changed
         _run(shadow, thesis_objects, grasp_physics, prior_data[1:], out)
+    # Thread counts are not part of the run's identity: another nthread resumes the same folder.
+    threads = GenerationConfig(**{**TINY, "execution": {**TINY["execution"], "nthread": 2}})
+    stats = generate(shadow, thesis_objects, grasp_physics, threads, prior_data, out, seed=7, progress=False)
+    assert stats["shards_skipped"] == 4
+
+
+def test_damaged_shards_are_named_and_regenerated(tmp_path, shadow, thesis_objects, grasp_physics, prior_data,
+                                                  one_thread, caplog):
+    out = tmp_path / "gen"
+    _run(shadow, thesis_objects, grasp_physics, prior_data, out)
+    good = merge_shards(shadow, out, out / "dataset")[0]
+    reference, _ = load_dataset(good, shadow)
+    store = ShardDir(out)
+    truncated, flipped = store.identity["shards"][:2]
+    blob = store.path(truncated).read_bytes()
+    store.path(truncated).write_bytes(blob[: len(blob) // 2])
+    blob = bytearray(store.path(flipped).read_bytes())
+    blob[len(blob) // 2] ^= 0x01  # one flipped bit inside the shard: same size, still a zip
+    store.path(flipped).write_bytes(bytes(blob))
+    # The merge refuses, naming both, and leaves the merged dataset as it was.
+    with pytest.raises(DatasetError, match=rf"2 of 4 shards are not complete: {truncated}.pt \(truncated.*{flipped}.pt "
+                                           r"\(corrupted"):
+        merge_shards(shadow, out, out / "dataset")
+    assert dataset_fingerprint(load_dataset(good, shadow)[0]) == dataset_fingerprint(reference)
+    # Resume finds them, says so in one line each, and regenerates them identically.
+    redone = []
+    with caplog.at_level("WARNING", logger="tensorsyn.data.shards"):
+        stats = _run(shadow, thesis_objects, grasp_physics, prior_data, out, on_shard=lambda s: redone.append(s.name))
+    assert sorted(redone) == sorted([truncated, flipped]) and stats["shards_skipped"] == 2
+    lines = [r.getMessage() for r in caplog.records]
+    assert any(truncated in m and "truncated" in m for m in lines) and any(flipped in m and "corrupted" in m for m in lines)
+    merged, _ = load_dataset(merge_shards(shadow, out, out / "dataset")[0], shadow)
+    assert dataset_fingerprint(merged) == dataset_fingerprint(reference)
 
 
 def test_unknown_grasp_type_in_generation(tmp_path, shadow, thesis_objects, grasp_physics, prior_data):

@@ -20,16 +20,21 @@ def _run(script, *overrides):
 
 
 def test_graspgen_sampler_and_report(tmp_path):
-    data = tmp_path / "data"
-    _run("graspgen.py", *TINY, f"out_dir={data}", f"hydra.run.dir={tmp_path / 'gen'}", "figure_object=box_small")
+    """The sampler finds graspgen's data by the shared folder rule (same generation config), says so, and
+    does not generate again."""
+    roots = f"shards_root={tmp_path / 'generated'}"
+    _run("graspgen.py", *TINY, roots, f"hydra.run.dir={tmp_path / 'gen'}", "figure_object=box_small")
     metrics = json.loads((tmp_path / "gen" / "metrics.json").read_text())
+    data = Path(metrics["out_dir"])
+    assert data.parent == tmp_path / "generated" and data.name.startswith("n8_seed0_")
     assert metrics["grasps"] == 32 and metrics["shards_total"] == 8 and metrics["held"] > 0
     assert 0 <= metrics["heuristic"]["average"] <= 100
     assert (data / "dataset" / "manifest.json").exists() and (tmp_path / "gen" / "run.json").exists()
 
     run = tmp_path / "sweep" / "model3_vmf"
-    _run("sampler.py", *TINY, f"data_dir={data}", "sampler.epochs=3", "eval_per_cell=1", "figure_object=box_small",
-         f"hydra.run.dir={run}")
+    stdout = _run("sampler.py", *TINY, roots, "sampler.epochs=3", "eval_per_cell=1", "figure_object=box_small",
+                  f"hydra.run.dir={run}")
+    assert f"generated data: {data / 'dataset'}" in stdout and "no generated data" not in stdout
     m = json.loads((run / "metrics.json").read_text())
     # One grasp per object and trained grasp type (a type without any held grasp cannot be learnt).
     assert m["sampler"] == "model3" and m["success"]["n"] == 2 * len(m["success"]["per_grasp_type"]) >= 2

@@ -7,6 +7,7 @@ carries a fingerprint so a run manifest can prove which data it was trained on.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import json
 import os
@@ -163,10 +164,14 @@ def save_dataset(td: TensorDictBase, path: str | Path, manifest: dict[str, Any])
 
 
 def _swap_into_place(tmp: Path, path: Path) -> None:
-    """Rename ``tmp`` to ``path``. A directory cannot atomically replace a non-empty one, so the old
-    dataset is moved aside first and restored if the rename fails."""
+    """Rename ``tmp`` to ``path``. An existing dataset is exchanged with the new one in one atomic
+    ``renameat2(RENAME_EXCHANGE)`` (Linux), so a reader sees the old dataset or the new one, never
+    none; elsewhere the old one is moved aside first and restored if the rename fails."""
     if not path.exists():
         os.replace(tmp, path)
+        return
+    if _exchange(tmp, path):
+        shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old dataset
         return
     old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex}")
     os.replace(path, old)
@@ -176,6 +181,18 @@ def _swap_into_place(tmp: Path, path: Path) -> None:
         os.replace(old, path)
         raise
     shutil.rmtree(old, ignore_errors=True)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically exchange two paths with Linux ``renameat2(..., RENAME_EXCHANGE)``; False if unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
 
 
 def load_dataset(path: str | Path, hand=None) -> tuple[TensorDict, dict[str, Any]]:

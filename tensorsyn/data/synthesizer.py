@@ -9,7 +9,10 @@ form on that object) are reported and skipped, never forced. Same seed -> bit-id
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import Callable
 
 import torch
 from tensordict import TensorDict
@@ -17,13 +20,15 @@ from tqdm.auto import tqdm
 
 from tensorsyn.data import schema
 from tensorsyn.data.grasp_ik import GraspIK, IKConfig, IKProblem
-from tensorsyn.data.verify import GraspVerifier, VerifyConfig
+from tensorsyn.data.shards import ShardDir
+from tensorsyn.data.verify import GraspVerifier, VerifyConfig, VerifyResult
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import canonical, matrix_to_quat
 
 GENERATOR_VERSION = "precision-synth-2"
+_IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what synthesis keeps of an IK batch
 
 
 @dataclass
@@ -83,9 +88,24 @@ def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] |
     return [Cell(t, o, s) for t in types for o in chosen for s in o.sides]
 
 
+def _cached(checkpoint: ShardDir | None, name: str, compute: Callable[[], dict]) -> dict:
+    """``compute()``, or the intact checkpoint shard ``name`` a killed run left (then not recomputed)."""
+    if checkpoint is not None and checkpoint.done([name]):
+        return checkpoint.load(name)
+    out = compute()
+    if checkpoint is not None:
+        checkpoint.write(name, out)
+    return out
+
+
 def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig, seed: int,
-               progress: bool = True, scene_builder=None) -> tuple[TensorDict, SynthesisReport]:
-    """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags)."""
+               progress: bool = True, scene_builder=None,
+               checkpoint: ShardDir | None = None) -> tuple[TensorDict, SynthesisReport]:
+    """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags).
+
+    With a ``checkpoint`` folder, every IK batch (with the generator state after it) and every
+    verification chunk is saved as a shard, so a killed run rerun with the same folder resumes and
+    gives the bit-identical dataset."""
     torch.set_num_threads(1)  # bit-for-bit reproducible reductions
     generator = torch.Generator().manual_seed(seed)
     cells = enumerate_cells(hand, objects, config.grasp_types, config.objects)
@@ -95,7 +115,13 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     solutions = []
     for start in tqdm(range(0, len(rows), config.ik_batch), desc="grasp IK", disable=not progress):
         batch = [cells[c] for c, _ in rows[start:start + config.ik_batch]]
-        solutions.append(ik.solve(IKProblem([b.grasp_type for b in batch], [b.obj for b in batch], [b.side for b in batch]), generator))
+
+        def solve(batch=batch) -> dict:
+            s = ik.solve(IKProblem([b.grasp_type for b in batch], [b.obj for b in batch], [b.side for b in batch]), generator)
+            return {**{k: getattr(s, k) for k in _IK_FIELDS}, "generator": generator.get_state()}
+        solution = _cached(checkpoint, f"ik_{start // config.ik_batch:05d}", solve)
+        generator.set_state(solution.pop("generator"))
+        solutions.append(SimpleNamespace(**solution))
     feasible = torch.cat([s.feasible for s in solutions])
     cell_of_row = torch.tensor([c for c, _ in rows])
     chosen, infeasible = [], []
@@ -112,8 +138,17 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     quat = canonical(matrix_to_quat(rotation.numpy()))
     chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
     with GraspVerifier(hand, physics, config.verify, scene_builder) as verifier:
-        result = verifier.verify([c.obj for c in chosen_cells], [c.grasp_type for c in chosen_cells],
-                                 posture.double().numpy(), command.double().numpy(), position.double().numpy(), quat)
+        parts = []
+        for start in range(0, len(chosen), config.verify.chunk):  # the verifier's own chunks: same results
+            part = slice(start, start + config.verify.chunk)
+
+            def check(part=part) -> dict:
+                r = verifier.verify([c.obj for c in chosen_cells[part]], [c.grasp_type for c in chosen_cells[part]],
+                                    posture[part].double().numpy(), command[part].double().numpy(),
+                                    position[part].double().numpy(), quat[part])
+                return {k: torch.as_tensor(v) for k, v in dataclasses.asdict(r).items()}
+            parts.append(_cached(checkpoint, f"verify_{start // config.verify.chunk:05d}", check))
+        result = VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
     fk = HandKinematics(hand)
     measured = torch.as_tensor(result.measured_posture)
     object_names = objects.names()
@@ -170,3 +205,11 @@ def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions
         "infeasible_cells": [list(c) for c in report.infeasible],
         "synthetic": True,
     }
+
+
+def synthesis_identity(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig,
+                       seed: int) -> dict:
+    """What a synthesis run produces (the checkpoint folder's identity): equal identities, equal datasets."""
+    manifest = dataset_manifest(hand, objects, physics, config, seed, SynthesisReport([], []))
+    return {k: manifest[k] for k in ("hand", "joints", "grasp_types", "seed", "generator_version", "objects",
+                                     "synthesis", "physics")}

@@ -9,17 +9,16 @@
 
 Work is cut into shards (one object x grasp type x chunk, each with its own seed derived from the
 run seed and the shard's name), so a Hydra multirun can split the shards over jobs
-(``shard_index``/``num_shards``) and an interrupted run resumes: a shard file is written
-atomically and only then listed in ``manifest.json`` (also atomic), and completed shards are never
-recomputed. :func:`merge_shards` concatenates them into one schema dataset.
+(``shard_index``/``num_shards``) and an interrupted run resumes (:class:`tensorsyn.data.shards.ShardDir`:
+a shard counts as done only if it matches the checksum in ``manifest.json``; a damaged one is named
+and regenerated). :func:`merge_shards` concatenates them into one schema dataset, all planned
+shards or nothing. :func:`generation_dir` is the folder rule graspgen and the sampler share.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import io
-import json
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -31,18 +30,16 @@ from tensordict import TensorDict
 from tqdm.auto import tqdm
 
 from tensorsyn.data import schema
-from tensorsyn.data.store import dataset_fingerprint, save_dataset
+from tensorsyn.data.shards import ShardDir, identity_dir, run_identity
+from tensorsyn.data.store import DatasetError, dataset_fingerprint, save_dataset
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.runs import atomic_write, atomic_write_text
 from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
 from tensorsyn.sampling.keys import OBJECT_AXIS, OBJECT_TYPE
 from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, check_grasp_types, side_width
 from tensorsyn.synergy import CVAE
 
-MANIFEST = "manifest.json"
-SHARDS = "shards"
 
 
 @dataclass
@@ -101,13 +98,11 @@ def plan_shards(objects: list[ObjectSpec], grasp_types: list[str], per_cell: int
     return out
 
 
-def train_prior(hand: HandSpec, dataset: TensorDict, grasp_types: list[str], config: PriorConfig, seed: int,
-                progress: bool = False) -> tuple[CVAE, list[str]]:
-    """The posture prior on the dataset's verified grasps; returns it and the types it can sample.
+def prior_types(hand: HandSpec, dataset: TensorDict, grasp_types: list[str]) -> list[str]:
+    """The types of ``grasp_types`` the prior can sample: those with verified grasps in ``dataset``.
 
     A requested type without any training grasp cannot be sampled (its one-hot was never seen): it
-    is dropped with a warning rather than decoded into arbitrary postures.
-    """
+    is dropped with a warning rather than decoded into arbitrary postures."""
     check_grasp_types(hand, grasp_types)
     if schema.VERIFIED in dataset.keys():
         dataset = dataset[dataset[schema.VERIFIED]]
@@ -118,6 +113,16 @@ def train_prior(hand: HandSpec, dataset: TensorDict, grasp_types: list[str], con
         warnings.warn(f"the posture prior's dataset has no grasps of type {missing}; these are not generated")
     if not usable:
         raise ValueError(f"no training grasps for any of the grasp types {grasp_types}")
+    return usable
+
+
+def train_prior(hand: HandSpec, dataset: TensorDict, grasp_types: list[str], config: PriorConfig, seed: int,
+                progress: bool = False) -> tuple[CVAE, list[str]]:
+    """The posture prior on the dataset's verified grasps; returns it and the types it can sample
+    (:func:`prior_types`)."""
+    usable = prior_types(hand, dataset, grasp_types)
+    if schema.VERIFIED in dataset.keys():
+        dataset = dataset[dataset[schema.VERIFIED]]
     model = CVAE(hand, latent_dim=config.latent_dim, condition_keys=[schema.GRASP_TYPE], hidden=config.hidden,
                  epochs=config.epochs, batch_size=config.batch_size, lr=config.lr, kl_weight=config.kl_weight)
     model.fit(dataset, seed=seed, progress=progress)
@@ -164,106 +169,85 @@ def grasp_record(hand: HandSpec, fk: HandKinematics, objects: list[ObjectSpec], 
     }, batch_size=[n])
 
 
-class ShardStore:
-    """Shard files in ``out_dir/shards`` plus ``manifest.json`` (the run's identity).
+def generation_identity(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: GenerationConfig,
+                        prior_data: TensorDict, seed: int) -> dict:
+    """What a generation run produces, as plain JSON: equal identities give identical shards. Thread
+    counts are left out (they change speed, not results); the prior's data enters by fingerprint."""
+    types = check_grasp_types(hand, config.grasp_types)
+    chosen = [objects[n] for n in config.objects] if config.objects else objects.dataset_objects()
+    usable = prior_types(hand, prior_data, types)
+    return run_identity({
+        "hand": hand.name, "seed": int(seed), "objects": [o.name for o in chosen], "grasp_types": types,
+        "per_cell": config.per_cell, "shard_size": config.shard_size, "prior": dataclasses.asdict(config.prior),
+        "execution": dataclasses.asdict(config.execution), "physics": dataclasses.asdict(physics),
+        "prior_data": dataset_fingerprint(prior_data),
+        "shards": [s.name for s in plan_shards(chosen, usable, config.per_cell, config.shard_size)]})
 
-    A shard is written to a temporary file and renamed into place, so a shard file that exists is
-    complete; "done" is simply the set of shard files. That needs no shared mutable index, so jobs
-    of a multirun writing shards into the same folder at the same time cannot lose each other's work.
-    """
 
-    def __init__(self, out_dir: str | Path, run_info: dict | None = None):
-        self.dir = Path(out_dir)
-        path = self.dir / MANIFEST
-        if run_info is None:
-            if not path.is_file():
-                raise FileNotFoundError(f"{self.dir}: no {MANIFEST}; not a graspgen output folder")
-            self.info = json.loads(path.read_text())["run"]
-            return
-        self.info = run_info
-        if path.is_file():
-            stored = json.loads(path.read_text())["run"]
-            if stored != run_info:
-                raise ValueError(f"{path}: written by a different generation config {stored} "
-                                 f"(this run: {run_info}); use a fresh out_dir")
-        else:
-            (self.dir / SHARDS).mkdir(parents=True, exist_ok=True)
-            atomic_write_text(path, json.dumps({"run": run_info}, indent=2, sort_keys=True))
+def generation_dir(root: str | Path, identity: dict) -> Path:
+    """The one folder rule shared by ``launchers/graspgen.py`` and ``launchers/sampler.py``: generated
+    data lives in ``<root>/n<per_cell>_seed<seed>_<identity hash>``, so a sampler finds the data a
+    graspgen run made with the same generation config (and no other)."""
+    return identity_dir(root, identity, f"n{identity['per_cell']}_seed{identity['seed']}")
 
-    def done(self) -> list[str]:
-        return sorted(p.stem for p in (self.dir / SHARDS).glob("*.pt"))
 
-    def path(self, name: str) -> Path:
-        return self.dir / SHARDS / f"{name}.pt"
-
-    def write(self, shard: Shard, td: TensorDict) -> None:
-        buf = io.BytesIO()
-        torch.save(td.to_dict(), buf)
-        atomic_write(self.path(shard.name), lambda f: f.write(buf.getvalue()))
-
-    def load(self, name: str) -> TensorDict:
-        data = torch.load(self.path(name), weights_only=True)
-        return TensorDict(data, batch_size=[len(data[schema.POSTURE])])
+def _load_shard(store: ShardDir, name: str) -> TensorDict:
+    data = store.load(name)
+    return TensorDict(data, batch_size=[len(data[schema.POSTURE])])
 
 
 def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: GenerationConfig,
              prior_data: TensorDict, out_dir: str | Path, seed: int, *, shard_index: int = 0, num_shards: int = 1,
              progress: bool = True, on_shard: Callable[[Shard], None] | None = None) -> dict:
-    """Run this job's share of the shards that are not done yet; returns timing and counts."""
-    types = check_grasp_types(hand, config.grasp_types)
-    chosen = [objects[n] for n in config.objects] if config.objects else objects.dataset_objects()
-    names = [o.name for o in chosen]
-    info = {"seed": int(seed), "objects": names, "grasp_types": types, "per_cell": config.per_cell,
-            "shard_size": config.shard_size, "prior": _plain(dataclasses.asdict(config.prior)),
-            "execution": _plain(dataclasses.asdict(config.execution)), "physics": _plain(dataclasses.asdict(physics)),
-            "prior_data": dataset_fingerprint(prior_data)}  # a changed prior dataset must not resume old shards
-    store = ShardStore(out_dir, info)
+    """Run this job's share of the shards that are not done (or are damaged); returns timing and counts.
+    The posture prior is trained only when there is a shard to run."""
+    info = generation_identity(hand, objects, physics, config, prior_data, seed)
+    store = ShardDir(out_dir, info)
     torch.set_num_threads(1)
-    prior, usable = train_prior(hand, prior_data, types, config.prior, seed)
-    plan = plan_shards(chosen, usable, config.per_cell, config.shard_size)
+    types = info["grasp_types"]
+    names = {o.name: o for o in objects}
+    plan = plan_shards([names[n] for n in info["objects"]], prior_types(hand, prior_data, types),
+                       config.per_cell, config.shard_size)
     mine = [s for k, s in enumerate(plan) if k % num_shards == shard_index]
-    done = set(store.done())
+    done = store.done([s.name for s in mine])
     todo = [s for s in mine if s.name not in done]
-    heuristic = OppositionHeuristic(hand)
     stats = {"shards_total": len(plan), "shards_this_job": len(mine), "shards_skipped": len(mine) - len(todo),
-             "evaluations": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in usable]}
-    with GraspExecutor(hand, physics, config.execution) as executor:
-        for shard in tqdm(todo, desc="graspgen shards", disable=not progress):
-            gen = torch.Generator().manual_seed(shard.seed(seed))
-            obj = objects[shard.obj]
-            posture, place = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen)
-            kinds = [shard.grasp_type] * shard.size
-            start = time.perf_counter()
-            result = executor.execute([obj] * shard.size, posture.numpy(), place.position.numpy(), place.rotation.numpy())
-            seconds = time.perf_counter() - start
-            td = grasp_record(hand, heuristic.fk, [obj] * shard.size, names, kinds, posture, place.position,
-                              place.rotation, place.axis, result)
-            store.write(shard, td)
-            stats["evaluations"] += shard.size
-            stats["sim_seconds"] += seconds
-            if on_shard is not None:
-                on_shard(shard)
+             "evaluations": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in {s.grasp_type for s in plan}]}
+    if todo:
+        prior, _ = train_prior(hand, prior_data, types, config.prior, seed)
+        heuristic = OppositionHeuristic(hand)
+        with GraspExecutor(hand, physics, config.execution) as executor:
+            for shard in tqdm(todo, desc="graspgen shards", disable=not progress):
+                gen = torch.Generator().manual_seed(shard.seed(seed))
+                obj = objects[shard.obj]
+                posture, place = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen)
+                start = time.perf_counter()
+                result = executor.execute([obj] * shard.size, posture.numpy(), place.position.numpy(), place.rotation.numpy())
+                stats["sim_seconds"] += time.perf_counter() - start
+                td = grasp_record(hand, heuristic.fk, [obj] * shard.size, info["objects"], [shard.grasp_type] * shard.size,
+                                  posture, place.position, place.rotation, place.axis, result)
+                store.write(shard.name, td.to_dict())
+                stats["evaluations"] += shard.size
+                if on_shard is not None:
+                    on_shard(shard)
     stats["evals_per_second"] = stats["evaluations"] / max(stats["sim_seconds"], 1e-9)
     return stats
 
 
-def _plain(value):
-    """JSON-comparable copy (tuples and config lists as lists), so a stored run info compares equal."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)) or hasattr(value, "__iter__") and not isinstance(value, str):
-        return [_plain(v) for v in value]
-    return value
-
-
 def merge_shards(hand: HandSpec, out_dir: str | Path, dataset_dir: str | Path) -> tuple[Path, dict]:
     """Concatenate every completed shard (sorted by name) into one schema dataset at ``dataset_dir``."""
-    store = ShardStore(out_dir)
-    names = store.done()
-    if not names:
-        raise RuntimeError(f"{out_dir}: no completed shards to merge")
-    td = torch.cat([store.load(n) for n in names])
-    manifest = {"hand": hand.name, "joints": list(hand.joints), "grasp_types": hand.grasp_type_names, "seed": store.info["seed"],
-                "generator_version": "graspgen-1", "objects": store.info["objects"],
-                "generation": store.info, "shards": len(names)}
+    store = ShardDir(out_dir)
+    names = store.identity["shards"]
+    recorded = store.checksums()
+    problems = {n: p for n in names if (p := store.problem(n, recorded.get(n))) is not None}
+    if problems:
+        first = ", ".join(f"{store.path(n).name} ({p})" for n, p in list(problems.items())[:5])
+        raise DatasetError(f"{out_dir}: {len(problems)} of {len(names)} shards are not complete: {first}"
+                           f"{' ...' if len(problems) > 5 else ''}; rerun the generation with this out_dir to "
+                           "(re)generate them (the merged dataset was not changed)")
+    td = torch.cat([_load_shard(store, n) for n in names])
+    manifest = {"hand": hand.name, "joints": list(hand.joints), "grasp_types": hand.grasp_type_names,
+                "seed": store.identity["seed"], "generator_version": "graspgen-1", "objects": store.identity["objects"],
+                "generation": {k: v for k, v in store.identity.items() if k != "shards"},
+                "shards": {n: recorded[n]["sha256"] for n in names}}
     return save_dataset(td, dataset_dir, manifest), manifest
