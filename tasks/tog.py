@@ -5,11 +5,16 @@ with one tool (:mod:`tasks.tools`) whose position and yaw get Gaussian noise eac
 intent (use / handoff) is drawn each episode. Action = [end-effector displacement (3, or 6 with
 ``rotation``), hand action (:mod:`tensorsyn.rl.action_space`)], all in [-1, 1].
 
-Reward r = w1 (r_tips + r_palm) + w2 (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
-``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance and the palm
-distance to the intent's grasp target (the first three ``fingertips`` of the hand YAML); r_height is the object's rise as a fraction of
-``lift_height`` (capped at 1), r_lifted ``lift_bonus`` once above it, both only while the tool
-is grasped: touched by the thumb (the digit of the first fingertip) and at least one other digit
+Reward r = w1 (r_tips + r_palm) + w2 p (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
+``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance (the first three
+``fingertips`` of the hand YAML) and of the palm's distance to the intent's grasp target (the palm
+body's centre of mass: a palm body's origin sits at the wrist, about 10 cm from where a power grasp
+holds the handle, so rewarding the origin at the target pulled the fingers past it); r_height is
+the object's rise as a fraction of ``lift_height`` (capped at 1), r_lifted ``lift_bonus`` once
+above it, both only while the tool is grasped. With ``lift_at_target`` the lift terms are scaled by
+p = ``1 - tanh(d_grasp / dist_scale)`` of the grasp point's distance to the intent's target (p = 1
+without): unscaled, the lift terms (up to 4 per step) outweigh the target terms (up to 2) and a
+policy lifts the hammer by its head whatever the intent. Grasped: touched by the thumb (the digit of the first fingertip) and at least one other digit
 (``digits`` of the hand YAML; a first version counted any hand contact, and PPO learned to scoop
 the hammer up with the forearm); r_rot the cosine between the palm normal (``palm_normal``) and
 world down. Success (Table 6.1) = lifted above ``lift_height`` while grasped; ``oriented`` = the
@@ -57,7 +62,7 @@ class TogTask(composer.Task):
                  start_height: float = 0.12, start_noise: float = 0.02, hand_yaw: float = -1.5708,
                  ee_scale: float = 0.015, rotation: bool = False, rot_scale: float = 0.05,
                  observe_category: bool = True, weights=(1.0, 2.0, 0.2), dist_scale: float = 0.1,
-                 lift_height: float = 0.05, lift_bonus: float = 1.0, fall_margin: float = 0.05,
+                 lift_height: float = 0.05, lift_bonus: float = 1.0, lift_at_target: bool = True, fall_margin: float = 0.05,
                  condim: int = 4, intent: str | None = None):
         self._hand_spec, self._head = hand, hand_action
         self._tools = [tool(t) for t in tools]
@@ -87,6 +92,7 @@ class TogTask(composer.Task):
         self._observe_category = observe_category
         self._w = np.asarray(weights, dtype=float)
         self._dist_scale, self._lift_height, self._lift_bonus = dist_scale, lift_height, lift_bonus
+        self._lift_at_target = lift_at_target
         self._fall_margin = fall_margin
         self._n_arm = 6 if rotation else 3
         self._palm_quat = palm_in_mount(hand)[1]
@@ -226,7 +232,7 @@ class TogTask(composer.Task):
         tips = d.site_xpos[self._tip_ids]
         palm_pos, _ = self._robot.palm_pose(physics)
         d_tips = float(np.linalg.norm(tips - target, axis=1).mean())
-        d_palm = float(np.linalg.norm(palm_pos - target))
+        d_palm = float(np.linalg.norm(d.xipos[self._robot.palm_id] - target))
         grasp_point = (tips.mean(0) - obj_pos) @ obj_rot
         target_dist = np.linalg.norm(self._targets[spec.name] - grasp_point, axis=1)
         rise = float(obj_pos[2] - self._z0)
@@ -236,6 +242,8 @@ class TogTask(composer.Task):
         s = self._dist_scale
         r_dist = (1 - np.tanh(d_tips / s)) + (1 - np.tanh(d_palm / s))
         r_lift = (min(max(rise, 0.0) / self._lift_height, 1.0) + self._lift_bonus * lifted) if grasped else 0.0
+        if self._lift_at_target:
+            r_lift *= 1 - np.tanh(target_dist[self._intent] / s)
         self._reward = float(self._w @ np.array([r_dist, r_lift, palm_down]))
         self._fallen = obj_pos[2] < self._table_top - self._fall_margin
         self._metrics = {

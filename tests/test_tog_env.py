@@ -162,3 +162,55 @@ def test_unknown_tool_or_intent_is_an_error(shadow, targets):
         TogTask(shadow, PHYSICS, JointActionHead(shadow), {}, robot=FLOATING)
     with pytest.raises(ValueError, match="intent='throw'"):
         TogTask(shadow, PHYSICS, JointActionHead(shadow), targets, robot=FLOATING, intent="throw")
+
+
+def scripted_handle_grasp(hand, targets, intent: str) -> tuple[float, dict]:
+    """A scripted power grasp of the hammer's handle (the use target) in 40 steps: palm above the
+    handle with the fingers across it, down, fingers and thumb closed, up. Returns (return, last metrics)."""
+    head = JointActionHead(hand)
+    lo, hi = head.limits[head.free, 0].numpy(), head.limits[head.free, 1].numpy()
+    free = [hand.joints[i] for i in head.free.tolist()]
+
+    def hand_action(flex: float) -> np.ndarray:
+        posture = np.zeros(len(free))
+        closed = {f"{d}J{j}": flex for d in ("FF", "MF", "RF", "LF") for j in (2, 1)}
+        closed.update({"THJ4": 1.0, "THJ3": 1.1, "THJ1": 0.3, "THJ0": -0.6} if flex else {})
+        for joint, q in closed.items():
+            posture[free.index(f"robot0:{joint}")] = q
+        return 2 * (posture - lo) / (hi - lo) - 1
+
+    task = TogTask(hand, PHYSICS, head, targets, robot=FLOATING, intent=intent, position_noise=0.0, yaw_noise=0.0,
+                   start_noise=0.0)
+    env = composer.Environment(task, time_limit=40 * task.control_timestep - 1e-9, random_state=0,
+                               strip_singleton_obs_buffer_dim=True)
+    env.reset()
+    d, body = env.physics.data, task._prop_bodies[0]
+    handle = d.xpos[body] + d.xmat[body].reshape(3, 3) @ task._targets["hammer"][0]
+    # The palm body's origin is at the wrist: 11 cm back along the fingers (+y here) puts the
+    # fingers' middle over the handle, 3 cm up the palm on top of it.
+    total = 0.0
+    for t in range(40):
+        offset, flex = ([0.0, 0.11, 0.06], 0.0) if t < 12 else ([0.0, 0.11, 0.03], 0.0 if t < 22 else 1.5 * min(1, (t - 21) / 5))
+        if t >= 30:
+            offset = [0.0, 0.11, 0.15]
+        move = np.clip((handle + offset - task.robot.palm_pose(env.physics)[0]) / 0.015, -1, 1)
+        total += float(env.step(np.concatenate([move, hand_action(flex)])).reward)
+    return total, dict(task._metrics)
+
+
+@pytest.mark.slow
+def test_scripted_handle_grasp_lifts_the_hammer_and_pays_for_the_use_intent(shadow):
+    """The use intent is learnable here: a grasp of the 1.4 cm handle at the use target (from the
+    demonstrations conf/tog.yaml trains with) lifts the hammer, and the same grasp earns clearly more
+    under the use intent (its target) than under handoff (the head's)."""
+    from omegaconf import OmegaConf
+    from tests.conftest import CONF
+
+    demo = OmegaConf.load(CONF / "tog.yaml").grasps.demonstrations
+    grasps, names = generate_demonstrations(CATEGORIES, demo.n_participants, demo.grasps_per_session, demo.consistency, seed=0)
+    targets = grasp_targets(grasps, names, seed=0)
+    use, m = scripted_handle_grasp(shadow, targets, "use")
+    assert m["success"] == 1.0 and m["oriented"] == 1.0
+    handoff, m = scripted_handle_grasp(shadow, targets, "handoff")
+    assert m["success"] == 1.0 and m["oriented"] == 0.0  # the same lift, nearer the other intent's target
+    assert use > 1.5 * handoff, (use, handoff)

@@ -27,6 +27,7 @@ task:
   dist_scale: 0.1               # m, in 1 - tanh(d / dist_scale)
   lift_height: 0.05             # m
   lift_bonus: 1.0
+  lift_at_target: true          # lift terms x (1 - tanh(grasp point to the intent's target / dist_scale))
   fall_margin: 0.05
   condim: 4
   intent: null                  # null: drawn per episode
