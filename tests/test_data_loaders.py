@@ -294,3 +294,77 @@ def test_npz_errors_name_index_and_column(tmp_path, hand, grasps):
     np.savez(tmp_path / "pickled.npz", posture=grasps["posture"].numpy(), joint_names=np.array(names),
              **{**labels, "grasp_type": np.array(list(labels["grasp_type"]), dtype=object)})
     expect_error(tmp_path / "pickled.npz", hand, "cannot read as NPZ")
+
+
+def test_all_defects_of_a_file_in_one_error(table, hand):
+    table.set(1, "robot0:THJ1", "abc")
+    table.set(2, "robot0:FFJ2", "2.0")
+    table.set(3, "grasp_type", "pinch_of_salt")
+    path = table.set(4, "side_size", "3")
+    msg = expect_error(path, hand, "4 problems:", "row 1 (line 2), column 'robot0:THJ1': 'abc' is not a number",
+                       "row 2 (line 3), column 'robot0:FFJ2': 2 rad is outside the joint limits",
+                       "row 3 (line 4), column 'grasp_type': unknown label 'pinch_of_salt'",
+                       "row 4 (line 5), column 'side_size': 3 is outside [0, 1) m")
+    assert len(msg.splitlines()) == 5
+
+
+def test_many_defects_are_capped_and_counted(table, hand):
+    from tensorsyn.data.loaders import MAX_PROBLEMS
+
+    for r in table.rows:
+        r[table.header.index("robot0:FFJ2")] = "x"
+        r[table.header.index("robot0:MFJ2")] = "y"
+        r[table.header.index("robot0:RFJ2")] = "z"
+        r[table.header.index("robot0:LFJ2")] = "w"
+    msg = expect_error(table.save(), hand, f"24 problems (the first {MAX_PROBLEMS}):")
+    assert len(msg.splitlines()) == 1 + MAX_PROBLEMS
+
+
+def test_degrees_flag_on_a_radians_file_warns(tmp_path, hand, grasps):
+    path = write_grasps_csv(grasps, tmp_path / "rad.csv", hand)  # radians
+    with pytest.warns(UserWarning, match="looks like radians; pass angle_unit=rad"):
+        load_grasps(path, hand, angle_unit="deg")
+
+
+def test_radians_flag_on_a_degrees_file_says_so(tmp_path, hand, grasps):
+    path = write_grasps_csv(grasps, tmp_path / "deg.csv", hand, "deg")
+    expect_error(path, hand, "the file looks like degrees; pass angle_unit=deg")
+
+
+def test_coupled_joint_stays_within_its_mjcf_limit(hand, limits):
+    """J0 = 1.1418 x J1: a fully bent middle joint must not drive the distal one past its range."""
+    posture = limits[:, 1].clone()[None].double()
+    coupled = hand.apply_coupling(posture)
+    for name, c in dict(hand.coupled).items():
+        j, d = hand.joint_index(name), hand.joint_index(c["driver"])
+        assert c["ratio"] * limits[d, 1] > limits[j, 1] + 0.1  # the unclamped value would be outside
+        assert coupled[0, j] == pytest.approx(float(limits[j, 1]))
+    half = hand.apply_coupling(posture * 0.5)
+    for name, c in dict(hand.coupled).items():
+        j, d = hand.joint_index(name), hand.joint_index(c["driver"])
+        assert half[0, j] == pytest.approx(c["ratio"] * float(half[0, d]))  # inside: the plain ratio
+
+
+def _bundled(hand):
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+
+    return load_dataset(bundled_dataset_path(hand.name), hand)[0]
+
+
+def _bundled_outside_limits():
+    hand = hydra.utils.instantiate(omegaconf.OmegaConf.load("conf/hand/shadow.yaml"))
+    lim = joint_limits(hand)
+    q = _bundled(hand)["posture"]
+    return bool(((q < lim[:, 0] - 1e-6) | (q > lim[:, 1] + 1e-6)).any())
+
+
+@pytest.mark.xfail(_bundled_outside_limits(), strict=True,
+                   reason="the bundled dataset predates the coupled-joint limit fix in HandSpec.apply_coupling; "
+                          "regenerate it with launchers/datagen.py write_bundled=true")
+def test_bundled_dataset_round_trips_through_csv(tmp_path, hand):
+    """Any dataset the synthesizer makes can be exported with write_grasps_csv and read back equal."""
+    td = _bundled(hand)
+    back = load_grasps(write_grasps_csv(td, tmp_path / "bundled.csv", hand), hand)
+    for key in back.keys():
+        assert torch.equal(back[key], td[key]), key
+    assert set(back.keys()) >= {"posture", "grasp_type", "object_shape", "object_size", "side_size", "grasp_size"}

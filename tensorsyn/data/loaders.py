@@ -14,9 +14,11 @@ File schema, one grasp per CSV row / NPZ array entry:
 
 CSV: a header row with these names, any column order. NPZ: either ``posture`` [N, n_joints] with
 ``joint_names`` [n_joints], or one [N] array per joint; labels as [N] string arrays.
-No other columns are accepted, so a typo fails loudly instead of being ignored. Every problem
-raises :class:`DatasetError` naming the file, the row (CSV: 1-based data row and file line; NPZ:
-0-based index) and the column.
+No other columns are accepted, so a typo fails loudly instead of being ignored. A file's problems
+are reported together, in one :class:`DatasetError` (up to :data:`MAX_PROBLEMS` of them, each
+naming the row -- CSV: 1-based data row and file line; NPZ: 0-based index -- and the column), so a
+file with four defects takes one round, not four. ``angle_unit="deg"`` on a file whose angles all
+lie within +-pi warns that it looks like radians.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import math
 import os
 import uuid
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -43,6 +45,7 @@ LABEL_COLUMNS = (S.GRASP_TYPE, S.OBJECT_SHAPE, S.OBJECT_SIZE)
 OPTIONAL_COLUMNS = (S.SIDE_SIZE, S.GRASP_SIZE)
 ANGLE_UNITS = ("rad", "deg")
 LIMIT_TOLERANCE = 1e-6  # rad: MJCF limits are float32 in the model, users write them in decimal
+MAX_PROBLEMS = 20       # problems listed in one error; the count says how many there are in all
 
 
 @dataclass
@@ -53,11 +56,30 @@ class _Table:
     columns: dict[str, np.ndarray]  # name as in the file -> [n_rows] values (str for CSV)
     n_rows: int
     row_name: Callable[[int], str]  # 0-based row -> how the user finds it in the file
+    problems: list[str] = field(default_factory=list)
+    n_problems: int = 0
 
-    def error(self, problem: str, column: str | None = None, row: int | None = None) -> DatasetError:
+    def _where(self, problem: str, column: str | None, row: int | None) -> str:
         where = [self.row_name(row)] if row is not None else []
         where += [f"column {column!r}"] if column is not None else []
-        return DatasetError(f"{self.path}: {', '.join(where) + ': ' if where else ''}{problem}")
+        return f"{', '.join(where) + ': ' if where else ''}{problem}"
+
+    def error(self, problem: str, column: str | None = None, row: int | None = None) -> DatasetError:
+        """A problem that stops reading the file at once (its structure is broken)."""
+        return DatasetError(f"{self.path}: {self._where(problem, column, row)}")
+
+    def note(self, problem: str, column: str | None = None, row: int | None = None) -> None:
+        """A problem with a value: collected, reported with the others by :meth:`check`."""
+        self.n_problems += 1
+        if len(self.problems) < MAX_PROBLEMS:
+            self.problems.append(self._where(problem, column, row))
+
+    def check(self) -> None:
+        if self.n_problems == 1:
+            raise DatasetError(f"{self.path}: {self.problems[0]}")
+        if self.n_problems:
+            shown = "" if self.n_problems <= MAX_PROBLEMS else f" (the first {MAX_PROBLEMS})"
+            raise DatasetError(f"{self.path}: {self.n_problems} problems{shown}:\n  " + "\n  ".join(self.problems))
 
 
 def _read_csv(path: Path) -> _Table:
@@ -80,7 +102,8 @@ def _read_csv(path: Path) -> _Table:
         raise table.error(f"duplicate columns {sorted({h for h in header if header.count(h) > 1})}")
     for i, cells in enumerate(rows):
         if len(cells) != len(header):
-            raise table.error(f"{len(cells)} cells but the header has {len(header)} columns", row=i)
+            table.note(f"{len(cells)} cells but the header has {len(header)} columns", row=i)
+    table.check()
     table.columns = {h: np.array([r[j] for r in rows], dtype=str) for j, h in enumerate(header)}
     return table
 
@@ -120,24 +143,26 @@ def _joint_aliases(hand: HandSpec) -> dict[str, str]:
 
 
 def _numbers(table: _Table, column: str, named: dict[str, float] | None = None) -> np.ndarray:
-    """The column as float64 (``named`` maps words to numbers); a non-numeric or non-finite cell fails."""
-    values = np.empty(table.n_rows)
+    """The column as float64 (``named`` maps words to numbers); a non-numeric or non-finite cell is a
+    problem (and NaN here, so later checks skip it)."""
+    values, unreadable = np.full(table.n_rows, np.nan), np.zeros(table.n_rows, bool)
     for i, cell in enumerate(table.columns[column].tolist()):
         cell = cell.strip() if isinstance(cell, str) else cell
         try:
             values[i] = named[cell] if named and cell in named else float(cell)
         except (TypeError, ValueError):
             words = f" or one of {', '.join(named)}" if named else ""
-            raise table.error(f"{cell!r} is not a number{words}", column, i) from None
-    _reject(table, column, values, ~np.isfinite(values), "not a finite number")
+            table.note(f"{cell!r} is not a number{words}", column, i)
+            unreadable[i] = True
+    _reject(table, column, values, ~np.isfinite(values) & ~unreadable, "not a finite number")
+    values[~np.isfinite(values)] = np.nan
     return values
 
 
 def _reject(table: _Table, column: str, values: np.ndarray, bad: np.ndarray, problem: str) -> None:
-    """Fail naming the first row where ``bad`` holds."""
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise table.error(f"{values[i]:g} is {problem}", column, i)
+    """Note every row where ``bad`` holds."""
+    for i in np.flatnonzero(bad).tolist():
+        table.note(f"{values[i]:g} is {problem}", column, i)
 
 
 def _labels(table: _Table, column: str, vocabulary) -> np.ndarray:
@@ -146,8 +171,8 @@ def _labels(table: _Table, column: str, vocabulary) -> np.ndarray:
     index = {name: i for i, name in enumerate(vocabulary)}
     for i, cell in enumerate(cells):
         if cell not in index:
-            raise table.error(f"unknown label {cell!r}; valid: {', '.join(vocabulary)}", column, i)
-    return np.array([index[c] for c in cells], dtype=np.int64)
+            table.note(f"unknown label {cell!r}; valid: {', '.join(vocabulary)}", column, i)
+    return np.array([index.get(c, 0) for c in cells], dtype=np.int64)
 
 
 def _object_size(table: _Table) -> np.ndarray:
@@ -160,18 +185,24 @@ def _posture(table: _Table, hand: HandSpec, columns: dict[str, str], angle_unit:
     """[N, n_joints] radians in the hand's joint order, checked against (or clipped to) the joint limits."""
     to_rad = math.pi / 180 if angle_unit == "deg" else 1.0
     limits = joint_limits(hand).double().numpy()
-    posture = np.stack([_numbers(table, columns[j]) * to_rad for j in hand.joints], axis=1)
+    raw = np.stack([_numbers(table, columns[j]) for j in hand.joints], axis=1)
+    largest = float(np.nanmax(np.abs(raw))) if np.isfinite(raw).any() else 0.0
+    if angle_unit == "deg" and 0 < largest <= math.pi:
+        warnings.warn(f"{table.path}: angle_unit=deg, but every joint angle is within +-pi (largest {largest:g}): "
+                      "the file looks like radians; pass angle_unit=rad if it is", stacklevel=3)
+    posture = raw * to_rad
     low, high = limits[:, 0] - LIMIT_TOLERANCE, limits[:, 1] + LIMIT_TOLERANCE
     bad = (posture < low) | (posture > high)
     if bad.any() and clip:
         warnings.warn(f"{table.path}: clipped {int(bad.sum())} joint angles in {int(bad.any(1).sum())} grasps "
                       f"to the joint limits of hand {hand.name!r}", stacklevel=3)
     elif bad.any():
-        i, j = (int(x) for x in np.argwhere(bad)[0])
-        lo, hi = limits[j] / to_rad
-        raise table.error(f"{posture[i, j] / to_rad:g} {angle_unit} is outside the joint limits "
-                          f"[{lo:g}, {hi:g}] {angle_unit} of hand {hand.name!r} (pass clip=True to clip)",
-                          columns[hand.joints[j]], i)
+        if angle_unit == "rad" and largest > 2 * math.pi:
+            table.note(f"angles up to {largest:g}: the file looks like degrees; pass angle_unit=deg if it is")
+        for i, j in np.argwhere(bad).tolist():
+            lo, hi = limits[j] / to_rad
+            table.note(f"{raw[i, j]:g} {angle_unit} is outside the joint limits [{lo:g}, {hi:g}] {angle_unit} "
+                       f"of hand {hand.name!r} (pass clip=True to clip)", columns[hand.joints[j]], i)
     return np.clip(posture, limits[:, 0], limits[:, 1])
 
 
@@ -181,9 +212,9 @@ def _match_columns(table: _Table, hand: HandSpec) -> dict[str, str]:
     known = set(LABEL_COLUMNS) | set(OPTIONAL_COLUMNS)
     unknown = [c for c in table.columns if c not in aliases and c not in known]
     if unknown:
-        raise table.error(f"unknown columns {unknown}; expected the joints of hand {hand.name!r} "
-                          f"({', '.join(j.split(':', 1)[-1] for j in hand.joints)}, optionally "
-                          f"prefixed as in {hand.joints[0]!r}) and {', '.join(LABEL_COLUMNS + OPTIONAL_COLUMNS)}")
+        table.note(f"unknown columns {unknown}; expected the joints of hand {hand.name!r} "
+                   f"({', '.join(j.split(':', 1)[-1] for j in hand.joints)}, optionally "
+                   f"prefixed as in {hand.joints[0]!r}) and {', '.join(LABEL_COLUMNS + OPTIONAL_COLUMNS)}")
     columns: dict[str, str] = {}
     for c in table.columns:
         if c in aliases:
@@ -193,7 +224,8 @@ def _match_columns(table: _Table, hand: HandSpec) -> dict[str, str]:
             columns[joint] = c
     missing = [j for j in hand.joints if j not in columns] + [c for c in LABEL_COLUMNS if c not in table.columns]
     if missing:
-        raise table.error(f"missing columns {missing}")
+        table.note(f"missing columns {missing}")
+    table.check()
     return columns
 
 
@@ -211,19 +243,19 @@ def load_grasps(path: str | Path, hand: HandSpec, *, angle_unit: str = "rad", cl
     columns = _match_columns(table, hand)
     if table.n_rows == 0:
         raise DatasetError(f"{path}: no grasps (header or arrays only)")
-    posture = torch.as_tensor(_posture(table, hand, columns, angle_unit, clip))
-    n = table.n_rows
-    td = TensorDict({
-        S.POSTURE: posture.float(),
+    values = {  # every value checked before any is used: all problems in one error
+        S.POSTURE: torch.as_tensor(_posture(table, hand, columns, angle_unit, clip)).float(),
         S.GRASP_TYPE: torch.eye(len(hand.grasp_type_names))[_labels(table, S.GRASP_TYPE, hand.grasp_type_names)],
         S.OBJECT_SHAPE: torch.eye(len(S.OBJECT_SHAPES))[_labels(table, S.OBJECT_SHAPE, S.OBJECT_SHAPES)],
         S.OBJECT_SIZE: torch.as_tensor(_object_size(table), dtype=torch.float32),
-    }, batch_size=[n])
+    }
     for key in OPTIONAL_COLUMNS:
         if key in table.columns:
-            values = _numbers(table, key)
-            _reject(table, key, values, (values < 0) | (values >= 1), "outside [0, 1) m; sizes are in metres")
-            td[key] = torch.as_tensor(values, dtype=torch.float32)
+            sizes = _numbers(table, key)
+            _reject(table, key, sizes, (sizes < 0) | (sizes >= 1), "outside [0, 1) m; sizes are in metres")
+            values[key] = torch.as_tensor(sizes, dtype=torch.float32)
+    table.check()
+    td = TensorDict(values, batch_size=[table.n_rows])
     if S.GRASP_SIZE not in td.keys():
         with torch.no_grad():  # from the stored float32 posture, so it matches a recomputation from the dataset
             td[S.GRASP_SIZE] = HandKinematics(hand).grasp_size(td[S.POSTURE].double()).float()

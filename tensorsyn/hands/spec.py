@@ -143,8 +143,20 @@ class HandSpec:
             raise KeyError(f"hand {self.name!r} has no joint {name!r}") from None
 
     def apply_coupling(self, posture: torch.Tensor) -> torch.Tensor:
-        """Return ``posture`` with each coupled joint set from its driver (J0 = ratio * J1)."""
+        """Return ``posture`` with each coupled joint set from its driver (J0 = ratio * J1), within the
+        coupled joint's MJCF range (Shadow: 1.1418 x a fully bent J1 would pass J0's 90-degree limit)."""
         out = posture.clone()
         for name, c in dict(self.coupled).items():
-            out[..., self.joint_index(name)] = c["ratio"] * posture[..., self.joint_index(c["driver"])]
+            lo, hi = self._coupled_ranges()[name]
+            out[..., self.joint_index(name)] = (c["ratio"] * posture[..., self.joint_index(c["driver"])]).clamp(lo, hi)
         return out
+
+    def _coupled_ranges(self) -> dict[str, tuple[float, float]]:
+        ranges = self.__dict__.get("_coupled_ranges_cache")
+        if ranges is None:
+            from tensorsyn.hands.mjcf import joint_limits  # compiles the MJCF once; mjcf imports this module
+
+            limits = joint_limits(self).tolist()
+            ranges = {name: tuple(limits[self.joint_index(name)]) for name in dict(self.coupled)}
+            self.__dict__["_coupled_ranges_cache"] = ranges
+        return ranges
