@@ -38,9 +38,8 @@ def main(cfg: DictConfig) -> None:
                            heuristic=heuristic_baseline(td, manifest, objects))
         run.finish(metrics, manifest)
         if td is not None:
-            figure = object_pose_figure(td[td[schema.VERIFIED]], manifest, objects, cfg.figure_object,
-                                        run.dir / "figure_5_6_generated_poses.png")
-            print(f"figure: {figure}" if figure else f"no held grasps on {cfg.figure_object!r}: no figure")
+            print("figure:", object_pose_figure(td[td[schema.VERIFIED]], manifest, objects, cfg.figure_object,
+                                                run.dir / "figure_5_6_generated_poses.png"))
     print(json.dumps(metrics, indent=2))
     print(f"run dir: {run.dir}")
 

@@ -34,7 +34,7 @@ def main(cfg: DictConfig) -> None:
             from tasks.render import render_postures
 
             latent_scatter(model, td, manifest["grasp_types"], run.dir / "latent_scatter.png")
-            decoded_grid(model, td, lambda q: render_postures(hand, q), run.dir / "decoded_grid.png")
+            decoded_grid(model, td, lambda q: render_postures(hand, q), run.dir / "decoded_grid.png", manifest["grasp_types"])
     print(f"run dir: {run.dir}")
 
 

@@ -121,6 +121,22 @@ def write_run_record(run_dir: str | Path, cfg: DictConfig, data_manifest: dict |
     return atomic_write_text(Path(run_dir) / RUN_RECORD, json.dumps(record, indent=2, default=str))
 
 
+def finished_runs(sweep_dir: str | Path, marker: str) -> tuple[list[Path], list[Path]]:
+    """The run dirs below ``sweep_dir`` that hold ``marker`` (a results file), split into finished ones
+    and those whose ``run.json`` says the run failed (or is unreadable), so a report skips them and
+    can say so. A dir without ``run.json`` (results written by hand or by an older tensorsyn) counts
+    as finished."""
+    ok, failed = [], []
+    for run_dir in sorted({p.parent for p in Path(sweep_dir).rglob(marker)}):
+        record = run_dir / RUN_RECORD
+        try:
+            status = json.loads(record.read_text()).get("status", "ok") if record.exists() else "ok"
+        except (OSError, json.JSONDecodeError):
+            status = "unreadable"
+        (ok if status == "ok" else failed).append(run_dir)
+    return ok, failed
+
+
 def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % 2**32)

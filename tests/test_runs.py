@@ -101,3 +101,16 @@ def test_bad_data_path_fails_in_one_line_and_headless_by_default(tmp_path):
     assert "Traceback" not in out.stderr and "GLFW" not in out.stderr
     assert json.loads((tmp_path / "run.json").read_text())["status"] == "failed"
     assert "rendering: MUJOCO_GL=" in (tmp_path / "synergy.log").read_text()
+
+
+def test_reports_skip_failed_runs_and_say_so(tmp_path, caplog):
+    from tensorsyn.synergy.report import collect_metrics
+
+    for name, status in (("good", "ok"), ("crashed", "failed")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "metrics.json").write_text(json.dumps({"model": name, "latent_dim": 2}))
+        (tmp_path / name / "run.json").write_text(json.dumps({"status": status}))
+    with caplog.at_level("WARNING"):
+        rows = collect_metrics(tmp_path)
+    assert [r["model"] for r in rows] == ["good"]
+    assert "skipping 1 failed run(s)" in caplog.text and "crashed" in caplog.text

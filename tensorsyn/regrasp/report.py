@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 import matplotlib
@@ -13,7 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from tensorsyn.runs import atomic_write, atomic_write_text  # noqa: E402
+from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs  # noqa: E402
+
+log = logging.getLogger(__name__)
 
 RESULTS = "regrasp_results.npz"
 MODEL_METRICS = "regrasp_models.json"
@@ -157,10 +160,15 @@ def trajectory_predictors(results: dict[str, np.ndarray]) -> str:
 
 def box_plot(rates: dict[str, np.ndarray], path: Path) -> Path:
     """Success % of each variant over the runs (thesis Figure 3.7)."""
-    fig, ax = plt.subplots(figsize=(1.0 + 0.8 * len(rates), 4))
-    ax.boxplot([r[~np.isnan(r)] for r in rates.values()])
-    ax.set_xticks(range(1, len(rates) + 1), list(rates), rotation=30, ha="right", fontsize=8)
-    ax.set(ylabel="successful regrasps (%)", title="regrasp success over runs")
+    fig, ax = plt.subplots(figsize=(max(4.0, 1.0 + 0.8 * len(rates)), 4))
+    data = [r[~np.isnan(r)] for r in rates.values()]
+    if any(len(d) for d in data):
+        ax.boxplot(data)
+        ax.set_xticks(range(1, len(rates) + 1), list(rates), rotation=30, ha="right", fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no executions: every start grasp was excluded", ha="center", va="center",
+                transform=ax.transAxes)
+    ax.set(ylabel="successful regrasps (%)", title="Regrasp success per model over the perturbed runs")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -174,13 +182,15 @@ def correlation_plot(rows: list[dict], path: Path, grid: int = 15) -> Path | Non
         return None
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
     for ax, key, label in ((axes[0], f"smoothness_mean_n{grid}", f"smoothness mean, N={grid} (deg; lower = smoother)"),
-                           (axes[1], "reconstruction_mse_deg2", "reconstruction MSE (deg$^2$)")):
+                           (axes[1], "reconstruction_mse_deg2", "reconstruction MSE (deg$^2$, sum over joints, mean over grasps)")):
         x, y = [r[key] for r in models], [r["success_mean"] for r in models]
         ax.scatter(x, y)
         for r, xi, yi in zip(models, x, y):
             ax.annotate(r["variant"], (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.set(xlabel=label)
     axes[0].set(ylabel="successful regrasps (%)")
+    fig.suptitle(f"Does smoothness (N={grid}) or reconstruction error predict regrasp success? One point per model",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -202,9 +212,12 @@ def claim_verdict(corr: list[dict], grid: int = 15) -> str:
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid: int = 15) -> dict[str, Path]:
     """Report of every regrasp run dir below ``sweep_dir``, written into that run dir."""
     sweep_dir = Path(sweep_dir)
-    found = sorted(p.parent for p in sweep_dir.rglob(RESULTS))
+    found, failed = finished_runs(sweep_dir, RESULTS)
+    if failed:
+        log.warning("skipping %d failed regrasp run(s) (run.json status is not ok): %s", len(failed),
+                    ", ".join(str(p) for p in failed))
     if not found:
-        raise FileNotFoundError(f"{sweep_dir}: no {RESULTS} found (run launchers/regrasp.py first)")
+        raise FileNotFoundError(f"{sweep_dir}: no finished run with {RESULTS} (run launchers/regrasp.py first)")
     outputs: dict[str, Path] = {}
     for run_dir in found:
         prefix = "" if run_dir == sweep_dir else f"{run_dir.relative_to(sweep_dir)}: "

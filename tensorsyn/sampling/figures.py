@@ -77,15 +77,25 @@ def pose_figure(obj: ObjectSpec, grasp_types: Sequence[str], position: torch.Ten
 
 def object_pose_figure(td, manifest: dict, objects, name: str, path: str | Path, title: str = "") -> Path | None:
     """:func:`pose_figure` for the rows of ``td`` on object ``name`` (``object_type`` one-hot over the
-    manifest's ``objects``, ``grasp_type`` over its ``grasp_types``); None if none."""
+    manifest's ``objects``, ``grasp_type`` over its ``grasp_types``). With no such rows the figure says so."""
     from tensorsyn.data import schema
     from tensorsyn.sampling.keys import OBJECT_TYPE
 
     object_names = manifest["objects"]
-    if name not in object_names:
-        return None
-    rows = td[td[OBJECT_TYPE].argmax(-1) == list(object_names).index(name)]
+    rows = td[td[OBJECT_TYPE].argmax(-1) == list(object_names).index(name)] if name in object_names else td[:0]
     if not len(rows):
-        return None
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"no grasps on {name} to show" + ("" if name in object_names else
+                f" ({name} is not among the generated objects)"), ha="center", va="center")
+        fig.suptitle(title or f"6-DoF hand poses around {name}")
+        out = atomic_write(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
+        plt.close(fig)
+        return out
     kinds = schema.decode(rows[schema.GRASP_TYPE], manifest["grasp_types"])
     return pose_figure(objects[name], kinds, rows[schema.POSITION], rows[schema.ROTATION], path, title=title)

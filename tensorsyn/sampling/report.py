@@ -7,10 +7,11 @@ row. The thesis' numbers stand beside ours, and each table says whether the thes
 from __future__ import annotations
 
 import json
+import logging
 import math
 from pathlib import Path
 
-from tensorsyn.runs import atomic_write, atomic_write_text
+from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs
 
 THESIS = {
     "table_5_2": {"model1": 76.89, "model2": 79.41, "model3": 90.90, "heuristic": 58.10},
@@ -19,12 +20,17 @@ THESIS = {
                   "variant6": 90.78, "variant7": 71.77},
 }
 SHAPES = ("box", "cylinder", "sphere")
+log = logging.getLogger(__name__)
 
 
 def _runs(sweep_dir: Path) -> dict[str, dict]:
+    ok, failed = finished_runs(sweep_dir, "metrics.json")
+    if failed:
+        log.warning("skipping %d failed sampler run(s) (run.json status is not ok): %s", len(failed),
+                    ", ".join(str(p) for p in failed))
     runs = {}
-    for path in sorted(sweep_dir.glob("**/metrics.json")):
-        m = json.loads(path.read_text())
+    for run_dir in ok:
+        m = json.loads((run_dir / "metrics.json").read_text())
         if "success" in m and "sampler" in m:
             runs[f"{m['sampler']}/{m['rotation_head']}"] = m
     return runs
@@ -136,6 +142,7 @@ def _plot(runs: dict, heuristic: dict, path: Path) -> Path:
     ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize=8)
     ax.set_ylabel("successful grasps (%)")
     ax.set_ylim(0, 100)
+    ax.set_title("Grasp success of each sampler in physics, against the opposition heuristic", fontsize=9)
     fig.tight_layout()
     out = atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
     plt.close(fig)

@@ -33,27 +33,43 @@ def latent_scatter(model: SynergyModel, td: TensorDictBase, grasp_types: list[st
     ``grasp_types`` is the one-hot's vocabulary (the dataset manifest's)."""
     z = model.encode(td.get(schema.POSTURE), model.condition_of(td))[0].detach().numpy()
     types = np.asarray(schema.decode(td.get(schema.GRASP_TYPE), grasp_types))
-    fig, ax = plt.subplots(figsize=(5, 4.5))
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for t in dict.fromkeys(types.tolist()):
         ax.scatter(*z[types == t].T, s=10, label=t)
-    ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: latent space")
-    ax.legend(fontsize=7, markerscale=1.5)
+    ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: the dataset's {len(z)} grasps in the latent space")
+    ax.legend(fontsize=7, markerscale=1.5, title="grasp type", title_fontsize=7, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # outside the axes: never over the points
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
 
 
-def decoded_grid(model: SynergyModel, td: TensorDictBase, render, path: Path, n: int = 5) -> Path:
-    """Postures decoded from an n x n grid over the encoded dataset's box (thesis Figure 3.6).
+def describe_condition(model: SynergyModel, td: TensorDictBase, row: int, grasp_types: list[str]) -> str:
+    """``grasp_type=tripod, object_size=0.5``: the model's condition keys at grasp ``row`` of ``td``."""
+    names = {schema.GRASP_TYPE: grasp_types, schema.OBJECT_SHAPE: schema.OBJECT_SHAPES}
+    parts = []
+    for key in model.condition_keys:
+        value = td.get(key)[row]
+        parts.append(f"{key}={names[key][int(value.argmax())]}" if key in names else f"{key}={float(value):.3g}")
+    return ", ".join(parts)
+
+
+def decoded_grid(model: SynergyModel, td: TensorDictBase, render, path: Path, grasp_types: list[str],
+                 n: int = 5) -> Path:
+    """Postures decoded from an n x n grid over the encoded dataset's box (thesis Figure 3.6), titled
+    with the model and the condition, the latent coordinates on the axes.
 
     A conditioned model decodes with the dataset's most common condition. ``render`` maps postures
     [B, n_joints] to images [B, H, W, 3]."""
     condition = model.condition_of(td)
     z = model.encode(td.get(schema.POSTURE), condition)[0].detach()
-    grid = latent_grid(z.min(0).values, z.max(0).values, n).reshape(-1, 2)
+    low, high = z.min(0).values, z.max(0).values
+    grid = latent_grid(low, high, n).reshape(-1, 2)
+    label = "unconditioned"
     if condition is not None:
-        values, counts = condition.unique(dim=0, return_counts=True)
+        values, inverse, counts = condition.unique(dim=0, return_inverse=True, return_counts=True)
+        label = describe_condition(model, td, int((inverse == counts.argmax()).nonzero()[0, 0]), grasp_types)
         condition = values[counts.argmax()].expand(len(grid), -1)
     with torch.no_grad():
         postures = model.decode(grid, condition).numpy()
@@ -62,5 +78,14 @@ def decoded_grid(model: SynergyModel, td: TensorDictBase, render, path: Path, n:
     # Row 0 at the top is the largest z2, so the picture reads like the latent scatter.
     tiles = images.reshape(n, n, h, w, 3).transpose(1, 0, 2, 3, 4)[::-1]
     mosaic = tiles.transpose(0, 2, 1, 3, 4).reshape(n * h, n * w, 3)
-    plt.imsave(path, mosaic)
+    z1, z2 = (np.linspace(float(low[i]), float(high[i]), n) for i in (0, 1))
+    fig, ax = plt.subplots(figsize=(7, 7.4))
+    ax.imshow(mosaic)
+    ax.set_xticks((np.arange(n) + 0.5) * w, [f"{v:.2f}" for v in z1])
+    ax.set_yticks((np.arange(n) + 0.5) * h, [f"{v:.2f}" for v in z2[::-1]])
+    ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: postures decoded on a {n}x{n} latent grid\n"
+                                            f"condition: {label}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path
