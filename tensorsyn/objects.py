@@ -16,11 +16,11 @@ OBJECT_SHAPES = ("sphere", "box", "cylinder")
 SIZE_LABELS = {"small": 0.0, "medium": 0.5, "large": 1.0}
 
 
-# Object-frame axis of the opposition for each graspable side, and which size entry gives its half width.
+# Object-frame axis of the opposition for each graspable side.
 _SIDES = {
-    "sphere": {"any": ((0.0, 0.0, 1.0), 0)},
-    "box": {"x": ((1.0, 0.0, 0.0), 0), "y": ((0.0, 1.0, 0.0), 1), "z": ((0.0, 0.0, 1.0), 2)},
-    "cylinder": {"radial": ((1.0, 0.0, 0.0), 0), "axial": ((0.0, 0.0, 1.0), 1)},
+    "sphere": {"any": (0.0, 0.0, 1.0)},
+    "box": {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)},
+    "cylinder": {"radial": (1.0, 0.0, 0.0), "axial": (0.0, 0.0, 1.0)},
 }
 _N_SIZE = {"sphere": 1, "box": 3, "cylinder": 2}
 
@@ -63,11 +63,19 @@ class ObjectSpec:
         return SIZE_LABELS[self.size_label]
 
     def side_axis(self, side: str) -> torch.Tensor:
-        return torch.tensor(_SIDES[self.shape][side][0], dtype=torch.float64)
+        return torch.tensor(_SIDES[self.shape][side], dtype=torch.float64)
+
+    def width(self, axis: int) -> float:
+        """Object width (m) along axis 0, 1 or 2 (x, y, z) of the object frame (the MuJoCo geom frame)."""
+        if self.shape == "sphere":
+            return 2.0 * self.size[0]
+        if self.shape == "box":
+            return 2.0 * self.size[axis]
+        return 2.0 * (self.size[1] if axis == 2 else self.size[0])  # cylinder: radius, half-length along z
 
     def side_width(self, side: str) -> float:
-        """Object width along the side's opposition axis (m)."""
-        return 2.0 * self.size[_SIDES[self.shape][side][1]]
+        """Object width (m) along a named side's opposition axis: :meth:`width` of that axis."""
+        return self.width(int(self.side_axis(side).abs().argmax()))
 
     def size_vector(self) -> torch.Tensor:
         """Sizes padded to 3 entries, the layout ``batched_sdf`` takes."""

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from tensorsyn.hands import hand_model
-from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, side_width
+from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic
 from tensorsyn.rotations import hand_pose_in_world, quat_conj, quat_mul, quat_rotate
 
 
@@ -66,9 +66,12 @@ def test_unknown_grasp_type_is_a_clear_error(shadow):
 
 def test_side_widths(thesis_objects):
     box = thesis_objects["box_medium"]
-    assert [side_width(box, k) for k in range(3)] == pytest.approx([0.025, 0.04, 0.06])
+    assert [box.width(k) for k in range(3)] == pytest.approx([0.025, 0.04, 0.06])
     cyl = thesis_objects["cylinder_small"]
-    assert [side_width(cyl, k) for k in range(3)] == pytest.approx([0.02, 0.02, 0.04])
+    assert [cyl.width(k) for k in range(3)] == pytest.approx([0.02, 0.02, 0.04])
+    # a named side's width is the width along its axis: one meaning of "width"
+    assert (cyl.side_width("radial"), cyl.side_width("axial")) == (cyl.width(0), cyl.width(2))
+    assert [box.side_width(s) for s in "xyz"] == [box.width(k) for k in range(3)]
 
 
 def test_hand_pose_in_world_keeps_the_relative_transform():

@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from tensordict.nn import InteractionType, TensorDictSequential, set_interaction_type
 
 from tensorsyn.synergy import AE, BCGPLVM, CVAE, PCA, VAE, Conditioner, reconstruction_error
-from tensorsyn.synergy.autoencoder import MIN_SCALE
+from tensorsyn.synergy.nets import MIN_SCALE
 from tensorsyn.synergy.gplvm import GaussianNLL
 from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
 from tensorsyn.synergy.synthetic import synthetic_grasps

@@ -61,7 +61,7 @@ points:
   mf_radial: {body: robot0:mfdistal, geom: robot0:C_mfdistal, pos: [0.0071, 0, 0.012], normal: [1, 0, 0]}
   rf_pad:    {body: robot0:rfdistal, geom: robot0:C_rfdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
   lf_pad:    {body: robot0:lfdistal, geom: robot0:C_lfdistal, pos: [0, -0.0071, 0.014], normal: [0, -1, 0]}
-# The eight precision grasp types (../shared/GRASP_TYPES.md). `contacts`: point -> side of the object
+# The eight precision grasp types (docs/grasp_types.md). `contacts`: point -> side of the object
 # (-1 / +1 along the opposition axis); `opposition`: the two points whose midpoint places the object
 # (thesis 5.1.1); `rest`: characteristic pose of the fingers that do not touch (radians).
 grasp_types:

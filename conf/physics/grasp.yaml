@@ -1,4 +1,4 @@
-# MuJoCo solver settings that can hold a precision grasp (../shared/SIM_NOTES.md: the default
+# MuJoCo solver settings that can hold a precision grasp (docs/simulation.md: the default
 # pyramidal cone with impratio 1 held 0/48 test grasps; elliptic + impratio 10 + Newton held 42/48).
 _target_: tensorsyn.physics.PhysicsOptions
 timestep: 0.002

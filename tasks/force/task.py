@@ -64,7 +64,7 @@ class ForceExperiment:
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
     # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
-    # fingertips slid up the props before the 50 Hz loop built grip (issue 5 notes)
+    # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
     durations: dict = field(default_factory=lambda: dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0,
                                                          handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=1.0,
                                                          pour=0.3))

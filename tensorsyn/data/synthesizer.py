@@ -99,7 +99,7 @@ def _cached(checkpoint: ShardDir | None, name: str, compute: Callable[[], dict])
 
 
 def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig, seed: int,
-               progress: bool = True, scene_builder=None,
+               progress: bool = True,
                checkpoint: ShardDir | None = None) -> tuple[TensorDict, SynthesisReport]:
     """Generate and physics-verify the dataset. Returns all physics-checked grasps (``verified`` flags).
 
@@ -137,7 +137,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     posture, command, position, rotation = cat("posture"), cat("command"), cat("position"), cat("rotation")
     quat = canonical(matrix_to_quat(rotation.numpy()))
     chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
-    with GraspVerifier(hand, physics, config.verify, scene_builder) as verifier:
+    with GraspVerifier(hand, physics, config.verify) as verifier:
         parts = []
         for start in range(0, len(chosen), config.verify.chunk):  # the verifier's own chunks: same results
             part = slice(start, start + config.verify.chunk)

@@ -4,7 +4,7 @@ A grasp counts as verified only if, after ``close_time`` s of the position actua
 pads into the object (gravity off) and ``hold_time`` s with gravity on, the object has moved less
 than ``max_drift`` relative to the hand and both virtual fingers of its grasp type (the two sides of
 the opposition, GRASP taxonomy) still touch it through at least one of their designated segments. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
-gravity is a model option, so each phase uses its own model copy (``../shared/SIM_NOTES.md``).
+gravity is a model option, so each phase uses its own model copy (``docs/simulation.md``).
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import quat_difference
-from tensorsyn.sim.rollouts import RolloutOwner, weightless
-from tensorsyn.sim.scene import build_grasp_scene
+from tensorsyn.sim.rollouts import BatchedPhysics
 
 
 @dataclass
@@ -42,24 +41,12 @@ class VerifyResult:
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
 
 
-class GraspVerifier(RolloutOwner):
+class GraspVerifier(BatchedPhysics):
     """Runs the close / gravity / hold test for batches of grasps of one hand."""
 
-    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: VerifyConfig | None = None, scene_builder=None):
-        if scene_builder is None:
-            scene_builder = build_grasp_scene  # the world the composer tasks use too
-
-        self.hand, self.physics, self.cfg = hand, physics, config or VerifyConfig()
-        self._build = scene_builder
-        self._scenes: dict[str, tuple] = {}
-        super().__init__(self.cfg.nthread)
-
-    def scene(self, obj: ObjectSpec):
-        """The grasp scene for ``obj`` and a copy of its model with gravity off (the closing phase)."""
-        if obj.name not in self._scenes:
-            scene = self._build(self.hand, obj, self.physics)
-            self._scenes[obj.name] = (scene, weightless(scene.model))
-        return self._scenes[obj.name]
+    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: VerifyConfig | None = None):
+        self.cfg = config or VerifyConfig()
+        super().__init__(hand, physics, nthread=self.cfg.nthread)
 
     def verify(self, objects: list[ObjectSpec], grasp_types: list[str], posture: np.ndarray, command: np.ndarray,
                position: np.ndarray, quaternion: np.ndarray) -> VerifyResult:
@@ -73,54 +60,29 @@ class GraspVerifier(RolloutOwner):
         return out
 
     def _verify_chunk(self, idx, objects, grasp_types, posture, command, position, quaternion, out) -> None:
-        pairs = [self.scene(objects[i]) for i in idx]
-        scenes = [p[0] for p in pairs]
-        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        states, ctrls = [], []
+        pairs = [self.scene_for(objects[i]) for i in idx]
+        scenes, closing = [p[0] for p in pairs], [p[1] for p in pairs]
+        models = [s.model for s in scenes]
+        states = []
         for s, i in zip(scenes, idx):
-            data = mujoco.MjData(s.model)
+            data = self.probe(s.model)
             s.set_state(data, posture[i], position[i], quaternion[i])
             mujoco.mj_forward(s.model, data)
-            state = np.empty(mujoco.mj_stateSize(s.model, spec))
-            mujoco.mj_getState(s.model, data, state, spec)
-            states.append(state)
-            ctrls.append(s.posture_to_ctrl(command[i]))
-        state = np.stack(states)
-        control = np.stack(ctrls)[:, None, :]
-        closing = [p[1] for p in pairs]
-        models = [s.model for s in scenes]
-        datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
-        dt = self.physics.timestep
-        state = self._run(closing, datas, state, control, int(round(self.cfg.close_time / dt)))
-        start_pose = [self._object_pose(s, st) for s, st in zip(scenes, state)]
-        state = self._run(models, datas, state, control, int(round(self.cfg.hold_time / dt)))
+            states.append(self.state_of(s.model, data))
+        control = np.stack([s.posture_to_ctrl(command[i]) for s, i in zip(scenes, idx)])[:, None, :]
+        seg = self.cfg.segment_steps
+        state = self.rollout(closing, np.stack(states), control, int(round(self.cfg.close_time / self.dt)), segment=seg)
+        start_pose = [s.object_pose_in_hand(self.load(s.model, st, collisions=False)) for s, st in zip(scenes, state)]
+        state = self.rollout(models, state, control, int(round(self.cfg.hold_time / self.dt)), segment=seg)
         for k, (s, i) in enumerate(zip(scenes, idx)):
-            data = mujoco.MjData(s.model)
-            mujoco.mj_setState(s.model, data, state[k], spec)
-            mujoco.mj_forward(s.model, data)
+            data = self.load(s.model, state[k])
             p0, q0 = start_pose[k]
             p1, q1 = s.object_pose_in_hand(data)
-            dq = quat_difference(q1, q0)
             out.drift[i] = np.linalg.norm(p1 - p0)
-            out.rotation[i] = np.linalg.norm(dq)
+            out.rotation[i] = np.linalg.norm(quat_difference(q1, q0))
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
             out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
-
-    def _run(self, models, datas, state, control, nstep):
-        for done in range(0, nstep, self.cfg.segment_steps):
-            n = min(self.cfg.segment_steps, nstep - done)
-            traj, _ = self._runner.rollout(models, datas, state, control, nstep=n)
-            state = traj[:, -1, :].copy()
-        return state
-
-    @staticmethod
-    def _object_pose(scene, state):
-        """Object pose in the hand frame from a full-physics state vector."""
-        data = mujoco.MjData(scene.model)
-        mujoco.mj_setState(scene.model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        mujoco.mj_kinematics(scene.model, data)
-        return scene.object_pose_in_hand(data)
 
 
 def touching_geoms(scene, data) -> set[int]:

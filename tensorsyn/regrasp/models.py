@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from typing import Any, Mapping, Sequence
 
@@ -11,6 +12,8 @@ from tensordict import TensorDictBase
 
 from tensorsyn.synergy import SynergyModel
 from tensorsyn.synergy.evaluation import evaluate
+
+log = logging.getLogger(__name__)
 
 JOINT = "joint"  # the joint-space interpolation baseline: no model
 
@@ -28,7 +31,7 @@ def train_models(names: Sequence[str], model_cfgs: Mapping[str, Any], hand, td: 
             continue
         model = instantiate(model_cfgs[name], hand=hand)
         if model.latent_dim != 2:
-            print(f"note: models.{name}.latent_dim={model.latent_dim} (the thesis' regrasping uses 2)")
+            log.warning("models.%s.latent_dim=%d (the thesis' regrasping uses 2)", name, model.latent_dim)
         out[name] = model.fit(td, seed=seed, logger=logger, progress=progress)
     return out
 

@@ -1,5 +1,9 @@
 """A conditional VAE over one or more grasp parts (posture, position, rotation): one sampler stage.
 
+It is the synergy cVAE (:class:`tensorsyn.synergy.CVAE`) generalised to several output parts: the
+same MLPs, the same Gaussian posterior and KL term (:mod:`tensorsyn.synergy.nets`); only the
+reconstruction terms differ, because a rotation is not Euclidean.
+
 Euclidean parts (normalised posture, position in the unit sphere) are decoded as means and
 trained on the squared error. The rotation part is a unit quaternion with one of two heads
 (thesis Table 5.3): ``vmf`` decodes a mean direction and a concentration and is trained on the
@@ -16,7 +20,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from tensorsyn.sampling import vmf
-from tensorsyn.synergy.nets import mlp
+from tensorsyn.synergy.nets import gaussian_posterior, kl_to_prior, mlp
 
 ROTATION = "rotation"
 HEADS = ("vmf", "nn")
@@ -53,8 +57,7 @@ class PartsCVAE(nn.Module):
 
     def loss(self, x: dict[str, torch.Tensor], c: torch.Tensor) -> dict[str, torch.Tensor]:
         flat = torch.cat([x[n] for n in self.parts], dim=-1)
-        loc, raw = self.encoder(torch.cat([flat, c], dim=-1)).chunk(2, dim=-1)
-        scale = F.softplus(raw) + 1e-4
+        loc, scale = gaussian_posterior(self.encoder(torch.cat([flat, c], dim=-1)))
         out = self.decode(loc + scale * torch.randn_like(loc), c)
         terms = {}
         recon = torch.zeros(())
@@ -68,7 +71,7 @@ class PartsCVAE(nn.Module):
                 term = (out[name] - x[name]).pow(2).sum(-1).mean()
             terms[name] = term
             recon = recon + term
-        kl = (0.5 * (loc.pow(2) + scale.pow(2) - 1) - scale.log()).sum(-1).mean()
+        kl = kl_to_prior(loc, scale)
         return {"loss": recon + self.kl_weight * kl, "kl": kl, **terms}
 
     @torch.no_grad()

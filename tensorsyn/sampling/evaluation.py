@@ -17,7 +17,6 @@ from tensordict import TensorDictBase
 from tensorsyn.data import schema
 from tensorsyn.objects import ObjectSet
 from tensorsyn.sampling.execution import GraspExecutor
-from tensorsyn.sampling.heuristic import side_width
 from tensorsyn.sampling.sampler import GraspSampler
 
 
@@ -44,7 +43,7 @@ def evaluate_sampler(sampler: GraspSampler, executor: GraspExecutor, objects: Ob
                      seed: int, grasp_types: Sequence[str] | None = None) -> tuple[dict, TensorDictBase]:
     """Sample ``per_cell`` grasps per trained object and grasp type, execute them, tabulate success."""
     types = list(grasp_types or sampler.info["grasp_types"])
-    rows = [(o, t, side_width(objects[o], k % 3)) for o in sampler.info["objects"] for t in types for k in range(per_cell)]
+    rows = [(o, t, objects[o].width(k % 3)) for o in sampler.info["objects"] for t in types for k in range(per_cell)]
     cond = sampler.condition([r[1] for r in rows], [r[0] for r in rows], torch.tensor([r[2] for r in rows]))
     grasps = sampler.sample(cond, torch.Generator().manual_seed(seed))
     rotation = grasps[schema.ROTATION].double()

@@ -13,7 +13,7 @@ Throughput: the hold runs in segments; after each segment grasps whose object al
 ``max_drift`` are failures whatever happens next, so they leave the batch (exact early termination:
 the criterion is the maximum drift over the checkpoints). Stopping objects that look settled early
 was measured too and dropped: some slip out late, and agreement with the full hold fell. Gravity is a model option, so the first
-two phases use a weightless copy of each model (../shared/SIM_NOTES.md). State buffers are
+two phases use a weightless copy of each model (docs/simulation.md). State buffers are
 preallocated once per chunk and segment length.
 """
 
@@ -30,10 +30,7 @@ from tensorsyn.data.verify import touching_geoms
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.sim.rollouts import RolloutOwner, weightless
-from tensorsyn.sim.scene import build_grasp_scene
-
-_FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+from tensorsyn.sim.rollouts import BatchedPhysics
 
 
 @dataclass
@@ -61,31 +58,16 @@ class ExecutionResult:
     steps: int                     # mj_steps simulated in total (all grasps)
 
 
-class GraspExecutor(RolloutOwner):
+class GraspExecutor(BatchedPhysics):
     """Runs the close / shake / hold test on batches of (object, posture, object pose) grasps."""
 
-    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: ExecutionConfig | None = None,
-                 scene_builder=None):
-        if scene_builder is None:
-            scene_builder = build_grasp_scene  # the world the composer tasks use too
+    def __init__(self, hand: HandSpec, physics: PhysicsOptions, config: ExecutionConfig | None = None):
         self.cfg = config or ExecutionConfig()
         if self.cfg.timestep is not None:
             physics = dataclasses.replace(physics, timestep=float(self.cfg.timestep))
-        self.hand, self.physics, self._build = hand, physics, scene_builder
-        self.dt = physics.timestep
-        self._scenes: dict[str, tuple] = {}
-        super().__init__(self.cfg.nthread)
-        self._datas = None
-        self._buffers: dict[tuple, np.ndarray] = {}
+        super().__init__(hand, physics, nthread=self.cfg.nthread, mount="slides")
         a, b = hand.grasp_size_tips
         self._tips = [list(hand.fingertips).index(a), list(hand.fingertips).index(b)]
-
-    def scene(self, obj: ObjectSpec):
-        """(scene with a slides mount, weightless model copy) for ``obj``, built once."""
-        if obj.name not in self._scenes:
-            scene = self._build(self.hand, obj, self.physics, mount="slides")
-            self._scenes[obj.name] = (scene, weightless(scene.model))
-        return self._scenes[obj.name]
 
     def _steps(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.dt)))
@@ -118,36 +100,24 @@ class GraspExecutor(RolloutOwner):
         shake[half:, y_act] = wave[half:]   # across the palm (left-right)
         return close, shake
 
-    def _run(self, models, state, control, nstep):
-        """Final states after ``nstep`` steps; the [B, nstep, nstate] trajectory buffer is reused."""
-        if self._datas is None:
-            self._datas = [mujoco.MjData(models[0]) for _ in range(self.cfg.nthread)]
-        shape = (len(state), nstep, state.shape[1])
-        if shape not in self._buffers:
-            self._buffers[shape] = np.empty(shape)
-        traj, _ = self._runner.rollout(models, self._datas, state, control, nstep=nstep, state=self._buffers[shape])
-        return traj[:, -1, :].copy()
-
     def _chunk(self, idx, objects, posture, position, quaternion, out) -> None:
-        pairs = [self.scene(objects[i]) for i in idx]
+        pairs = [self.scene_for(objects[i]) for i in idx]
         scenes = [p[0] for p in pairs]
         models, closing = [s.model for s in scenes], [p[1] for p in pairs]
         states, close, shake, hold = [], [], [], []
-        data = mujoco.MjData(models[0])
+        data = self.probe(models[0])
         targets = self.hand.apply_coupling(torch.as_tensor(posture[idx])).numpy()
         for s, i, target in zip(scenes, idx, targets):
             start = (1.0 - self.cfg.open_fraction) * target
             s.set_state(data, start, position[i], quaternion[i])
             mujoco.mj_forward(s.model, data)
-            st = np.empty(mujoco.mj_stateSize(s.model, _FULL))
-            mujoco.mj_getState(s.model, data, st, _FULL)
-            states.append(st)
+            states.append(self.state_of(s.model, data))
             ctrl = s.posture_to_ctrl(target)
             c, sh = self._controls(s, s.posture_to_ctrl(start), ctrl)
             close.append(c), shake.append(sh), hold.append(ctrl)
         state = np.stack(states)
-        state = self._run(closing, state, np.stack(close), len(close[0]))
-        state = self._run(closing, state, np.stack(shake), len(shake[0]))
+        state = self.rollout(closing, state, np.stack(close), len(close[0]))
+        state = self.rollout(closing, state, np.stack(shake), len(shake[0]))
         steps = len(idx) * (len(close[0]) + len(shake[0]))
         # Object pose relative to the (translating, non-rotating) mount, from qpos in the state.
         s0 = scenes[0]
@@ -156,8 +126,7 @@ class GraspExecutor(RolloutOwner):
         rel = lambda st: st[:, q0] - st[:, m0]
         for k, i in enumerate(idx):
             s = scenes[k]
-            mujoco.mj_setState(s.model, data, state[k], _FULL)
-            mujoco.mj_kinematics(s.model, data)
+            data = self.load(s.model, state[k], collisions=False)
             tips = data.site_xpos[s.fingertip_site_ids[self._tips]]
             out.object_grasp_size[i] = np.linalg.norm(tips[0] - tips[1])
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
@@ -171,15 +140,14 @@ class GraspExecutor(RolloutOwner):
         done = 0
         while done < n_hold and len(alive):
             n = min(n_seg, n_hold - done)
-            state[alive] = self._run([models[k] for k in alive], state[alive], hold_ctrl[alive], n)
+            state[alive] = self.rollout([models[k] for k in alive], state[alive], hold_ctrl[alive], n)
             steps += len(alive) * n
             done += n
             drift[alive] = np.maximum(drift[alive], np.linalg.norm(rel(state[alive]) - origin[alive], axis=1))
             alive = alive[drift[alive] < self.cfg.max_drift]
         for k in alive:
             s = scenes[k]
-            mujoco.mj_setState(s.model, data, state[k], _FULL)
-            mujoco.mj_forward(s.model, data)
+            data = self.load(s.model, state[k])
             if touching_geoms(s, data) & set(s.hand_geom_ids.tolist()):
                 out.held[idx[k]] = True
         out.drift[idx] = drift

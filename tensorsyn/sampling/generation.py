@@ -37,7 +37,7 @@ from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
 from tensorsyn.sampling.keys import OBJECT_AXIS, OBJECT_TYPE
-from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, check_grasp_types, side_width
+from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, check_grasp_types
 from tensorsyn.synergy import CVAE
 
 
@@ -157,7 +157,7 @@ def grasp_record(hand: HandSpec, fk: HandKinematics, objects: list[ObjectSpec], 
         schema.GRASP_TYPE: schema.one_hot(grasp_types, hand.grasp_type_names),
         schema.OBJECT_SHAPE: torch.nn.functional.one_hot(torch.tensor([o.shape_index for o in objects]), len(schema.OBJECT_SHAPES)).float(),
         schema.OBJECT_SIZE: torch.tensor([o.size_value for o in objects], dtype=torch.float32),
-        schema.SIDE_SIZE: torch.tensor([side_width(o, int(a)) for o, a in zip(objects, axis)], dtype=torch.float32),
+        schema.SIDE_SIZE: torch.tensor([o.width(int(a)) for o, a in zip(objects, axis)], dtype=torch.float32),
         schema.GRASP_SIZE: fk.grasp_size(hand.apply_coupling(posture.double())).float(),
         schema.OBJECT_GRASP_SIZE: torch.as_tensor(result.object_grasp_size).float(),
         schema.POSITION: position.float(),

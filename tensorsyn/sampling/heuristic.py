@@ -16,7 +16,6 @@ import torch
 
 from tensorsyn.data import schema
 from tensorsyn.hands import HandKinematics, HandSpec
-from tensorsyn.objects import ObjectSpec
 from tensorsyn.rotations import axis_angle_quat, canonical, quat_between, quat_mul
 
 CHAPTER5_TYPES = ("tripod", "palmar_pinch", "parallel_extension", "writing_tripod", "lateral_tripod", "tip_pinch")
@@ -27,15 +26,6 @@ def check_grasp_types(hand: HandSpec, types) -> list[str]:
     types = [str(t) for t in types]
     schema.check_labels(types, hand.grasp_type_names, f"grasp types of hand {hand.name!r} (conf/hand/{hand.name}.yaml)")
     return types
-
-
-def side_width(obj: ObjectSpec, axis: int) -> float:
-    """Object width (m) along its canonical axis 0, 1 or 2 (x, y, z of the MuJoCo geom frame)."""
-    if obj.shape == "sphere":
-        return 2 * obj.size[0]
-    if obj.shape == "box":
-        return 2 * obj.size[axis]
-    return 2 * (obj.size[1] if axis == 2 else obj.size[0])
 
 
 @dataclass

@@ -9,7 +9,7 @@ generates and which keys condition it:
 * Table 5.4's variants change the position/rotation stages' condition lists; Table 5.3 the
   ``rotation_head`` (vmf / nn).
 
-Keys (DESIGN.md): ``grasp_type`` (Gt, one-hot), ``grasp_size`` (Gs, m), ``object_type`` (Ot, one-hot
+Keys (docs/design.md): ``grasp_type`` (Gt, one-hot), ``grasp_size`` (Gs, m), ``object_type`` (Ot, one-hot
 over the training objects), ``object_grasp_size`` (Os, m), ``posture`` (Gc), ``position`` (Gpos, hand
 frame, m), ``rotation`` (Grot). Every key is normalised inside: postures by the training mean and
 one overall scale, positions into the unit sphere (thesis 5.2.2), sizes standardised.
@@ -17,7 +17,6 @@ one overall scale, positions into the unit sphere (thesis 5.2.2), sizes standard
 
 from __future__ import annotations
 
-import io
 import warnings
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -28,10 +27,11 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 
 from tensorsyn.data import schema
-from tensorsyn.runs import atomic_write
 from tensorsyn.sampling.cvae import ROTATION, PartsCVAE
 from tensorsyn.sampling.keys import OBJECT_TYPE
 from tensorsyn.rotations import canonical
+from tensorsyn.synergy._io import atomic_torch_save
+from tensorsyn.synergy.base import CHECKPOINT_FORMAT
 from tensorsyn.synergy.training import optimize
 
 PARTS = {schema.POSTURE: None, schema.POSITION: 3, ROTATION: 4}
@@ -86,7 +86,8 @@ class GraspSampler(nn.Module):
                  latent_dim: int = 4, hidden: Sequence[int] = (128, 128), epochs: int = 200, batch_size: int = 128,
                  lr: float = 1e-3, kl_weight: float = 0.05, test_offsets: Mapping[str, float] | None = None):
         super().__init__()
-        self.n_joints = len(hand.joints)  # hydra passes ``hand`` as a structured config: fields only
+        self.joints = [str(j) for j in hand.joints]  # hydra passes ``hand`` as a structured config: fields only
+        self.n_joints = len(self.joints)
         self.hand_name = str(hand.name)
         self.grasp_type_vocabulary = [str(t) for t in hand.grasp_types]  # the one-hot order of the hand's datasets
         self.stages = {str(n): {"targets": [str(t) for t in s["targets"]], "condition": [str(c) for c in s["condition"]]}
@@ -217,18 +218,21 @@ class GraspSampler(nn.Module):
 
     def save(self, run_dir: str | Path) -> Path:
         widths = {k: int(m.shift.numel()) for k, m in self.norm.items()}
-        payload = {"config": self.config(), "info": self.info, "widths": widths, "n_joints": self.n_joints,
-                   "hand": self.hand_name, "grasp_types": self.grasp_type_vocabulary, "state_dict": {k: v.detach().clone() for k, v in self.state_dict().items()}}
-        buf = io.BytesIO()
-        torch.save(payload, buf)
-        return atomic_write(Path(run_dir) / CHECKPOINT, lambda f: f.write(buf.getvalue()))
+        payload = {"format": CHECKPOINT_FORMAT, "config": self.config(), "hand": self.hand_name, "joints": self.joints,
+                   "state_dict": {k: v.detach().cpu().clone() for k, v in self.state_dict().items()},
+                   "info": self.info, "widths": widths, "grasp_types": self.grasp_type_vocabulary}
+        return atomic_torch_save(payload, Path(run_dir) / CHECKPOINT)
 
 
 def load_sampler(run_dir: str | Path, hand) -> GraspSampler:
     """A trained sampler from ``<run_dir>/sampler.pt`` (``weights_only``)."""
-    payload = torch.load(Path(run_dir) / CHECKPOINT, weights_only=True)
-    if payload["hand"] != hand.name:
-        raise ValueError(f"{run_dir}: sampler trained for hand {payload['hand']!r}, not {hand.name!r}")
+    path = Path(run_dir) / CHECKPOINT
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    if payload.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path}: checkpoint format {payload.get('format')!r}, expected {CHECKPOINT_FORMAT}")
+    if payload["hand"] != hand.name or payload["joints"] != list(hand.joints):
+        raise ValueError(f"{path}: sampler trained for hand {payload['hand']!r} with joints {payload['joints']}, "
+                         f"not hand {hand.name!r} with joints {list(hand.joints)}")
     model = GraspSampler(hand, **payload["config"])
     if payload["grasp_types"] != model.grasp_type_vocabulary:
         raise ValueError(f"{run_dir}: sampler trained with grasp types {payload['grasp_types']}, but hand "

@@ -3,7 +3,7 @@
 Exact sampling with Wood's (1994) rejection algorithm and the log-density for training. The
 sample is drawn around the north pole e1 = (1, 0, 0, 0) and reflected onto the mean direction with
 a Householder reflection; the reflection is undefined when the mean *is* e1 (the identity rotation,
-../shared/SIM_NOTES.md), where no reflection is needed, so it is skipped there instead of returning
+docs/simulation.md), where no reflection is needed, so it is skipped there instead of returning
 NaN. Quaternions q and -q are the same rotation: :func:`log_prob` can take the antipodally
 symmetric mixture 0.5 vMF(q | mu) + 0.5 vMF(q | -mu), so a mean may converge to either sign.
 """

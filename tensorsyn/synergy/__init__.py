@@ -1,7 +1,7 @@
 """Synergy models (PCA, AE, VAE, cVAE, BC-GP-LVM), their metrics and regrasp trajectories.
 
 Every model is a :class:`SynergyModel`: ``fit(td, seed=...)``, tensor ``encode``/``decode`` and
-TensorDict ``encoder``/``decoder`` modules with the keys of DESIGN.md, ``save(run_dir)`` and
+TensorDict ``encoder``/``decoder`` modules with the keys of docs/design.md ("The one interface"), ``save(run_dir)`` and
 :func:`load`. Build one from config with ``hydra.utils.instantiate(cfg.model, hand=hand)``.
 """
 

@@ -10,14 +10,11 @@ from __future__ import annotations
 from typing import Sequence
 
 import torch
-import torch.nn.functional as F
 
 from tensorsyn.data.schema import OBJECT_SHAPE, OBJECT_SIZE
 from tensorsyn.synergy.base import SynergyModel
-from tensorsyn.synergy.nets import inputs, mlp
+from tensorsyn.synergy.nets import gaussian_posterior, inputs, kl_to_prior, mlp
 from tensorsyn.synergy.training import optimize
-
-MIN_SCALE = 1e-4  # keeps the VAE posterior's log-density finite
 
 
 class AE(SynergyModel):
@@ -89,13 +86,12 @@ class VAE(AE):
         return 2 * self.latent_dim
 
     def _encode(self, y, c):
-        loc, raw_scale = self.encoder_net(*inputs(y, c)).chunk(2, dim=-1)
-        return loc, F.softplus(raw_scale) + MIN_SCALE
+        return gaussian_posterior(self.encoder_net(*inputs(y, c)))
 
     def _loss(self, y, c) -> dict[str, torch.Tensor]:
         loc, scale = self._encode(y, c)
         reconstruction = self._reconstruction(loc + scale * torch.randn_like(loc), y, c)
-        kl = (0.5 * (loc.pow(2) + scale.pow(2) - 1) - scale.log()).sum(-1).mean()
+        kl = kl_to_prior(loc, scale)
         return {"loss": reconstruction + self.kl_weight * kl, "reconstruction": reconstruction, "kl": kl}
 
 

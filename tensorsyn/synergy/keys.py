@@ -1,4 +1,4 @@
-"""TensorDict keys the synergy modules read and write (DESIGN.md, "The one interface")."""
+"""TensorDict keys the synergy modules read and write (docs/design.md, "The one interface")."""
 
 from tensorsyn.data.schema import POSTURE
 

@@ -50,7 +50,7 @@ def setup():
     reference_cfg = dataclasses.replace(config.execution, timestep=0.002, early_stop=False)
     with GraspExecutor(hand, physics, reference_cfg) as ref:
         for o in objects.dataset_objects():
-            ref.scene(o)
+            ref.scene_for(o)
         start = time.perf_counter()
         reference = ref.execute(*grasps)
         reference_rate = len(objs) / (time.perf_counter() - start)
@@ -61,7 +61,7 @@ def test_graspgen_throughput(benchmark, setup):
     hand, objects, physics, config, grasps, reference, reference_rate = setup
     with GraspExecutor(hand, physics, config.execution) as executor:
         for o in objects.dataset_objects():
-            executor.scene(o)  # scene compilation is once per object, not per evaluation
+            executor.scene_for(o)  # scene compilation is once per object, not per evaluation
         result = benchmark.pedantic(executor.execute, args=grasps, rounds=1, iterations=1)
     n = len(grasps[0])
     agreement = float(np.mean(result.held == reference.held))
