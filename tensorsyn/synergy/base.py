@@ -19,7 +19,7 @@ from tensordict.nn import InteractionType, TensorDictModule, interaction_type
 from torch import nn
 
 from tensorsyn.synergy._io import CHECKPOINT_NAME, atomic_torch_save
-from tensorsyn.synergy.conditioner import Conditioner, check_keys, condition_sizes, condition_tensor
+from tensorsyn.synergy.conditioner import Conditioner, check_keys, check_module_inputs, condition_sizes, condition_tensor
 from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
 
 CHECKPOINT_FORMAT = 1
@@ -202,27 +202,40 @@ class SynergyModel(nn.Module):
             return None
         if condition is None:
             raise ValueError(f"{self.name} is conditioned on {self.condition_keys}: pass a condition")
+        width = sum(self.dims["condition_sizes"].values())
+        if condition.shape[-1] != width:
+            parts = " + ".join(f"{k} ({n})" for k, n in self.dims["condition_sizes"].items())
+            raise ValueError(f"{self.name}: the condition has width {condition.shape[-1]}, but the model was trained "
+                             f"on width {width} = {parts}; build it with model.conditioner or model.condition_of(td)")
         return condition.expand(*batch_shape, condition.shape[-1])
 
     # ---- TensorDict interface ------------------------------------------------------------------
     @property
     def conditioner(self) -> Conditioner:
         """Writes the ``condition`` this model reads, from the keys it was configured with."""
-        return Conditioner(self.condition_keys)
+        return Conditioner(self.condition_keys, sizes=self.dims["condition_sizes"] if self.fitted else None)
 
     @property
     def encoder(self) -> TensorDictModule:
-        """posture, condition -> (synergy, loc/scale/z); z is sampled under ``set_interaction_type(RANDOM)``."""
+        """posture, condition -> (synergy, loc/scale/z); z is sampled under ``set_interaction_type(RANDOM)``.
+        A conditioned model's ``condition`` comes from :attr:`conditioner` (chain it first)."""
         self._require_fitted()
         in_keys = [POSTURE, CONDITION] if self.conditioned else [POSTURE]
-        return TensorDictModule(_Encode(self), in_keys=in_keys, out_keys=[SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z])
+        return _Checked(_Encode(self), in_keys, [SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z], self._hints(), f"{self.name}.encoder")
 
     @property
     def decoder(self) -> TensorDictModule:
-        """(synergy, z), condition -> posture."""
+        """(synergy, z), condition -> posture. A conditioned model's ``condition`` comes from
+        :attr:`conditioner`: ``TensorDictSequential(model.conditioner, model.decoder)``."""
         self._require_fitted()
         in_keys = [SYNERGY_Z, CONDITION] if self.conditioned else [SYNERGY_Z]
-        return TensorDictModule(_Decode(self), in_keys=in_keys, out_keys=[POSTURE])
+        return _Checked(_Decode(self), in_keys, [POSTURE], self._hints(), f"{self.name}.decoder")
+
+    def _hints(self) -> dict:
+        return {CONDITION: f"chain model.conditioner first: it writes {CONDITION!r} from {self.condition_keys}",
+                SYNERGY_Z: f"the latent point goes under the nested key {SYNERGY_Z}: td[{SYNERGY_Z!r}] = z "
+                           f"[batch, {self.latent_dim}] (not a flat 'synergy_z')",
+                POSTURE: f"{POSTURE!r}: joint angles [batch, {self.hand.n_joints}] in radians"}
 
     # ---- checkpoint ----------------------------------------------------------------------------
     def checkpoint(self) -> dict[str, Any]:
@@ -244,6 +257,18 @@ class SynergyModel(nn.Module):
     def save(self, run_dir: str | Path) -> Path:
         """Write ``<run_dir>/model.pt`` atomically; returns its path."""
         return atomic_torch_save(self.checkpoint(), Path(run_dir) / CHECKPOINT_NAME)
+
+
+class _Checked(TensorDictModule):
+    """A TensorDictModule that names its missing input keys (and how to provide them) before running."""
+
+    def __init__(self, module: nn.Module, in_keys, out_keys, hints: dict, name: str):
+        super().__init__(module, in_keys=in_keys, out_keys=out_keys)
+        self._hints, self._name = hints, name
+
+    def forward(self, tensordict: TensorDictBase, *args, **kwargs) -> TensorDictBase:
+        check_module_inputs(tensordict, self.in_keys, self._name, self._hints)
+        return super().forward(tensordict, *args, **kwargs)
 
 
 class _Encode(nn.Module):
