@@ -7,6 +7,7 @@ defaults:
   - physics: grasp
   - dataset: precision
   - logger: csv
+  - override hydra/output: tensorsyn
   - _self_
 
 seed: 0
@@ -15,12 +16,3 @@ write_bundled: false   # also install the generated dataset as the package's bun
 check_bundled: false   # regenerate and compare fingerprints with the bundled dataset
 progress: true
 shards_root: outputs/datagen/shards   # resumable checkpoints (IK batches, verification chunks), one folder per config
-
-hydra:
-  run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}
-  job:
-    chdir: false

@@ -20,6 +20,7 @@ defaults:
   - force_experiment@experiments.pinch_handover: pinch_handover
   - force_experiment@experiments.coins: coins
   - logger: csv
+  - override hydra/output: tensorsyn
   - _self_
 
 model:
@@ -51,12 +52,3 @@ runner:                   # tensorsyn/control/experiment.py
   handover_tolerance: 0.03
   pre_contact_tolerance: 0.005  # m the prop may move before the first hand contact; more: the episode is invalid (set-up)
   plots: true
-
-hydra:
-  run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}
-  job:
-    chdir: false

@@ -13,15 +13,12 @@ defaults:
   - objects: thesis
   - physics: grasp
   - generation: chapter5
+  - sizes: chapter5         # scale (default | paper), sizes, shards_root
   - logger: csv
+  - override hydra/output: tensorsyn
   - _self_
 
 seed: 0
-scale: small
-sizes:
-  small: {per_cell: 48, shard_size: 48}      # 9 objects x 5 types x 48 = 2,160 evaluations
-  paper: {per_cell: 5000, shard_size: 250}   # thesis 5.2.1: 5000 per object and grasp type
-shards_root: outputs/graspgen/data   # generated data of every generation config, one folder each
 out_dir: null            # shard folder; null = the folder of this generation config below shards_root
 shard_index: 0           # this job does shards k with k % num_shards == shard_index
 num_shards: 1
@@ -29,12 +26,3 @@ merge: true              # merge all completed shards into <out_dir>/dataset at 
 merge_only: false
 figure_object: box_medium  # Figure 5.6: generated grasp poses around this object
 progress: true
-
-hydra:
-  run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}
-  job:
-    chdir: false

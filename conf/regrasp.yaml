@@ -20,6 +20,8 @@ defaults:
   - model@models.bcgplvm_linear: bcgplvm_linear
   - model@models.bcgplvm_mlp: bcgplvm_mlp
   - model@models.bcgplvm_rbf: bcgplvm_rbf
+  - evaluation: chapter3
+  - override hydra/output: tensorsyn
   - _self_
 
 seed: 0
@@ -38,7 +40,7 @@ regrasp:
   hand_quat: [0.5, 0.5, 0.5, 0.5]  # palm down, fingers along world +x (tensorsyn/sim/scene.py)
   nthread: 2             # mujoco.rollout threads
   chunk: 120             # executions per rollout call
-  smoothness_grids: [5, 15, 25]
+  smoothness_grids: ${smoothness_grids}   # conf/evaluation/chapter3.yaml
   protocol:
     _target_: tensorsyn.regrasp.RegraspConfig
     steps_per_waypoint: 50   # control steps per waypoint (0.1 s at dt 0.002)
@@ -51,12 +53,3 @@ regrasp:
     position_noise: 0.001    # m per axis on the object's start position
     rotation_noise: 0.02     # rad per axis on its start orientation
     actuator_noise: 0.01     # rad, Gaussian offset per actuator target and waypoint
-
-hydra:
-  run:
-    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.num}
-  job:
-    chdir: false

@@ -15,17 +15,14 @@ defaults:
   - objects: thesis
   - physics: grasp
   - generation: chapter5
+  - sizes: chapter5         # scale (default | paper), sizes, shards_root
   - sampler: model3
   - logger: csv
+  - override hydra/output: tensorsyn
   - _self_
 
 seed: 0
 data_seed: 0             # the generation's seed (shared by all sampler runs)
-scale: small
-sizes:
-  small: {per_cell: 48, shard_size: 48, eval_per_cell: 12}    # 2,160 generated, 540 evaluated per model
-  paper: {per_cell: 5000, shard_size: 250, eval_per_cell: 500}  # thesis: 270,000 and 27,000
-shards_root: outputs/graspgen/data   # as in conf/graspgen.yaml
 data_dir: null           # generated data folder; null = the one graspgen uses for this generation config
 eval_per_cell: ${sizes.${scale}.eval_per_cell}   # sampled grasps per object and grasp type
 figure_object: box_medium
@@ -35,7 +32,4 @@ hydra:
   run:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.sampler}_${sampler.rotation_head}
   sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:runtime.choices.sampler}_${sampler.rotation_head}
-  job:
-    chdir: false

@@ -8,10 +8,11 @@ defaults:
   - data: default
   - model: cvae
   - logger: csv
+  - evaluation: chapter3     # smoothness_grids
+  - override hydra/output: tensorsyn
   - _self_
 
 seed: 0
-smoothness_grids: [5, 15, 25]
 figures: true            # decoded 5x5 grid (MuJoCo render) + latent scatter, 2-D latents only
 progress: true
 
@@ -19,7 +20,4 @@ hydra:
   run:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.model}
   sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:runtime.choices.model}_d${model.latent_dim}
-  job:
-    chdir: false

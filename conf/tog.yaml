@@ -24,6 +24,7 @@ defaults:
   - logger: csv
   - _self_
   - scale: default              # last: scale=paper overrides this file's sizes
+  - override hydra/output: tensorsyn
 
 seed: 0
 dry_run: false
@@ -61,7 +62,4 @@ hydra:
   run:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.action}
   sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:job.num}_${hydra:runtime.choices.action}_cat${task.task.observe_category}_s${seed}
-  job:
-    chdir: false

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import logging
 import time
-from pathlib import Path
 
 import torch
 from hydra.core.hydra_config import HydraConfig
@@ -13,14 +11,12 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from tensorsyn.cli import hydra_main
-from tensorsyn.data import load_dataset, load_dataset_config, schema
+from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.runs import start_run
 from tensorsyn.sampling.evaluation import evaluate_sampler, heuristic_baseline
 from tensorsyn.sampling.execution import GraspExecutor
 from tensorsyn.sampling.figures import object_pose_figure
-from tensorsyn.sampling.generation import generate, generation_dir, generation_identity, merge_shards
-
-log = logging.getLogger(__name__)
+from tensorsyn.sampling.generation import generated_dataset
 
 
 @hydra_main("sampler")
@@ -29,15 +25,8 @@ def main(cfg: DictConfig) -> None:
     with start_run(cfg, name="sampler") as run:
         hand, objects, physics = instantiate(cfg.hand), instantiate(cfg.objects), instantiate(cfg.physics)
         generation, (prior, _) = instantiate(cfg.generation), load_dataset_config(cfg.data, hand)
-        identity = generation_identity(hand, objects, physics, generation, prior, cfg.data_seed)
-        data_dir = Path(cfg.data_dir) if cfg.data_dir else generation_dir(cfg.shards_root, identity)
-        if not (data_dir / "dataset" / "manifest.json").is_file():
-            log.warning("no generated data for this generation config in %s: generating %d shards first",
-                        data_dir, len(identity["shards"]))
-            generate(hand, objects, physics, generation, prior, data_dir, cfg.data_seed, progress=cfg.progress)
-            merge_shards(hand, data_dir, data_dir / "dataset")
-        log.info("generated data: %s", data_dir / "dataset")
-        td, manifest = load_dataset(data_dir / "dataset", hand)
+        td, manifest, _ = generated_dataset(hand, objects, physics, generation, prior, cfg.data_seed,
+                                            root=cfg.shards_root, data_dir=cfg.data_dir, progress=cfg.progress)
         train = td[td[schema.VERIFIED]]
         types = [t for t, n in zip(manifest["grasp_types"], train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]
         sampler = instantiate(cfg.sampler, hand=hand)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["generation.objects=[ball_medium,box_small]", "generation.grasp_types=[tip_pinch,tripod]",
-        "sizes.small.per_cell=8", "sizes.small.shard_size=4", "generation.prior.epochs=5",
+        "sizes.default.per_cell=8", "sizes.default.shard_size=4", "generation.prior.epochs=5",
         "generation.execution.close_time=0.3", "generation.execution.shake_time=0.1",
         "generation.execution.hold_time=0.3", "generation.execution.nthread=1", "progress=false"]
 

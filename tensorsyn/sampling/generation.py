@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import logging
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -39,6 +40,8 @@ from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
 from tensorsyn.sampling.keys import OBJECT_AXIS, OBJECT_TYPE
 from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, check_grasp_types
 from tensorsyn.synergy import CVAE
+
+log = logging.getLogger(__name__)
 
 
 
@@ -251,3 +254,23 @@ def merge_shards(hand: HandSpec, out_dir: str | Path, dataset_dir: str | Path) -
                 "generation": {k: v for k, v in store.identity.items() if k != "shards"},
                 "shards": {n: recorded[n]["sha256"] for n in names}}
     return save_dataset(td, dataset_dir, manifest), manifest
+
+
+def generated_dataset(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: GenerationConfig,
+                      prior_data: TensorDict, seed: int, *, root: str | Path, data_dir: str | Path | None = None,
+                      progress: bool = True) -> tuple[TensorDict, dict, Path]:
+    """The merged generated dataset of this generation config (``data_dir``, or the folder
+    :func:`generation_dir` gives below ``root``): loaded if a graspgen run made it, else generated
+    (resumable) and merged first, saying so in the log. Returns (grasps, manifest, dataset dir)."""
+    from tensorsyn.data import load_dataset
+
+    identity = generation_identity(hand, objects, physics, config, prior_data, seed)
+    folder = Path(data_dir) if data_dir else generation_dir(root, identity)
+    if not (folder / "dataset" / "manifest.json").is_file():
+        log.warning("no generated data for this generation config in %s: generating its %d shards first",
+                    folder, len(identity["shards"]))
+        generate(hand, objects, physics, config, prior_data, folder, seed, progress=progress)
+        merge_shards(hand, folder, folder / "dataset")
+    log.info("generated data: %s", folder / "dataset")
+    td, manifest = load_dataset(folder / "dataset", hand)
+    return td, manifest, folder / "dataset"

@@ -1,0 +1,8 @@
+# @package _global_
+# Chapter-5 sizes, shared by launchers/graspgen.py and launchers/sampler.py. `scale` means what it
+# means for launchers/tog.py: default = runs on 2 CPU cores in minutes, paper = the thesis' sizes.
+scale: default
+sizes:
+  default: {per_cell: 48, shard_size: 48, eval_per_cell: 12}     # 9 objects x 5 types x 48 = 2,160 evaluations; 540 sampled
+  paper: {per_cell: 5000, shard_size: 250, eval_per_cell: 500}   # thesis 5.2.1: 270,000 evaluations; 27,000 sampled
+shards_root: outputs/graspgen/data   # generated data, one folder per generation config (generation_dir)
