@@ -35,7 +35,7 @@ _IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what 
 class SynthesisConfig:
     """What to generate. ``attempts_per_grasp`` IK tries are made for every wanted grasp."""
 
-    grasps_per_cell: int = 6
+    grasps_per_cell: int = 8
     attempts_per_grasp: int = 4
     grasp_types: list[str] | None = None
     objects: list[str] | None = None

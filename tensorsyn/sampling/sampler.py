@@ -83,7 +83,7 @@ class GraspSampler(nn.Module):
     """Stages of cVAEs over (posture, position, rotation), conditioned per ``stages``; fit, sample, save."""
 
     def __init__(self, hand, stages: Mapping[str, Mapping[str, Sequence[str]]], rotation_head: str = "vmf",
-                 latent_dim: int = 4, hidden: Sequence[int] = (128, 128), epochs: int = 200, batch_size: int = 128,
+                 latent_dim: int = 4, hidden: Sequence[int] = (64, 64), epochs: int = 200, batch_size: int = 128,
                  lr: float = 1e-3, kl_weight: float = 0.05, test_offsets: Mapping[str, float] | None = None):
         super().__init__()
         self.joints = [str(j) for j in hand.joints]  # hydra passes ``hand`` as a structured config: fields only
