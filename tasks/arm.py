@@ -15,6 +15,8 @@ task calls it with its arena and the hand); a new robot is a class with these ca
 
 from __future__ import annotations
 
+import itertools
+
 import mujoco
 import numpy as np
 from dm_control import composer, mjcf
@@ -121,9 +123,10 @@ class JacoRobot(_Robot):
 
     name = "jaco"
 
-    def __init__(self, arena: composer.Arena, hand: HandSpec, *, base_pos=(0.0, 0.25, 0.0),
+    def __init__(self, arena: composer.Arena, hand: HandSpec, *, base_pos=(0.1, 0.3, 0.3),
                  hand_pos=(0.0, 0.0, 0.0), hand_quat=(1.0, 0.0, 0.0, 0.0), osc: dict | None = None,
-                 ik_seed=(0.07, 1.39, 2.01, 0.87, 1.96, -1.6)):
+                 ik_seeds=((0.07, 1.39, 2.01, 0.87, 1.96, -1.6), (-3.01, 4.13, 2.43, -2.27, 2.1, -0.59),
+                           (0.1, 2.15, 4.22, -0.84, -2.04, -1.96))):
         self.entity = JacoHand(hand, hand_pos, hand_quat)
         self.hand = self.entity.hand
         self.spec = hand
@@ -131,7 +134,7 @@ class JacoRobot(_Robot):
         frame.pos = list(base_pos)
         self._osc_kwargs = dict(osc or {})
         self._q_home = None
-        self._ik_seed = np.asarray(ik_seed, dtype=float)
+        self._ik_seeds = np.asarray(ik_seeds, dtype=float).reshape(-1, 6)
 
     def bind(self, physics) -> None:
         super().bind(physics)
@@ -141,26 +144,61 @@ class JacoRobot(_Robot):
         self._act = physics.bind(self.entity.arm.actuators)
         self._vmax = np.asarray(self._act.ctrlrange)[:, 1].copy()
         self.osc = OperationalSpaceController(model, self.palm_id, self._dof_ids, self._qpos_ids, **self._osc_kwargs)
+        self._mount_id = int(physics.bind(self.hand.mount_body).element_id)
 
     def reset(self, physics, palm_pos, palm_quat) -> None:
-        """Arm joints by IK so the palm is at the pose (solved once per pose and cached)."""
+        """Arm joints by IK so the palm is at the pose (solved once per pose and cached).
+
+        The IK starts from the last start pose, then from each of ``ik_seeds``, then from up to 100
+        random postures (a fixed generator); the first solution whose links clear the world's fixed
+        geoms (table, floor) is taken: an elbow-down solution starts the arm 29 cm inside the table,
+        and the contact solver throws it across the scene.
+        """
         key = (tuple(np.round(palm_pos, 4)), tuple(np.round(palm_quat, 4)))
-        d = physics.data.ptr
+        d, m = physics.data.ptr, physics.model.ptr
         if self._q_home is None or self._q_home[0] != key:
-            d.qpos[self._qpos_ids] = self._ik_seed if self._q_home is None else self._q_home[1]
-            err = solve_ik(physics.model.ptr, d, self.palm_id, self._dof_ids, self._qpos_ids, palm_pos, palm_quat)
-            if err > 0.01:
-                raise RuntimeError(f"jaco: palm pose {np.round(palm_pos, 3).tolist()} out of reach (IK error {err:.3f} m)")
+            rng = np.random.default_rng(0)
+            randoms = (rng.uniform(-np.pi, np.pi, 6) + np.array([0.0, np.pi, np.pi, 0.0, 0.0, 0.0]) * rng.integers(0, 2)
+                       for _ in range(100))
+            starts = ([self._q_home[1]] if self._q_home is not None else []) + list(self._ik_seeds)
+            for q0 in itertools.chain(starts, randoms):
+                d.qpos[self._qpos_ids] = q0
+                err = solve_ik(m, d, self.palm_id, self._dof_ids, self._qpos_ids, palm_pos, palm_quat)
+                if err <= 0.01 and self._clears_world(m, d):
+                    break
+            else:
+                raise RuntimeError(f"jaco: no start pose for the palm at {np.round(palm_pos, 3).tolist()} from "
+                                   f"robot.ik_seeds: out of reach or inside the table (last IK error {err:.3f} m)")
             self._q_home = (key, d.qpos[self._qpos_ids].copy())
         d.qpos[self._qpos_ids] = self._q_home[1]
         d.qvel[self._dof_ids] = 0.0
         self.osc.rest = self._q_home[1].copy()
         mujoco.mj_kinematics(physics.model.ptr, d)
         self.osc.reset(d)
+        self._mount_quat = d.xquat[self._mount_id].copy()
+
+    def _clears_world(self, m, d) -> bool:
+        """No robot geom penetrates a geom fixed to the world by more than 1 mm at the current qpos."""
+        mujoco.mj_forward(m, d)
+        root = m.body_rootid[self.palm_id]
+        n = d.ncon
+        b1, b2 = m.body_rootid[m.geom_bodyid[d.contact.geom1[:n]]], m.body_rootid[m.geom_bodyid[d.contact.geom2[:n]]]
+        against_world = ((b1 == root) & (b2 == 0)) | ((b2 == root) & (b1 == 0))
+        return not bool((d.contact.dist[:n][against_world] < -1e-3).any())
 
     def displace(self, physics, dpos, drot) -> None:
-        """New target, and the joint velocities towards it (held by the actuators over the control step)."""
-        self.osc.displace(physics.data.ptr, dpos, drot)
+        """New target, and the joint velocities towards it (held by the actuators over the control step).
+
+        The palm's orientation target follows the hand's own wrist joints (the arm holds the mount's
+        orientation): otherwise the arm fights every wrist motion of the hand action, the OSC's
+        commands saturate and the palm drifts off while the policy commands nothing.
+        """
+        d = physics.data.ptr
+        if drot is not None and np.any(drot):
+            angle = float(np.linalg.norm(drot))
+            self._mount_quat = quat_mul(axis_angle_quat(np.asarray(drot, float) / angle, angle), self._mount_quat)
+        self.osc.target_quat = quat_mul(self._mount_quat, quat_mul(quat_conj(d.xquat[self._mount_id]), d.xquat[self.palm_id]))
+        self.osc.displace(d, dpos, None)
         self._act.ctrl = np.clip(self.osc.joint_velocity(physics.data.ptr), -self._vmax, self._vmax)
 
     def observation(self, physics) -> np.ndarray:

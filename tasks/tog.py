@@ -45,6 +45,14 @@ from tensorsyn.tools import CATEGORIES, INTENTS, tool
 N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the target is rewarded
 
 
+_DIVERGENCE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def _divergence_warnings(data) -> int:
+    """How many times MuJoCo flagged a diverging state (what makes dm_control raise PhysicsError)."""
+    return sum(int(data.warning[w].number) for w in _DIVERGENCE)
+
+
 def _yaw_quat(yaw: float) -> np.ndarray:
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
@@ -63,6 +71,7 @@ class TogTask(composer.Task):
                  ee_scale: float = 0.015, rotation: bool = False, rot_scale: float = 0.05,
                  observe_category: bool = True, weights=(1.0, 2.0, 0.2), dist_scale: float = 0.1,
                  lift_height: float = 0.05, lift_bonus: float = 1.0, lift_at_target: bool = True, fall_margin: float = 0.05,
+                 workspace_height: float = 0.3,
                  condim: int = 4, intent: str | None = None):
         self._hand_spec, self._head = hand, hand_action
         self._tools = [tool(t) for t in tools]
@@ -93,11 +102,16 @@ class TogTask(composer.Task):
         self._w = np.asarray(weights, dtype=float)
         self._dist_scale, self._lift_height, self._lift_bonus = dist_scale, lift_height, lift_bonus
         self._lift_at_target = lift_at_target
+        # The palm may be commanded only over the table, up to workspace_height above it: random
+        # exploration otherwise swings the Jaco's palm away from the table and into its own links.
+        half = np.asarray(table_size[:2], dtype=float)
+        self._workspace = (np.array([*(np.asarray(table_pos) - half), table_height]),
+                           np.array([*(np.asarray(table_pos) + half), table_height + workspace_height]))
         self._fall_margin = fall_margin
         self._n_arm = 6 if rotation else 3
         self._palm_quat = palm_in_mount(hand)[1]
         self._bound = None
-        self._active, self._intent, self._z0 = 0, 0, 0.0
+        self._active, self._intent, self._z0, self._warnings = 0, 0, 0.0, 0
         self._metrics: dict[str, np.ndarray | float] = {}
         self._build_observables()
 
@@ -122,7 +136,7 @@ class TogTask(composer.Task):
 
     def _build_observables(self):
         obs = {k: observable.Generic(lambda physics, key=k: self._metric(physics, key)) for k in ("robot_state", "hand_joints", "palm_position", "object_position",
-                                 "object_orientation", "intent", "category", "success", "oriented",
+                                 "object_orientation", "intent", "category", "success", "oriented", "diverged",
                                  "target_distances")}
         for o in obs.values():
             o.enabled = True
@@ -196,13 +210,16 @@ class TogTask(composer.Task):
         physics.data.ctrl[self._act_ids] = np.clip(0.0, *self._ctrl_range.T)
         self._robot.reset(physics, above, palm_quat)
         mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+        self._warnings = _divergence_warnings(physics.data)
         self._z0 = float(physics.data.xpos[self._prop_bodies[self._active], 2])
         self._update(physics)
 
     def before_step(self, physics, action, random_state):
         a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         drot = a[3:6] * self._rot_scale if self._rotation else None
-        self._robot.displace(physics, a[:3] * self._ee_scale, drot)
+        palm = self._robot.palm_pose(physics)[0]
+        self._robot.displace(physics, np.clip(palm + a[:3] * self._ee_scale, *self._workspace) - palm, drot)
+        self._warnings = _divergence_warnings(physics.data)
         posture = self._head(torch.from_numpy(a[self._n_arm:]).float()).double().numpy()
         physics.data.ctrl[self._act_ids] = np.clip(posture[self._act_joint], self._ctrl_range[:, 0], self._ctrl_range[:, 1])
 
@@ -257,6 +274,8 @@ class TogTask(composer.Task):
             "success": float(lifted),
             "oriented": float(target_dist[self._intent] < target_dist[1 - self._intent]),
             "target_distances": target_dist,  # grasp point to the (use, handoff) targets, m
+            # this step's physics diverged (a MuJoCo bad qpos/qvel/qacc warning): the env ends the episode
+            "diverged": float(_divergence_warnings(physics.data) > self._warnings or not np.isfinite(d.qacc).all()),
         }
 
     def get_reward(self, physics):
@@ -267,6 +286,23 @@ class TogTask(composer.Task):
 
     def get_discount(self, physics):
         return 0.0 if self._fallen else 1.0
+
+
+class _Environment(composer.Environment):
+    """composer's Environment, with the observation of a diverging step read after it.
+
+    On a physics error composer ends the episode but returns the previous step's observation (its
+    observation schedule counts the substeps that did not run), so the ``diverged`` flag the task set
+    in ``after_step`` never reached the policy or the statistics.
+    """
+
+    def step(self, action):
+        timestep = super().step(action)
+        metrics = self.task._metrics
+        if timestep.last() and metrics.get("diverged"):
+            timestep = timestep._replace(observation={k: np.asarray(metrics[k], dtype=float) if k in metrics else v
+                                                      for k, v in timestep.observation.items()})
+        return timestep
 
 
 def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions, hand_action: HandActionHead,
@@ -285,7 +321,7 @@ def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions,
     task = task(hand, physics, hand_action, targets, **({"tools": list(tools)} if tools else {}))
     # A diverging step (PPO's exploration can drive the Jaco's OSC into mjWARN_BADQACC) ends the episode
     # with reward and discount 0 and a logged warning, instead of killing a long training run.
-    composer_env = composer.Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
+    composer_env = _Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
                                         random_state=seed, strip_singleton_obs_buffer_dim=True,
                                         recompile_mjcf_every_episode=False, raise_exception_on_physics_error=False)
     env = make_torchrl_env(composer_env)

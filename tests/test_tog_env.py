@@ -118,7 +118,7 @@ def test_diverging_physics_ends_the_episode(shadow, targets):
     td = env.reset()
     env.base_env._env.physics.data.qvel[:] = np.nan
     td = env.rand_step(td)
-    assert td["next", "done"].item() and td["next", "reward"].item() == 0.0
+    assert td["next", "done"].item() and td["next", "reward"].item() == 0.0 and td["next", "diverged"].item() == 1.0
     td = env.reset()
     assert torch.isfinite(td["observation"]).all()
 
@@ -214,3 +214,37 @@ def test_scripted_handle_grasp_lifts_the_hammer_and_pays_for_the_use_intent(shad
     handoff, m = scripted_handle_grasp(shadow, targets, "handoff")
     assert m["success"] == 1.0 and m["oriented"] == 0.0  # the same lift, nearer the other intent's target
     assert use > 1.5 * handoff, (use, handoff)
+
+
+@pytest.mark.slow
+def test_jaco_starts_over_the_table_and_holds_the_palm(shadow, targets):
+    """robot=jaco: the start pose's links clear the table (the first IK seed's solution is 29 cm inside
+    it, which threw the arm across the scene), the palm holds its pose while the hand moves its own
+    wrist, and random actions neither diverge nor leave the workspace over the table."""
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+    from tests.conftest import CONF
+
+    robot = instantiate(OmegaConf.load(CONF / "robot/jaco.yaml"))
+    env = make_tog_env(partial(TogTask, robot=robot), hand=shadow, physics=PHYSICS, hand_action=JointActionHead(shadow),
+                       targets=targets, episode_steps=40, seed=0)
+    td = env.reset()
+    task, physics = env.base_env.composer_env.task, env.base_env.composer_env.physics
+    assert task.robot._clears_world(physics.model.ptr, physics.data.ptr)
+    start = td["palm_position"].clone()
+    hold = torch.zeros(env.action_spec.shape)
+    hold[3:] = -1  # the hand's wrist joints to their limits, no arm command
+    for _ in range(20):
+        td["action"] = hold
+        out, td = env.step_and_maybe_reset(td)
+    assert (out["next", "palm_position"] - start).norm() < 0.01
+    lo, hi = (torch.as_tensor(b, dtype=torch.float32) for b in task._workspace)
+    torch.manual_seed(0)
+    diverged = 0
+    for _ in range(120):
+        td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
+        out, td = env.step_and_maybe_reset(td)
+        diverged += int(out["next", "diverged"].item())
+        palm = out["next", "palm_position"]
+        assert (palm > lo - 0.05).all() and (palm < hi + 0.05).all(), palm
+    assert diverged == 0

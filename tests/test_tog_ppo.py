@@ -67,10 +67,12 @@ def test_episode_stats_read_the_ends_of_episodes():
     td = TensorDict({"next": {"done": done, "reward": torch.ones(1, 4, 1),
                               "episode_reward": torch.tensor([[[1.0], [2.0], [3.0], [6.0]]]),
                               "success": torch.tensor([[[0.0], [1.0], [1.0], [0.0]]]),
-                              "oriented": torch.tensor([[[1.0], [0.0], [1.0], [1.0]]])}}, batch_size=[1, 4])
+                              "oriented": torch.tensor([[[1.0], [0.0], [1.0], [1.0]]]),
+                              "diverged": torch.tensor([[[0.0], [0.0], [0.0], [1.0]]])}}, batch_size=[1, 4])
     stats = episode_stats(td)
     assert stats["episodes"] == 2 and stats["return"] == 4.0 and stats["success_rate"] == 0.5
     assert stats["oriented_share"] == 0.0  # the one success (step 1) grasped nearer the other target
+    assert stats["diverging_steps"] == 1.0
 
 
 def test_summary_counts_orientation_among_successes_per_intent_and_category():

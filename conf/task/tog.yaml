@@ -29,5 +29,6 @@ task:
   lift_bonus: 1.0
   lift_at_target: true          # lift terms x (1 - tanh(grasp point to the intent's target / dist_scale))
   fall_margin: 0.05
+  workspace_height: 0.3         # m: the palm is commanded only over the table, up to this high above it
   condim: 4
   intent: null                  # null: drawn per episode

@@ -225,7 +225,8 @@ class TogExperiment:
             log.warning("train.max_minutes=%s stopped training after %d of %d iterations (%d frames); "
                         "train.resume=true with the same run dir continues it", tr.max_minutes, done, tr.iterations, frames)
         metrics.update({"train_seconds": time.perf_counter() - t0, "frames": frames, "iterations": done,
-                        "time_capped": done < tr.iterations})
+                        "time_capped": done < tr.iterations,
+                        "diverging_steps": int(sum(r.get("diverging_steps", 0) for r in rows))})  # in training, over `frames`
         metrics["env_steps_per_second_training"] = frames / max(metrics["train_seconds"], 1e-9)
         save("last", done, frames)
         if rows:

@@ -31,6 +31,7 @@ def episode_stats(data: TensorDictBase) -> dict[str, float]:
     out["return"] = float(ret.mean()) if n else float("nan")
     out["success_rate"] = float(success.mean()) if n else float("nan")
     out["oriented_share"] = float(oriented[success > 0].mean()) if success.sum() else float("nan")
+    out["diverging_steps"] = float(data["next", "diverged"].sum())
     return out
 
 
