@@ -25,10 +25,10 @@ def _held_grasp(td):
     return td[td[schema.VERIFIED]][0]
 
 
-def _verify(shadow, objects, physics, grasp, posture, command, position):
+def _verify(shadow, objects, physics, grasp, posture, command, position, **config):
     spec = objects[objects.names()[int(grasp[schema.OBJECT_ID])]]
     gtype = schema.decode(grasp[schema.GRASP_TYPE], shadow.grasp_type_names)[0]
-    with GraspVerifier(shadow, physics, VerifyConfig()) as verifier:
+    with GraspVerifier(shadow, physics, VerifyConfig(**config)) as verifier:
         return verifier.verify([spec], [gtype], posture[None].double().numpy(), command[None].double().numpy(),
                                position[None].double().numpy(), grasp[schema.ROTATION][None].double().numpy())
 
@@ -55,6 +55,18 @@ def test_verification_keeps_a_held_grasp(small_run, shadow, thesis_objects, gras
     # Start in the measured (touching) posture and command the recorded (squeezing) one.
     result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], g[schema.POSITION])
     assert result.held[0] and result.drift[0] < 0.02
+
+
+def test_six_direction_disturbance_separates_light_and_heavy_loads(small_run, shadow, thesis_objects, grasp_physics):
+    """A held grasp holds a tiny load in all six directions; a load of 50 N pulls it out in all six;
+    without the disturbance phase nothing is recorded and the hold verdict is unchanged."""
+    g = _held_grasp(small_run[0])
+    args = (shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], g[schema.POSITION])
+    off, light = _verify(*args), _verify(*args, disturb_time=0.5, disturb_load=1e-3)
+    heavy = _verify(*args, disturb_time=0.5, disturb_load=50.0)
+    assert off.directions_held is None and light.held[0] == off.held[0]
+    assert light.directions_held[0] == 6 and light.worst_displacement[0] < 0.005
+    assert heavy.directions_held[0] == 0 and heavy.worst_displacement[0] > 0.02
 
 
 def test_verification_rejects_an_open_hand(small_run, shadow, thesis_objects, grasp_physics):

@@ -146,7 +146,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
                 r = verifier.verify([c.obj for c in chosen_cells[part]], [c.grasp_type for c in chosen_cells[part]],
                                     posture[part].double().numpy(), command[part].double().numpy(),
                                     position[part].double().numpy(), quat[part])
-                return {k: torch.as_tensor(v) for k, v in dataclasses.asdict(r).items()}
+                return {k: torch.as_tensor(v) for k, v in dataclasses.asdict(r).items() if v is not None}
             parts.append(_cached(checkpoint, f"verify_{start // config.verify.chunk:05d}", check))
         result = VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
     fk = HandKinematics(hand)

@@ -17,8 +17,11 @@ import numpy as np
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.rotations import quat_difference
-from tensorsyn.sim.rollouts import BatchedPhysics
+from tensorsyn.rotations import quat_difference, quat_to_matrix
+from tensorsyn.sim.rollouts import CTRL_AND_FORCES, BatchedPhysics
+
+# The six load directions of the disturbance test, in the hand frame.
+DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [0, 0, 1.0], [0, 0, -1.0]])
 
 
 @dataclass
@@ -30,6 +33,11 @@ class VerifyConfig:
     nthread: int = 2
     chunk: int = 64
     segment_steps: int = 250
+    # Six-direction disturbance test after the hold (0 s = off): gravity off, an external force on
+    # the object along +-x, +-y, +-z of the hand frame in turn, each for ``disturb_time`` from the
+    # held state; ``disturb_load`` newtons, or None for the object's own weight.
+    disturb_time: float = 0.0
+    disturb_load: float | None = None
 
 
 @dataclass
@@ -39,6 +47,8 @@ class VerifyResult:
     rotation: np.ndarray  # [B] object rotation during the hold (rad)
     contacts_ok: np.ndarray  # [B] bool: each virtual finger touches the object with a designated segment
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
+    directions_held: np.ndarray | None = None  # [B] int: disturbance directions (of 6) held; None when off
+    worst_displacement: np.ndarray | None = None  # [B] largest object drift over the six directions (m)
 
 
 class GraspVerifier(BatchedPhysics):
@@ -54,6 +64,8 @@ class GraspVerifier(BatchedPhysics):
         B = len(objects)
         out = VerifyResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros(B, bool),
                            np.zeros((B, self.hand.n_joints)))
+        if self.cfg.disturb_time > 0:
+            out.directions_held, out.worst_displacement = np.zeros(B, int), np.zeros(B)
         for start in range(0, B, self.cfg.chunk):
             idx = np.arange(start, min(B, start + self.cfg.chunk))
             self._verify_chunk(idx, objects, grasp_types, posture, command, position, quaternion, out)
@@ -83,6 +95,37 @@ class GraspVerifier(BatchedPhysics):
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
             out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
+        if self.cfg.disturb_time > 0:
+            self._disturb(idx, scenes, [p[1] for p in pairs], state, control, grasp_types, out)
+
+    def _disturb(self, idx, scenes, weightless_models, state, control, grasp_types, out) -> None:
+        """The six-direction test: all 6 x B worlds in one batched rollout (ctrl + xfrc_applied)."""
+        B, rows = len(idx), []
+        for s, ctrl, m in zip(scenes, control[:, 0], weightless_models):
+            load = self.cfg.disturb_load
+            if load is None:
+                load = float(s.model.body_subtreemass[s.object_body_id]) * float(np.linalg.norm(self.physics.gravity))
+            frame = quat_to_matrix(s.hand_quat)  # hand-frame axes in world coordinates (columns)
+            for d in DIRECTIONS:
+                xfrc = np.zeros((s.model.nbody, 6))
+                xfrc[s.object_body_id, :3] = load * (frame @ d)
+                rows.append(np.concatenate([ctrl, xfrc.ravel()]))
+        models = [m for m in weightless_models for _ in DIRECTIONS]
+        start = np.repeat(state, len(DIRECTIONS), axis=0)
+        ref = [s.object_pose_in_hand(self.load(s.model, st, collisions=False)) for s, st in zip(scenes, state)]
+        final = self.rollout(models, start, np.stack(rows)[:, None, :], int(round(self.cfg.disturb_time / self.dt)),
+                             segment=self.cfg.segment_steps, control_spec=CTRL_AND_FORCES)
+        for k, (s, i) in enumerate(zip(scenes, idx)):
+            held, worst = 0, 0.0
+            for j in range(len(DIRECTIONS)):
+                data = self.load(s.model, final[k * len(DIRECTIONS) + j])
+                p, q = s.object_pose_in_hand(data)
+                drift = float(np.linalg.norm(p - ref[k][0]))
+                rotation = float(np.linalg.norm(quat_difference(q, ref[k][1])))
+                worst = max(worst, drift)
+                held += bool(virtual_fingers_touch(s, data, grasp_types[i]) and drift < self.cfg.max_drift
+                             and rotation < self.cfg.max_rotation)
+            out.directions_held[i], out.worst_displacement[i] = held, worst
 
 
 def touching_geoms(scene, data) -> set[int]:

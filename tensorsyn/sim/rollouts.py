@@ -20,6 +20,8 @@ from tensorsyn.physics import PhysicsOptions
 from tensorsyn.sim.scene import PALM_DOWN, GraspScene, build_grasp_scene
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+CTRL = mujoco.mjtState.mjSTATE_CTRL.value
+CTRL_AND_FORCES = CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED.value
 
 
 def weightless(model: mujoco.MjModel) -> mujoco.MjModel:
@@ -86,9 +88,11 @@ class BatchedPhysics:
         return data
 
     def rollout(self, models, state: np.ndarray, control: np.ndarray, nstep: int, *, segment: int | None = None,
-                chunk: int | None = None) -> np.ndarray:
+                chunk: int | None = None, control_spec: int = CTRL) -> np.ndarray:
         """Final states [B, nstate] after ``nstep`` steps from ``state`` [B, nstate] under ``control``
-        [B, nstep or 1, nu], in rollout calls of at most ``segment`` steps and ``chunk`` worlds."""
+        [B, nstep or 1, ncontrol], in rollout calls of at most ``segment`` steps and ``chunk`` worlds.
+        ``control_spec``: what a control row holds (``CTRL``, or ``CTRL_AND_FORCES``: ctrl then
+        ``xfrc_applied`` [nbody * 6], external forces and torques on bodies)."""
         if self._datas is None:
             self._datas = [mujoco.MjData(models[0]) for _ in range(self.nthread)]
         B, segment, chunk = len(models), segment or nstep, chunk or len(models)
@@ -103,7 +107,7 @@ class BatchedPhysics:
                 buf = self._buffers.setdefault((m, n), np.empty((m, n, state.shape[1])))
                 self._runner.rollout(models[sl], self._datas, np.ascontiguousarray(state[sl]),
                                      np.ascontiguousarray(np.broadcast_to(ctrl[sl], (m, n, ctrl.shape[-1]))),
-                                     nstep=n, state=buf)
+                                     nstep=n, state=buf, control_spec=control_spec)
                 finals.append(buf[:, -1].copy())
             state = np.concatenate(finals)
             done += n
