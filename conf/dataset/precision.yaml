@@ -1,8 +1,8 @@
-# Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): 8 grasp types x objects x sides.
+# Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): the hand's grasp types x objects x sides.
 _target_: tensorsyn.data.synthesizer.SynthesisConfig
 grasps_per_cell: 8
 attempts_per_grasp: 4
-grasp_types: null        # null = all eight; e.g. [tripod,tip_pinch]
+grasp_types: null        # null = all of the hand's grasp types; e.g. [tripod,tip_pinch]
 objects: null            # null = every object of the `objects` group with in_dataset: true
 ik_batch: 512
 ik:

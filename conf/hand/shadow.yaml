@@ -1,10 +1,9 @@
-# Shadow Dexterous Hand, from the MJCF that gymnasium-robotics ships (meshes + 92 touch sensors).
+# Shadow Dexterous Hand, from the MJCF that gymnasium-robotics ships (meshes, five fingertip touch sensors).
 # Adding another hand = a new file like this one (see README "Adding a hand").
 _target_: tensorsyn.hands.HandSpec
 name: shadow
 # MJCF file; "pkg://<python package>/<path>" resolves inside an installed package, so nothing is downloaded.
 mjcf: pkg://gymnasium_robotics/envs/assets/hand/reach.xml
-touch_sensors_mjcf: pkg://gymnasium_robotics/envs/assets/hand/shared_touch_sensors_92.xml
 # The subtree kept from the MJCF; everything else in its worldbody (floor, targets, lights) is dropped.
 root_body: robot0:hand mount
 # Frame in which postures' fingertip positions, object positions and rotations are expressed.

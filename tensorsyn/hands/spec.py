@@ -61,7 +61,6 @@ class HandSpec:
     pads: Mapping[str, str]
     coupled: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fixed_joints: Sequence[str] = ()
-    touch_sensors_mjcf: str | None = None
     gravcomp: bool = True
 
     def __post_init__(self) -> None:
