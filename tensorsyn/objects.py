@@ -6,6 +6,7 @@ the grasp synthesizer (its torch signed-distance function) and the dataset label
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -27,13 +28,22 @@ _N_SIZE = {"sphere": 1, "box": 3, "cylinder": 2}
 
 @dataclass
 class ObjectSpec:
-    """A primitive object. ``size`` follows MuJoCo geom conventions (radius, half sizes, half height)."""
+    """A primitive object. ``size`` follows MuJoCo geom conventions (radius, half sizes, half height).
+
+    The mass is the primitive's volume times ``density`` (kg/m^3): the whole volume for a ``solid``
+    object, a closed shell of thickness ``wall`` (m) for a ``hollow`` one, so that an object weighs
+    what a real object of that size and material weighs. An explicit ``mass`` (kg, a measured
+    household object) wins over the density.
+    """
 
     name: str
     shape: str
     size: Sequence[float]
     size_label: str = "medium"
-    mass: float = 0.05
+    mass: float | None = None
+    density: float | None = None
+    interior: str = "solid"
+    wall: float | None = None
     friction: Sequence[float] = (1.0, 0.01, 0.0001)
     rgba: Sequence[float] = (0.8, 0.2, 0.2, 1.0)
     sides: Sequence[str] | None = None
@@ -52,6 +62,33 @@ class ObjectSpec:
             if s not in _SIDES[self.shape]:
                 raise ValueError(f"object {self.name!r}: a {self.shape} has sides {list(_SIDES[self.shape])}, not {s!r}")
         self.friction = [float(f) for f in self.friction]
+        if self.mass is None:
+            self.mass = self._mass_from_density()
+        if not self.mass > 0:
+            raise ValueError(f"object {self.name!r}: mass must be positive, got {self.mass}")
+        self.mass = float(self.mass)
+
+    def _mass_from_density(self) -> float:
+        if self.density is None or not self.density > 0:
+            raise ValueError(f"object {self.name!r}: give a positive `density` (kg/m^3) or a measured `mass` (kg), "
+                             f"got density={self.density}")
+        if self.interior == "solid":
+            return float(self.density) * self.volume()
+        if self.interior != "hollow":
+            raise ValueError(f"object {self.name!r}: interior {self.interior!r} is not solid or hollow")
+        if self.wall is None or not 0 < self.wall < min(self.size):
+            raise ValueError(f"object {self.name!r}: a hollow object needs 0 < wall < {min(self.size)} m, got {self.wall}")
+        inner = [s - float(self.wall) for s in self.size]
+        return float(self.density) * (self.volume() - self.volume(inner))
+
+    def volume(self, size: Sequence[float] | None = None) -> float:
+        """Volume (m^3) of this primitive, or of the same primitive with ``size`` (an inner shell)."""
+        s = self.size if size is None else size
+        if self.shape == "sphere":
+            return 4.0 / 3.0 * math.pi * s[0] ** 3
+        if self.shape == "box":
+            return 8.0 * s[0] * s[1] * s[2]
+        return math.pi * s[0] ** 2 * 2.0 * s[1]
 
     @property
     def shape_index(self) -> int:

@@ -3,8 +3,8 @@
 # K does not carry over: the thesis' K = 100 is per unit of the RH8D's grasp-size variable, at
 # its fingertip stiffness. Here K is metres of fingertip aperture per newton per 50 Hz sample, set
 # for the simulated Shadow hand: the grip stiffness times K should stay below 1 for a stable loop
-# with servo lag. At kp = 1 N m/rad the grip stiffness is about 100-300 N/m (K = 0.004); the force
-# task scales kp by actuator_scale = 5 (conf/force_task/default.yaml), so the grip is ~5x stiffer and
+# with servo lag. At kp = 1 N m/rad the grip stiffness is about 100-300 N/m (K = 0.004); the hand's
+# servos have kp = 5 (conf/hand/shadow.yaml `actuator`), so the grip is ~5x stiffer and
 # K = 0.004 / 5 = 0.0008 keeps the same loop gain (K = 0.004 there oscillated: 0.037-0.061 m, kN spikes).
 _target_: tensorsyn.control.GraspSizeController
 _partial_: true           # n_tips, tips, g_min, g_max, release come from the runner (hand, grasp type, prop, method)

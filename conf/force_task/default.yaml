@@ -15,6 +15,3 @@ base_offset: ${robot_base_offset}
 control_timestep: 0.02    # s: the FTS-3 sensors' 50 Hz (physics at physics.timestep)
 condim: 4                 # hand-prop contacts: sliding + torsional friction (a fingertip pad has a contact patch);
                           # condim 3 (no torsion) lets two-finger holds spin about the contact line (cup dropped at let-go)
-actuator_scale: 5.0       # finger servo kp and force range x this (ForceTask._scale_actuators): the gymnasium Shadow
-                          # model's kp = 1 N m/rad, +-0.9 N m give ~1 N at a fingertip; the thesis' hands exert several N
-                          # and the 120-380 g props need ~2-3 N per tip at friction 0.7

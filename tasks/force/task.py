@@ -138,9 +138,7 @@ class ForceTask(composer.Task):
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, experiment: ForceExperiment, physics: PhysicsOptions, *,
                  sensor: Callable[..., FingertipForceSensors], person: Callable[[], Person], robot: Callable | None,
-                 base_offset: Sequence[float] | None, control_timestep: float, condim: int, actuator_scale: float):
-        if not actuator_scale > 0:
-            raise ValueError(f"actuator_scale={actuator_scale} must be positive")
+                 base_offset: Sequence[float] | None, control_timestep: float, condim: int):
         self.experiment, self.obj = experiment, obj
         arena = GraspArena(floor_z=0.0)
         place = np.asarray(experiment.place_offset, dtype=float)
@@ -172,7 +170,6 @@ class ForceTask(composer.Task):
             raise ValueError(f"control_timestep={control_timestep} must be a multiple of physics.timestep={physics.timestep}")
         self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics.timestep)
         self._n_sub = n_sub
-        self.actuator_scale = float(actuator_scale)
         b = self.scene.object_body_id
         self.obj_mass0, self._inertia0 = float(self.scene.model.body_mass[b]), self.scene.model.body_inertia[b].copy()
         self._random = np.random.RandomState(0)
@@ -195,16 +192,6 @@ class ForceTask(composer.Task):
         }
         for obs in self._task_observables.values():
             obs.enabled = True
-
-    def _scale_actuators(self, model) -> None:
-        """Stiffer finger servos: kp (gain and bias) and the force range of the hand's position
-        actuators are the compiled model's times ``actuator_scale``. The gymnasium Shadow model's
-        kp = 1 N m/rad and +-0.9 N m let a fingertip push only about 1 N; the thesis' hands exert
-        several newtons."""
-        ids, base, s = self.scene.actuator_ids, self.scene.model, self.actuator_scale
-        model.actuator_gainprm[ids, 0] = s * base.actuator_gainprm[ids, 0]
-        model.actuator_biasprm[ids, 1] = s * base.actuator_biasprm[ids, 1]
-        model.actuator_forcerange[ids] = s * base.actuator_forcerange[ids]
 
     # ---- episode set-up -------------------------------------------------------------------------
     @property
@@ -343,7 +330,6 @@ class ForceTask(composer.Task):
             self.person.hold(centre)
         if self.experiment.touch_only_grasp_fingers:
             self._restrict_contacts(model)
-        self._scale_actuators(model)
         mujoco.mj_forward(model, data)
 
     def _restrict_contacts(self, model) -> None:

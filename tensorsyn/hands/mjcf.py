@@ -35,6 +35,15 @@ def hand_spec_to_mjspec(hand: HandSpec) -> mujoco.MjSpec:
             body = stack.pop()
             body.gravcomp = 1.0
             stack.extend(body.bodies)
+    if hand.actuator is not None:
+        kp, limit = hand.actuator["kp"], hand.actuator["force_range"]
+        for act in spec.actuators:
+            if act.gainprm[0] != -act.biasprm[1] or act.biasprm[1] == 0:
+                raise ValueError(f"hand {hand.name!r}: `actuator` sets position servos, but {act.name!r} in "
+                                 f"{hand.mjcf_path} is not a position actuator")
+            act.gainprm[0], act.biasprm[1] = kp, -kp
+            act.forcerange = [-limit, limit]
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     spec.meshdir = str((hand.mjcf_path.parent / spec.meshdir).resolve())
     spec.texturedir = str((hand.mjcf_path.parent / spec.texturedir).resolve())
     return spec

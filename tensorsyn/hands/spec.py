@@ -43,6 +43,9 @@ class HandSpec:
     normal in the ``frame_body`` frame (unit vector, normalised here); ``digits`` maps each digit to
     its bodies (base to tip; used to tell finger contacts from palm contacts); ``pads`` maps each
     fingertip of ``fingertips`` to its pad contact point in ``points`` (sensor frames, force control).
+    ``actuator`` ({kp: N m/rad, force_range: N m, source: str}) is the finger servo strength, set on
+    every position actuator of the hand when the model is built, so every chapter grips with the same
+    hand; left out, the MJCF's own gains and force ranges are used unchanged.
     Body names are checked against the MJCF when it is compiled (:func:`tensorsyn.hands.hand_model`).
     """
 
@@ -62,9 +65,15 @@ class HandSpec:
     coupled: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fixed_joints: Sequence[str] = ()
     gravcomp: bool = True
+    actuator: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         self.joints = list(self.joints)
+        if self.actuator is not None:
+            a = dict(self.actuator)
+            if set(a) != {"kp", "force_range", "source"} or not float(a["kp"]) > 0 or not float(a["force_range"]) > 0:
+                raise ValueError(f"hand {self.name!r}: `actuator` must be {{kp: >0, force_range: >0, source: str}}, got {a}")
+            self.actuator = {"kp": float(a["kp"]), "force_range": float(a["force_range"]), "source": str(a["source"])}
         if len(set(self.joints)) != len(self.joints):
             raise ValueError(f"hand {self.name!r}: duplicate names in `joints`")
         known = set(self.joints)
