@@ -197,3 +197,21 @@ def test_synthetic_hand_datagen_store_and_synergy_fit(tri, thesis_objects, grasp
                 kl_weight=0.05).fit(held, seed=0, progress=False)
     decoded = cvae.decode(torch.zeros(2, 2), schema.one_hot(["two_jaw", "three_jaw"], tri.grasp_type_names))
     assert decoded.shape == (2, 9) and torch.isfinite(decoded).all()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, grasp_type, obj", [("adroit", "tip_pinch", "ball_small"), ("icub", "adduction_grip", "ball_small")])
+def test_shipped_hand_datagen_and_synergy_smoke(name, grasp_type, obj, thesis_objects, grasp_physics):
+    """The datagen + synergy smoke in miniature: a few grasps synthesized and verified, a PCA fitted."""
+    from tensorsyn.data.synthesizer import SynthesisConfig, synthesize
+    from tensorsyn.synergy import PCA
+
+    hand = instantiate(OmegaConf.load(CONF / "hand" / f"{name}.yaml"))
+    cfg = SynthesisConfig(grasps_per_cell=2, attempts_per_grasp=4, grasp_types=[grasp_type], objects=[obj])
+    td, report = synthesize(hand, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
+    assert report.n_verified >= 1, report
+    assert td[schema.GRASP_TYPE].shape[1] == len(hand.grasp_type_names)
+    assert set(schema.decode(td[schema.GRASP_TYPE], hand.grasp_type_names)) == {grasp_type}
+    held = td[td[schema.VERIFIED]]
+    model = PCA(hand, latent_dim=1).fit(held if len(held) > 1 else td, seed=0, progress=False)
+    assert torch.isfinite(model.decode(torch.zeros(1, 1))).all()
