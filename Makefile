@@ -1,5 +1,6 @@
 # Two user-facing targets: `make demo` (the main job) and `make test` (the whole suite).
-# `make bench` runs the pytest-benchmark timings (trajectory generation per model).
+# `make bench` runs the pytest-benchmark timings (trajectory generation per model; chapter 6: env and
+# training throughput against raw physics, tests/benchmarks/test_tog_bench.py).
 # Both create .venv on first use; nothing is fetched at run time afterwards.
 PY      := .venv/bin/python
 STAMP   := .venv/.installed
