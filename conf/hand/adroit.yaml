@@ -101,5 +101,8 @@ grasp_types:
     contacts: {th_pad: -1, mf_radial: 1, ff_pad: 1}
     opposition: [th_tip, ff_tip]
     rest: {THJ4: 0.3, RFJ2: 1.3, RFJ1: 1.3, LFJ2: 1.3, LFJ1: 1.3, LFJ4: 0.3}
+# Finger servo strength set on every position actuator (all chapters): the Shadow hand's rule
+# (conf/hand/shadow.yaml), this being the same hand; ADROIT's MJCF ships kp 1 without force limits.
+actuator: {kp: 5.0, force_range: 3.0, source: "as the Shadow hand (same kinematics): grasp-benchmark rule kp 5 N m/rad, +-3 N m"}
 # Hand bodies get gravity compensation so the position-controlled hand does not sag.
 gravcomp: true

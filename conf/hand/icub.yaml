@@ -28,8 +28,8 @@ mjcf:
   tips: {th: l_hand_thumb_fingertip_link, ff: l_hand_index_fingertip_link, mf: l_hand_medium_fingertip_link,
          lf: l_hand_pinky_fingertip_link}
   boxes: [l_hand_palm_link, l_hand_metacarpus_link]
-  kp: 1.0             # N m/rad, the Shadow hand's finger servo gain
-  force_range: 1.0    # N m
+  kp: ${..actuator.kp}
+  force_range: ${..actuator.force_range}
   damping: 0.1        # N m s/rad
   armature: 0.001     # kg m^2
 root_body: icub_mount
@@ -107,4 +107,6 @@ grasp_types:
     contacts: {th_pad: -1, mf_radial: 1, ff_pad: 1}
     opposition: [th_tip, ff_tip]
     rest: {l_hand_metacarpus_joint: 0.3, l_hand_pinky_proximal_joint: 1.4}
+# Finger servo strength (all chapters); the conversion builds the actuators with it.
+actuator: {kp: 5.0, force_range: 3.0, source: "the Shadow hand's grasp-benchmark rule (kp 5 N m/rad, +-3 N m); the iCub's own motors are weaker"}
 gravcomp: true
