@@ -14,5 +14,6 @@ seed: 0
 use_bundled: false     # load the dataset shipped in the package instead of generating
 write_bundled: false   # also install the generated dataset as the package's bundled one
 check_bundled: false   # regenerate and compare fingerprints with the bundled dataset
+export_csv: null       # with use_bundled=true: also write its verified grasps to this CSV (the user-grasp format)
 progress: true
 shards_root: outputs/datagen/shards   # resumable checkpoints (IK batches, verification chunks), one folder per config

@@ -8,7 +8,8 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from tensorsyn.cli import hydra_main
-from tensorsyn.data import bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset, summarize
+from tensorsyn.data import (bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset, schema, summarize,
+                            write_grasps_csv)
 from tensorsyn.data.shards import ShardDir, identity_dir
 from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesis_identity, synthesize
 from tensorsyn.runs import start_run
@@ -21,6 +22,8 @@ def main(cfg: DictConfig) -> None:
         if cfg.use_bundled:
             td, manifest = load_dataset(bundled_dataset_path(hand.name), hand)
             print(summarize(td, manifest))
+            if cfg.export_csv:  # the verified grasps in the user-grasp CSV format (tensorsyn/data/loaders.py)
+                print(f"exported: {write_grasps_csv(td[td[schema.VERIFIED]], cfg.export_csv, hand)}")
             run.finish({"bundled": str(bundled_dataset_path(hand.name))}, manifest)
             return
         objects, physics, config = instantiate(cfg.objects), instantiate(cfg.physics), instantiate(cfg.dataset)

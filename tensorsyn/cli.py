@@ -33,8 +33,11 @@ def hydra_main(config_name: str) -> Callable[[Callable[[DictConfig], Any]], Call
         def job(cfg: DictConfig) -> Any:
             try:
                 return task(cfg)
-            except USER_ERRORS as e:
-                print(f"error: {e}", file=sys.stderr)
+            except Exception as e:  # a user error, also inside hydra.utils.instantiate: one line
+                cause = e if isinstance(e, USER_ERRORS) else e.__cause__
+                if not isinstance(cause, USER_ERRORS):
+                    raise
+                print(f"error: {cause}", file=sys.stderr)
                 raise SystemExit(1) from None
 
         entry = hydra.main(config_path=str(CONF), config_name=config_name, version_base="1.3")(job)
@@ -113,11 +116,18 @@ def suggest_overrides(config_name: str, args: list[str]) -> str | None:
         key = o.key_or_group
         if key.split("@")[0] in groups or o.is_add() or o.is_force_add():
             continue
-        if OmegaConf.select(cfg, key, default=_MISSING) is _MISSING:
+        if not _has(cfg, key):
             near = _nearest(key, keys + list(groups))
             hints.append(f"unknown config key {key!r}" + (f"; did you mean {near!r}?" if near else "")
                          + f" (to add a new key: +{key}=...)")
     return "\n".join(hints) or None
 
 
-_MISSING = object()
+def _has(cfg: Any, key: str) -> bool:
+    """Whether the dotted ``key`` names a node of ``cfg`` (a required ``???`` value counts)."""
+    node = cfg
+    for part in key.split("."):
+        if not OmegaConf.is_dict(node) or part not in node.keys():
+            return False
+        node = node._get_node(part)
+    return True

@@ -270,6 +270,7 @@ def write_grasps_csv(td: TensorDictBase, path: str | Path, hand: HandSpec, angle
     if angle_unit not in ANGLE_UNITS:
         raise ValueError(f"angle_unit must be one of {ANGLE_UNITS}, got {angle_unit!r}")
     check_tensors(td, hand.n_joints, f"grasps to write to {path}", n_grasp_types=len(hand.grasp_type_names))
+    path.parent.mkdir(parents=True, exist_ok=True)
     posture = td[S.POSTURE].double().numpy() * (180 / math.pi if angle_unit == "deg" else 1.0)
     optional = [k for k in OPTIONAL_COLUMNS if k in td.keys()]
     columns = [
