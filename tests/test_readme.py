@@ -69,3 +69,19 @@ def test_modules_name_what_is_missing_or_wrong(compose_run, shadow):
     with pytest.raises(ValueError, match=r"the condition has width 3, but the model was trained on width \d+ = "
                                          r"grasp_type \(\d+\) \+ grasp_size \(1\)"):
         model.decode(torch.zeros(2, 2), torch.zeros(2, 3))
+
+
+def test_train_on_your_own_grasps_walkthrough_runs_as_written(tmp_path):
+    """Every command of the walk-through, as written, with its outputs moved to a temporary folder."""
+    block = re.search(r"```bash\n(.*?)\n```", _section("Train on your own grasps"), re.S).group(1)
+    commands = [line for line in block.splitlines() if line.startswith(".venv/bin/python")]
+    assert len(commands) == 3
+    for command in commands:
+        args = command.replace("outputs/my_grasps", str(tmp_path)).split()[1:]
+        out = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, (command, out.stderr[-3000:])
+    assert (tmp_path / "grasps.csv").exists()
+    for model in ("pca", "cvae"):
+        assert (tmp_path / "sweep" / f"{model}_d2" / "metrics.json").exists()
+    assert "| cvae |" in (tmp_path / "sweep" / "smoothness_table.md").read_text()
+    assert (tmp_path / "sweep" / "reconstruction_error.png").exists()
