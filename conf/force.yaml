@@ -38,10 +38,9 @@ runner:                   # tensorsyn/control/experiment.py
   task: ${task}
   policy: ${policy}
   controller: ${controller}
-  methods: [feedback, no_release, open_loop]
+  methods: [feedback, no_release, open_loop, open_loop_tight]   # open_loop: the dataset's grasp size; _tight: g_min
   seeds: ["${seed}"]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
-  latent: dataset         # dataset: posterior mean of the recorded (verified) grasp; prior: one N(0, I) sample per episode (thesis).
-                          # dataset by default: prior samples gave postures that missed the props with the distal pads
+  latent: prior           # prior: one N(0, I) sample per grasp (thesis 4.2.3); dataset: the posterior mean of the recorded grasp
   open_margin: 0.005      # m of fingertip aperture: g_max = contact aperture + this (the open pre-grasp; the loop closes at ~5 mm/s)
   squeeze_range: 0.05     # m: g_min = contact aperture - this (or the family's smallest aperture)
   released_force: 0.01    # N: filtered normal force below which the object counts as released

@@ -14,7 +14,7 @@ from tensorsyn.synergy.keys import SYNERGY_Z
 
 N_TIPS, TIPS = 5, [0, 1, 2]
 PARAMS = dict(f_offset=0.05, gain=2.0, K=0.002, width=0.1, alpha_tangential=0.7, alpha_normal=0.5,
-              g_min=0.02, g_max=0.08, release_min_force=0.005, arm_samples=3, tangential="mean")
+              g_min=0.02, g_max=0.08, release_min_force=0.005, arm_samples=3)
 
 
 def controller(**kw) -> GraspSizeController:
@@ -44,7 +44,7 @@ def test_grasp_update_is_eqs_4_1_and_4_2_with_filters():
     ft = fn = 0.0
     g = PARAMS["g_max"]
     for normal, tang in seq:
-        ft = 0.7 * math.hypot(*tang) + 0.3 * ft
+        ft = 0.7 * len(TIPS) * math.hypot(*tang) + 0.3 * ft  # the sum over the grasp's tips (frames = world)
         fn = 0.5 * normal + 0.5 * fn
         low = 2.0 * ft + 0.05
         high = low + 0.1
@@ -224,24 +224,30 @@ def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
         SynergyForcePolicy(policy_parts, None, "grip", shadow.grasp_type_names, hand=shadow)
 
 
-def test_load_tangential_ignores_internal_squeeze_forces():
-    """Opposed fingertips squeezing with equal and opposite friction (no load): the per-tip mean
-    reads their tangential norm, the ``load`` form reads the net force, zero here; a load along
-    gravity shows up as |F_net| / n."""
+def test_tangential_sum_on_hand_written_readings():
+    """f_t (thesis 4.3.2) is the norm of the world-frame vector sum of the grasp fingertips'
+    tangential forces: squeeze friction that cancels between the thumb and the fingers reads zero,
+    three fingertips each carrying 0.3 N along world -y read 0.9 N (the ``load`` form: 0.3 N per
+    tip), and fingertips outside the grasp type are ignored."""
     squeeze = torch.zeros(N_TIPS, 3, dtype=torch.float64)
     squeeze[TIPS, 2] = 1.0
     squeeze[0, 0], squeeze[1, 0], squeeze[2, 0] = 0.4, -0.2, -0.2  # cancel in the sum
     rot = torch.eye(3, dtype=torch.float64).expand(N_TIPS, 3, 3).clone()
     rot[0] = torch.diag(torch.tensor([1.0, -1.0, -1.0], dtype=torch.float64))  # thumb faces the fingers
     squeeze[0, 2] = 2.0  # thumb normal = sum of the fingers' normals, opposite
-    mean, load = controller(release=False, alpha_tangential=1.0), controller(release=False, alpha_tangential=1.0, tangential="load")
-    assert math.isclose(float(step(mean, mean.reset(), squeeze, rot)[F_TANGENTIAL]), (0.4 + 0.2 + 0.2) / 3)
+    squeeze[3:] = 5.0  # not in the grasp
+    total, load = controller(release=False, alpha_tangential=1.0), controller(release=False, alpha_tangential=1.0, tangential="load")
+    assert abs(float(step(total, total.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
     assert abs(float(step(load, load.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
     loaded = squeeze.clone()
     loaded[0, 1], loaded[1, 1], loaded[2, 1] = 0.3, -0.3, -0.3  # each tip carries 0.3 N along world -y
+    assert math.isclose(float(step(total, total.reset(), loaded, rot)[F_TANGENTIAL]), 0.9, rel_tol=1e-9)
     assert math.isclose(float(step(load, load.reset(), loaded, rot)[F_TANGENTIAL]), 0.3, rel_tol=1e-9)
-    with pytest.raises(ValueError, match="tangential='sum'"):
-        controller(tangential="sum")
+    per_tip = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    per_tip[TIPS, 0], per_tip[TIPS, 1] = 0.3, 0.4  # identical frames: 3 x 0.5 N
+    assert math.isclose(float(step(total, total.reset(), per_tip)[F_TANGENTIAL]), 1.5, rel_tol=1e-9)
+    with pytest.raises(ValueError, match="tangential='mean'"):
+        controller(tangential="mean")
 
 
 def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):

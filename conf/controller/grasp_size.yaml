@@ -18,7 +18,6 @@ release: true             # false: the no-release baseline
 release_min_force: 0.03   # N, net world tangential force below which its direction is not trusted (sensor noise)
 gravity: [0.0, 0.0, -9.81]
 on_fault: error           # error | hold (freeze the grasp size and state on a NaN reading)
-tangential: load          # f_t of eq. 4.1: load | mean (per-tip tangential norm, the thesis' literal reading).
-                          # load = |net fingertip force| / n: in simulation the tripod's squeeze made per-tip tangential
-                          # readings 0.5-1.5x the normal force, so with G = 2 the mean form closed to g_min at 30-900 N
+tangential: sum           # f_t of eq. 4.1: sum (thesis 4.3.2: |vector sum of the grasp fingertips' tangential forces|, world)
+                          # | load (|net fingertip force| / n: per fingertip, so G acts as G / n)
 arm_samples: 10            # samples (0.2 s) of load along gravity before the release test is armed

@@ -1,9 +1,11 @@
-# Thesis 4.3.3 (5): a person hands the robot a plastic cup, coins make it heavier in steps up to
-# the heaviest prop (mustard bottle, 380 g), then the robot hands it back.
+# Thesis 4.3.3 (5): a person hands the robot a plastic cup, coins make it heavier, then the robot
+# hands it back. 25 coins of 20 g, each poured in smoothly over 0.5 s (durations.pour): the cup
+# grows from 8 g to 508 g (the thesis' heaviest prop is 380 g).
 _target_: tasks.force.ForceExperiment
 name: coins
 props: [plastic_cup]
 grasp_type: tripod
 start: person
 ending: handover
-mass_steps: [0.05, 0.12, 0.2, 0.29, 0.38]
+coins: 25
+coin_mass: 0.02

@@ -15,3 +15,5 @@ base_offset: ${robot_base_offset}
 control_timestep: 0.02    # s: the FTS-3 sensors' 50 Hz (physics at physics.timestep)
 condim: 4                 # hand-prop contacts: sliding + torsional friction (a fingertip pad has a contact patch);
                           # condim 3 (no torsion) lets two-finger holds spin about the contact line (cup dropped at let-go)
+support_margin: 0.01      # m: the pick and place supports reach this far beyond the prop's largest half-size
+friction_jitter: 0.2      # the prop's sliding friction x U(0.8, 1.2) per episode (seeded): 5 seeds = 5 frictions

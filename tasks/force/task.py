@@ -7,7 +7,13 @@ Experiments (``conf/force_experiment/*.yaml``): pick and place (tripod, every ho
 chips can, rotate 90 degrees about the grasp axis and place it on a box, the same then hand it to
 a simulated person (:class:`tasks.force.person.Person`: an external wrench from below, pushing up),
 pinch a foam brick, turn it 180 degrees about the vertical and hand it over, and a cup held in the
-air whose mass grows in steps (coins) up to the heaviest prop before it is handed back.
+air whose mass grows coin by coin (``coin_mass`` each, poured in smoothly over ``pour`` seconds)
+to over half a kilogram before it is handed back.
+
+Props start where the hand can close on them: on a support (a box wider than the prop, at
+``pick_height``) or in the person's hand; the place support is as wide. Each episode perturbs the
+prop's sliding friction by a factor in [1 - ``friction_jitter``, 1 + ``friction_jitter``] (the
+environment's random state, i.e. the seed), and the sensors add their noise.
 
 The task knows nothing about the controller: the action is the hand's actuator targets, and the
 driver (:mod:`tensorsyn.control.experiment`) calls :meth:`ForceTask.pause` while releasing (the arm stops,
@@ -53,29 +59,32 @@ class ForceExperiment:
     ending: str = "place"                # place on the support | hand over to the person
     rotation: str = "none"               # about the grasp (thumb-finger) axis or the vertical
     rotation_deg: float = 0.0
-    pick_height: float = 0.08            # the prop starts on a narrow pedestal this tall (fingers clear the table)
-    support_height: float = 0.08         # a narrow pedestal this tall under the place point; 0: the table
+    pick_height: float = 0.08            # the prop starts on a support this tall (the fingers clear the table)
+    support_height: float = 0.08         # a support this tall under the place point; 0: the table
     place_offset: Sequence[float] = (0.0, 0.15, 0.0)
     air_height: float = 0.25             # grasp height for start=person
     lift_height: float = 0.08
     press_depth: float = 0.015           # the recorded descent ends this far below first contact
     retreat_height: float = 0.08
-    mass_steps: Sequence[float] = ()     # start=person: object mass after each coin drop
+    coins: int = 0                       # start=person: coins poured into the object, one per ``coin`` seconds
+    coin_mass: float = 0.02              # kg per coin
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
     # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
     # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
     durations: dict = field(default_factory=lambda: dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0,
-                                                         handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=1.0,
-                                                         pour=0.3))
+                                                         handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=0.8,
+                                                         pour=0.5))
 
     def __post_init__(self) -> None:
         for value, allowed, key in ((self.start, STARTS, "start"), (self.ending, ENDINGS, "ending"),
                                     (self.rotation, ROTATIONS, "rotation")):
             if value not in allowed:
                 raise ValueError(f"experiment {self.name!r}: {key}={value!r}, expected one of {allowed}")
-        if self.mass_steps and self.start != "person":
-            raise ValueError(f"experiment {self.name!r}: mass_steps need start=person (the cup held in the air)")
+        if self.coins and self.start != "person":
+            raise ValueError(f"experiment {self.name!r}: coins need start=person (the cup held in the air)")
+        if self.coins < 0 or self.coin_mass <= 0:
+            raise ValueError(f"experiment {self.name!r}: coins={self.coins} must be >= 0 and coin_mass={self.coin_mass} positive")
         self.props = list(self.props)
         self.durations = dict(self.durations)
 
@@ -117,7 +126,7 @@ def lowest_point(obj: ObjectSpec, rot: np.ndarray) -> float:
 class ForceTask(composer.Task):
     """Hand on a mocap wrist, one prop, a table (floor at z = 0), optionally a box, a simulated person.
 
-    Call :meth:`set_grasp` with a recorded grasp before each reset: the prop rests on its pedestal in
+    Call :meth:`set_grasp` with a recorded grasp before each reset: the prop rests on its support in
     the pose that puts the wrist highest above it, and the wrist holds it at the recorded pose.
     Observables: ``fingertip_force`` [n_tips, 3] (sensor frames, noisy), ``fingertip_rotation``.
 
@@ -138,15 +147,23 @@ class ForceTask(composer.Task):
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, experiment: ForceExperiment, physics: PhysicsOptions, *,
                  sensor: Callable[..., FingertipForceSensors], person: Callable[[], Person], robot: Callable | None,
-                 base_offset: Sequence[float] | None, control_timestep: float, condim: int):
+                 base_offset: Sequence[float] | None, control_timestep: float, condim: int, support_margin: float,
+                 friction_jitter: float):
+        if support_margin < 0 or not 0 <= friction_jitter < 1:
+            raise ValueError(f"support_margin={support_margin} must be >= 0 and friction_jitter={friction_jitter} in [0, 1)")
+        self.friction_jitter = float(friction_jitter)
         self.experiment, self.obj = experiment, obj
         arena = GraspArena(floor_z=0.0)
         place = np.asarray(experiment.place_offset, dtype=float)
-        for name, xy, height in (("pedestal", (0.0, 0.0), experiment.pick_height if experiment.start == "table" else 0.0),
-                                 ("support", place[:2], experiment.support_height if experiment.ending == "place" else 0.0)):
+        # wider than the prop in every resting pose; a shelf only the prop touches (collision bit 4): the
+        # recorded grasps come from free dataset objects and some put the thumb below the prop's base
+        half = max(obj.size) + support_margin
+        for name, xy, height in (("pick_support", (0.0, 0.0), experiment.pick_height if experiment.start == "table" else 0.0),
+                                 ("place_support", place[:2], experiment.support_height if experiment.ending == "place" else 0.0)):
             if height > 0:
-                arena.mjcf_model.worldbody.add("geom", name=name, type="cylinder", size=[0.012, height / 2],
-                                               pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1])
+                arena.mjcf_model.worldbody.add("geom", name=name, type="box", size=[half, half, height / 2],
+                                               pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1],
+                                               contype=4, conaffinity=4)
         arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
         if robot is not None:
             self._base_offset = base_offset
@@ -260,7 +277,7 @@ class ForceTask(composer.Task):
         traj.add(0.0, *self._wrist_for(grasp, rot0), "close").add(d["close"], *self._wrist_for(grasp, rot0), "close")
         if exp.start == "person":
             traj.add(d["let_go"], *self._wrist_for(grasp, rot0), "let_go")
-            for i, _ in enumerate(exp.mass_steps):
+            for i in range(exp.coins):
                 traj.add(d["coin"], *self._wrist_for(grasp, rot0), f"coin_{i + 1}")
             carried = grasp
         else:
@@ -308,6 +325,8 @@ class ForceTask(composer.Task):
         data, model = physics.data.ptr, physics.model.ptr
         b = self.scene.object_body_id
         model.body_mass[b], model.body_inertia[b] = self.obj_mass0, self._inertia0  # undo the coins
+        g = self.scene.object_geom_id
+        model.geom_friction[g, 0] = self.obj.friction[0] * random_state.uniform(1 - self.friction_jitter, 1 + self.friction_jitter)
         centre, obj_rot = self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
         if self.robot is None:
@@ -330,6 +349,9 @@ class ForceTask(composer.Task):
             self.person.hold(centre)
         if self.experiment.touch_only_grasp_fingers:
             self._restrict_contacts(model)
+        g = self.scene.object_geom_id
+        model.geom_contype[g] |= 4  # the supports' collision bit: only the prop has it
+        model.geom_conaffinity[g] |= 4
         mujoco.mj_forward(model, data)
 
     def _restrict_contacts(self, model) -> None:
@@ -440,13 +462,14 @@ class ForceTask(composer.Task):
         return max([-float(c.dist) for c in self._hand_prop_contacts(physics.data.ptr)], default=0.0)
 
     def measure(self, physics) -> dict[str, float | np.ndarray]:
-        """This step's noise-free measurements: mean normal and tangential force on the grasp's
-        fingertips (N), object position in the hand frame and the world (m), object speed (m/s),
+        """This step's noise-free measurements: mean normal force and summed tangential force
+        (norm of the world vector sum) on the grasp's fingertips (N), object position in the hand frame and the world (m), object speed (m/s),
         any hand-prop contact, and the object mass (kg)."""
         data = physics.data.ptr
         b = self.scene.object_body_id
-        force = self.sensors.exact(data)[0][self.grasp_tips]
-        return {"f_n": float(force[:, 2].mean()), "f_t": float(np.linalg.norm(force[:, :2], axis=-1).mean()),
+        force, rot = (v[self.grasp_tips] for v in self.sensors.exact(data))
+        tangential = np.einsum("tij,tj->i", rot[:, :, :2], force[:, :2])  # world vector sum, as the controller's f_t
+        return {"f_n": float(force[:, 2].mean()), "f_t": float(np.linalg.norm(tangential)),
                 "pos_in_hand": self.scene.object_pose_in_hand(data)[0].copy(), "object_pos": data.xpos[b].copy(),
                 "speed": float(np.linalg.norm(data.qvel[self.scene.object_dof_adr[:3]])),
                 "contact": any(True for _ in self._hand_prop_contacts(data)), "mass": float(physics.model.body_mass[b])}
@@ -485,11 +508,10 @@ class ForceTask(composer.Task):
         b = self.scene.object_body_id
         if phase == "let_go":
             self.person.let_go(self._time)
-        if phase.startswith("coin_"):  # a handful of coins poured in over `pour` seconds
+        if phase.startswith("coin_"):  # coin k poured in over `pour` seconds: the mass grows smoothly
             k = int(phase.split("_")[1])
-            before = self.obj_mass0 if k == 1 else float(exp.mass_steps[k - 2])
             share = min(1.0, (self._tau - self.trajectory.phase_start(phase)) / exp.durations["pour"])
-            mass = before + share * (float(exp.mass_steps[k - 1]) - before)
+            mass = self.obj_mass0 + (k - 1 + share) * exp.coin_mass
             model.body_inertia[b] = self._inertia0 * mass / self.obj_mass0
             model.body_mass[b] = mass
         if phase == "handover":

@@ -64,6 +64,30 @@ def contact_grasp_size(hand, postures: torch.Tensor, sizes: torch.Tensor, tip_di
     return float(np.interp(tip_distance, gap[order], sizes.numpy()[order]))
 
 
+def pre_contact_movement(object_pos: np.ndarray, start: np.ndarray, contact: np.ndarray) -> float:
+    """Largest distance (m) of the object from its ``start`` position [3] up to and including the
+    first step with a hand contact: ``object_pos`` [T, 3], ``contact`` [T] bool. A prop that moves
+    before the hand touches it fell or was pushed by the set-up, not by the method."""
+    first = int(np.argmax(contact)) if np.any(contact) else len(contact) - 1
+    if len(object_pos) == 0:
+        return 0.0
+    return float(np.linalg.norm(object_pos[:first + 1] - start, axis=-1).max())
+
+
+def release_speed(time: np.ndarray, contact: np.ndarray, speed: np.ndarray, release_start: float | None,
+                  window: float = 0.5) -> float:
+    """Largest object speed (m/s) within ``window`` seconds after the last hand contact that follows
+    ``release_start`` (the RELEASE switch or the open-loop opening); NaN if the hand never let go.
+    A placed object stays near zero, a thrown one is fast."""
+    if release_start is None or not np.any(contact):
+        return float("nan")
+    last = int(np.flatnonzero(contact)[-1])
+    if time[last] < release_start or last == len(time) - 1:
+        return float("nan")
+    after = (time > time[last]) & (time <= time[last] + window)
+    return float(speed[after].max()) if np.any(after) else float("nan")
+
+
 class ForceExperimentRunner:
     """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
     episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
@@ -187,11 +211,11 @@ class ForceExperimentRunner:
         rows: dict[str, list] = {k: [] for k in SIGNALS}
         phases: list[str] = []
         start_pos = task.measure(physics)["object_pos"]
-        ref, slip, pre_contact, touched = None, 0.0, 0.0, False
+        positions: list[np.ndarray] = []
+        ref, slip = None, 0.0
         switch_t = open_t = last_contact_t = None
         quiet, released, false_release = 0, False, False
         carried = task.carried_phases
-        speeds_after: list[tuple[float, float]] = []
         drop_mass = None
         error, step = None, 0
         while not task.done() and ts is not None and not ts.last():
@@ -233,9 +257,7 @@ class ForceExperimentRunner:
             step += 1
             m = task.measure(physics)
             phase = task.phase
-            if not touched:
-                pre_contact = max(pre_contact, float(np.linalg.norm(m["object_pos"] - start_pos)))
-                touched = m["contact"]
+            positions.append(m["object_pos"])
             if phase in carried:
                 ref = m["pos_in_hand"] if ref is None else ref
                 slip = max(slip, float(np.linalg.norm(m["pos_in_hand"] - ref)))
@@ -243,8 +265,6 @@ class ForceExperimentRunner:
                     drop_mass = m["mass"]
             if m["contact"]:
                 last_contact_t = task.time
-            elif last_contact_t is not None and (switch_t is not None or open_t is not None):
-                speeds_after.append((task.time - last_contact_t, m["speed"]))
             phases.append(phase)
             for key, value in (("time", task.time), ("f_n", m["f_n"]), ("f_t", m["f_t"]),
                                ("f_n_filtered", _get(td, F_NORMAL)), ("f_t_filtered", _get(td, F_TANGENTIAL)),
@@ -259,7 +279,7 @@ class ForceExperimentRunner:
         release_start = switch_t if feedback else open_t
         release_time = (last_contact_t - release_start) if (release_start is not None and last_contact_t is not None
                                                            and last_contact_t >= release_start and free) else float("nan")
-        after = [v for t, v in speeds_after if t <= 0.5]
+        pre_contact = pre_contact_movement(np.asarray(positions).reshape(-1, 3), start_pos, signals["contact"] > 0)
         dropped = slip > self.drop_slip or error is not None
         on_target = error is None and task.on_target(physics, self.place_tolerance, self.handover_tolerance)
         metrics = {
@@ -273,7 +293,7 @@ class ForceExperimentRunner:
             "pre_contact_mm": 1000 * pre_contact,
             "peak_normal_n": float(np.nanmax(signals["f_n"])) if len(signals["f_n"]) else float("nan"),
             "release_time_s": float(release_time),
-            "post_release_speed": float(max(after)) if after else float("nan"),
+            "post_release_speed": release_speed(signals["time"], signals["contact"] > 0, signals["speed"], release_start),
             "final_mass_kg": float(task.measure(physics)["mass"]) if error is None else float(rows["mass"][-1] if rows["mass"] else "nan"),
             "drop_mass_kg": float("nan") if drop_mass is None else drop_mass,
             "physics_error": error is not None,

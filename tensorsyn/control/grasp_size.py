@@ -3,24 +3,27 @@
 The controlled variable is the *grasp size* (thumb-tip to index-tip distance, metres); the
 synergy decoder turns it into a posture. Per 50 Hz sensor sample:
 
-* filters (4.3.2): f'(n) = a f(n) + (1 - a) f'(n-1), a = ``alpha_tangential`` on the tangential
-  force (the fingertip x, y components; their norm, averaged over the grasp type's fingertips) and
-  a = ``alpha_normal`` on the normal force (z, same average); the world-frame net tangential force
-  used for the release test gets the tangential filter too.
-  ``tangential="load"`` replaces the per-tip tangential norm by the load per fingertip,
-  |sum_i F_i| / n (the net world-frame fingertip force, normal components included): the force the
-  grasp must carry (weight, inertia, a person's pull). Squeezing with non-opposed fingertips (a
-  tripod) gives each contact friction forces that cancel in the sum but not in the per-tip norms;
-  with those in f_t, f_des = G f_t + f_offset grows with the squeeze itself whenever f_t / f_n > 1/G.
-  The release test then uses the same net force: its direction is the load's (along gravity while
-  carrying, upwards once a support or a person takes the object), where the tangential-only sum of
-  tilted pads can point up while the hand still carries the weight.
+* signals: f_t = the tangential force of eq. 4.1. ``tangential="sum"`` (thesis 4.3.2: "the sum
+  of the x and y component forces measured in the fingertips") is |sum_i R_i (f_x, f_y, 0)_i|, the
+  grasp type's fingertips' tangential components summed as world-frame vectors: a pinch carrying
+  an object of weight W by friction reads W, and squeeze friction that cancels between opposed
+  fingertips reads nothing. ``tangential="load"`` is |sum_i R_i f_i| / n, the net fingertip force
+  per fingertip (normal components included); it divides by the n fingertips, so G acts as G / n
+  against the thesis' sum. f_n = the mean normal (z) force over the grasp's fingertips.
+* filters (4.3.2): f'(n) = a f(n) + (1 - a) f'(n-1), a = ``alpha_tangential`` on f_t and on the
+  world-frame net fingertip force used by the release test, a = ``alpha_normal`` on f_n.
+  The release test uses the net force (normal components included): its direction is the load's
+  (along gravity while carrying, upwards once a support or a person takes the object), where the
+  tangential-only sum of tilted pads can point up while the hand still carries the weight.
 * GRASP: f_des = G f_t + f_offset (4.1), thresholds f_low = f_des, f_high = f_des + w, and
   (4.2 as the text and Figure 4.3 describe it) g <- g - K [f_low - f_n]_+ + K [f_n - f_high]_+ :
   close while the force is below f_low, open while it is above f_high, hold in between.
-  Eq. 4.2 as printed, K (1[df_low>0] df_low - 1[df_high>0] df_high) with df = f_thr - f_n,
-  would open when the force is too low and never open when it is too high; the thesis' own text
-  ("decrease the grasp size to apply greater force") fixes the signs used here.
+  Eq. 4.2 as printed, g <- g + K (1[df_low>0] df_low - 1[df_high>0] df_high) with the thesis'
+  df_low = f_low - f_n and df_high = f_high - f_n, never opens: df_high > 0 only while
+  f_n < f_high, so when the force is too high (f_n > f_high) both indicator terms are zero, and
+  when it is too low the grasp size grows (opens) by K df_low. The text ("the grasp size is
+  reduced to apply greater force", "increase ... to apply less force") and Figure 4.3 fix the
+  signs used here.
 * RELEASE (4.2.2): entered once the angle between the net world-frame tangential force on the
   fingertips and gravity exceeds 90 degrees (strictly); then g <- g + K f_n (4.3). The test is
   armed only after the fingertips have carried a load along gravity (angle < 90 degrees, net force
@@ -48,7 +51,7 @@ from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL
 
 GRASP, RELEASE = 0, 1
 FAULT_POLICIES = ("error", "hold")
-TANGENTIAL = ("mean", "load")
+TANGENTIAL = ("sum", "load")
 
 
 class GraspSizeController(TensorDictModuleBase):
@@ -64,7 +67,7 @@ class GraspSizeController(TensorDictModuleBase):
     def __init__(self, *, n_tips: int, tips: Sequence[int], g_min: float, g_max: float, f_offset: float = 0.05,
                  gain: float = 2.0, K: float = 0.0008, width: float = 0.1, alpha_tangential: float = 0.7,
                  alpha_normal: float = 0.5, release: bool = True, release_min_force: float = 0.03, arm_samples: int = 10,
-                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "load"):
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "sum"):
         super().__init__()
         if tangential not in TANGENTIAL:
             raise ValueError(f"controller.tangential={tangential!r}: expected one of {TANGENTIAL}")
@@ -136,15 +139,14 @@ class GraspSizeController(TensorDictModuleBase):
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         f, rot, finite = self._reading(td)
         f, rot = f[..., self.tips, :], rot[..., self.tips, :, :]
-        if self.tangential == "mean":
-            f_t_raw = f[..., :2].norm(dim=-1).mean(-1)
+        f_world_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2)  # net fingertip force, world
+        if self.tangential == "sum":
+            tangential = f.clone()
+            tangential[..., 2] = 0.0
+            f_t_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2).norm(dim=-1)
         else:
-            f_t_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2).norm(dim=-1) / len(self.tips)
+            f_t_raw = f_world_raw.norm(dim=-1) / len(self.tips)
         f_n_raw = f[..., 2].mean(-1)
-        tangential = f.clone()
-        if self.tangential == "mean":
-            tangential[..., 2] = 0.0  # net tangential force, world
-        f_world_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2)  # load: net fingertip force, world
 
         f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(F_TANGENTIAL)
         f_n = self.alpha_n * f_n_raw + (1 - self.alpha_n) * td.get(F_NORMAL)
