@@ -30,6 +30,7 @@ robot_base_offset: [-0.44, 0.27, 0.0]   # robot=jaco: the base this far along th
                           # and height, from the start wrist pose (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos
 synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
 only: null                # a list of experiment names to run; null = all
+only_props: null          # a list of props each experiment is restricted to; null = the experiments' own lists
 smoke: false              # true: pick_place with smoke_prop, feedback and open loop
 smoke_prop: bottle
 

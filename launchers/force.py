@@ -31,7 +31,7 @@ def main(cfg: DictConfig) -> None:
         runner = instantiate(cfg.runner, logger=run.logger, out_dir=run.dir,
                              **({"methods": ["feedback", "open_loop"]} if cfg.smoke else {}))
         rows = runner.run(model, {n: instantiate(cfg.experiments[n]) for n in names}, instantiate(cfg.props), td,
-                          manifest, only_props=[cfg.smoke_prop] if cfg.smoke else None)
+                          manifest, only_props=[cfg.smoke_prop] if cfg.smoke else cfg.only_props)
         summary = runner.summary(rows)
         run.finish(summary, manifest)
     print((run.dir / "results.md").read_text())

@@ -144,3 +144,66 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     assert rise > 0.025, f"the wrist rose {rise * 1000:.1f} mm of the commanded 50 mm"
     assert np.abs(np.asarray(data.qpos[task.robot._qpos_ids]) - arm_q0).max() > 0.02  # the arm's joints moved it
     assert task.tracking_error()["wrist_error_max_mm"] < 25.0
+
+
+def test_pre_contact_movement_counts_until_the_first_hand_contact():
+    """An episode is valid only if the prop stayed put until the hand first touched it: movement
+    after that first contact is the method's, not the set-up's."""
+    from tensorsyn.control.experiment import pre_contact_movement
+
+    start = np.array([0.0, 0.0, 0.1])
+    pos = np.array([[0.0, 0.0, 0.1], [0.0, 0.001, 0.1], [0.0, 0.003, 0.1], [0.0, 0.05, 0.1]])
+    contact = np.array([False, False, True, True])
+    assert pre_contact_movement(pos, start, contact) == pytest.approx(0.003)  # the push after contact is excluded
+    fell = pos.copy()
+    fell[1, 2] = 0.02  # fell off its support before any contact
+    assert pre_contact_movement(fell, start, contact) == pytest.approx(0.08, abs=1e-4)
+    assert pre_contact_movement(pos, start, np.zeros(4, dtype=bool)) == pytest.approx(0.05)  # never touched: all steps
+
+
+def test_release_speed_is_the_fastest_object_speed_just_after_the_last_contact():
+    from tensorsyn.control.experiment import release_speed
+
+    time = np.arange(0.0, 2.0, 0.1)
+    contact = time < 1.0
+    speed = np.where(time < 1.0, 0.5, 0.02)  # carried fast, then put down gently
+    speed[12] = 0.08
+    speed[19] = 0.9  # long after: another event, not the release
+    assert release_speed(time, contact, speed, release_start=0.5) == pytest.approx(0.08)
+    speed[13] = 0.3  # thrown: fast within 0.5 s of the last contact
+    assert release_speed(time, contact, speed, release_start=0.5) == pytest.approx(0.3)
+    assert np.isnan(release_speed(time, contact, speed, release_start=None))  # never released
+    assert np.isnan(release_speed(time, np.ones_like(contact), speed, release_start=0.5))  # still in contact
+
+
+def test_coins_grow_the_mass_smoothly_without_divergence(shadow, one_thread):
+    """The coins experiment pours coin after coin into the cup held by the hand (the recorded grasp,
+    after the person lets go): the mass grows by at most coin_mass x control step / pour per step,
+    reaches cup + coins x coin_mass, and no step diverges (the old 70-90 g steps hit mjWARN_BADQACC)."""
+    from dataclasses import replace
+
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tensorsyn.control.calibration import recorded_grasp
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force")
+    exp = replace(instantiate(cfg.experiments.coins), coins=4)
+    obj = instantiate(cfg.props)["plastic_cup"]
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    env = task.environment(0)
+    env.reset()
+    ctrl = task.posture_to_ctrl(rec.posture.numpy())
+    masses = []
+    while task.phase != "hold":  # through the close, let-go and coin phases
+        env.step(ctrl)
+        assert not task.diverged(env.physics), f"diverged in {task.phase} at t={task.time:.2f}s"
+        masses.append(task.measure(env.physics)["mass"])
+    steps = np.diff(masses)
+    assert steps.min() >= -1e-12 and steps.max() <= exp.coin_mass * 0.02 / exp.durations["pour"] + 1e-9
+    assert masses[-1] == pytest.approx(obj.mass + 4 * exp.coin_mass)
