@@ -30,9 +30,10 @@ class Person:
         if self._engaged:
             self._s0, self._since, self._engaged = self.weight(t), t, False
 
-    def hold(self, anchor: np.ndarray) -> None:
-        """Start the episode already holding the object at ``anchor``."""
-        self._s0, self._since, self._engaged, self._anchor = 1.0, -np.inf, True, np.array(anchor, dtype=float)
+    def hold(self, pos: np.ndarray) -> None:
+        """Start the episode already holding the object still at ``pos`` (its push already given)."""
+        self._s0, self._since, self._engaged = 1.0, -np.inf, True
+        self._anchor = np.array(pos, dtype=float) - np.array([0.0, 0.0, self.push])
 
     @property
     def engaged(self) -> bool:

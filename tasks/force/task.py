@@ -514,8 +514,8 @@ class ForceTask(composer.Task):
             mass = self.obj_mass0 + (k - 1 + share) * exp.coin_mass
             model.body_inertia[b] = self._inertia0 * mass / self.obj_mass0
             model.body_mass[b] = mass
-        if phase == "handover":
-            self.person.engage(self._time, data.xpos[b].copy())
+        if phase == "handover" and not self.person.engaged and any(True for _ in self._hand_prop_contacts(data)):
+            self.person.engage(self._time, data.xpos[b].copy())  # takes it from the hand, not from the floor
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
         data.xfrc_applied[b] = self.person.wrench(self._time, float(model.body_mass[b]), float(model.body_inertia[b].mean()),

@@ -9,9 +9,11 @@ The task is used through the methods :class:`tasks.force.ForceTask` provides (``
 
 Methods: ``feedback`` (grasp + release, thesis 4.2.3), ``no_release`` (the same controller without
 the release logic), ``open_loop`` (a fixed grasp size from the dataset, no force feedback: the
+recorded grasp's squeeze, commanded minus measured aperture, below the contact aperture g_c; the
 hand closes to it at a constant rate over the ``close`` phase and opens to g_max at the recorded
 ``open`` waypoint) and ``open_loop_tight`` (the same at the tightest grasp size the controller may
-command, g_min).
+command, g_min). g_c is where the episode's decoded posture family puts the grasp type's contact
+points (pads) the prop's width apart, so the prop, centred between them, is touched at g_c.
 
 Scores (per episode): ``valid`` (the prop moved less than ``pre_contact_tolerance`` before the
 first hand contact: otherwise the set-up failed, not the method), ``success`` (never dropped, and
@@ -39,11 +41,11 @@ from tensordict import TensorDictBase
 
 from tensorsyn.control.calibration import RecordedGrasp, recorded_grasp
 from tensorsyn.control.grasp_size import RELEASE, GraspSizeController
-from tensorsyn.control.keys import (F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FINGERTIP_FORCE, FINGERTIP_ROTATION,
+from tensorsyn.control.keys import (APERTURE_TABLE, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FINGERTIP_FORCE, FINGERTIP_ROTATION,
                                     GRASP_SIZE, GRASP_STATE, POSTURE, RELEASE_ENABLED)
 from tensorsyn.control.plots import plot_signals
 from tensorsyn.control.policy import SynergyForcePolicy
-from tensorsyn.control.results import results_table, summary
+from tensorsyn.control.results import results_table, summary, write_report
 from tensorsyn.hands import HandKinematics
 from tensorsyn.runs import atomic_write_text
 
@@ -88,12 +90,25 @@ def release_speed(time: np.ndarray, contact: np.ndarray, speed: np.ndarray, rele
     return float(speed[after].max()) if np.any(after) else float("nan")
 
 
+def pad_contact_aperture(hand, grasp_type: str, postures: torch.Tensor, apertures: torch.Tensor, width: float) -> float:
+    """The fingertip aperture (m) at which the grasp type's contact points (the pads, thumb side
+    against finger side) of a decoded posture family are ``width`` apart: where the family first
+    touches a prop of that width. ``postures`` [n, n_joints] and ``apertures`` [n] tabulate the
+    family; the gap is interpolated (clamped at the family's ends)."""
+    contacts = hand.grasp_type_specs[grasp_type].contacts
+    pts, _ = HandKinematics(hand).points(postures.to(torch.float64), list(contacts))
+    sides = torch.tensor(list(contacts.values()))
+    gap = (pts[:, sides > 0].mean(1) - pts[:, sides < 0].mean(1)).norm(dim=-1).numpy()
+    order = np.argsort(gap)
+    return float(np.interp(width, gap[order], apertures.double().numpy()[order]))
+
+
 class ForceExperimentRunner:
     """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
     episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
 
     Episode parameters (metres, newtons, seconds): the hand opens at g_c + ``open_margin`` (= g_max,
-    where g_c is the grasp size at which the recorded grasp touched the prop), the controller may
+    g_c: the contact aperture, see the module docstring), the controller may
     close to g_c - ``squeeze_range`` (= g_min); a release is complete after ``released_steps``
     samples of filtered normal force under ``released_force`` or after ``release_timeout``.
     """
@@ -150,6 +165,7 @@ class ForceExperimentRunner:
         if self.out_dir is not None:
             atomic_write_text(self.out_dir / "results.md", results_table(rows))
             atomic_write_text(self.out_dir / "results.json", json.dumps(rows, indent=2))
+            write_report(rows, self.out_dir)
         return rows
 
     def summary(self, rows: list[dict]) -> dict[str, float]:
@@ -177,9 +193,13 @@ class ForceExperimentRunner:
             z = policy.sample_prior(1, torch.Generator().manual_seed(seed))
         td = policy.reset(z, torch.zeros(1))
         open_margin = self.open_margin
-        if policy.aperture:  # grasp sizes are fingertip apertures: the recorded ones carry over as measured
+        if policy.aperture:  # grasp sizes are fingertip apertures; contact where this family's pads span the prop
             lo, hi = (float(v) for v in policy.aperture_range(td)[0])
-            g_contact, g_fixed = min(recorded.tip_distance, hi - open_margin), recorded.grasp_size
+            conditions = policy.conditions[None]
+            g_contact = min(pad_contact_aperture(task.hand, policy.grasp_type_name, policy.postures(td, conditions)[0],
+                                                 td.get(APERTURE_TABLE)[0], task.obj.side_width(task.obj.sides[0])),
+                            hi - open_margin)
+            g_fixed = g_contact - (recorded.tip_distance - recorded.grasp_size)  # the recorded grasp's squeeze
         else:
             sizes = torch.linspace(0.0, 0.15, 76)
             g_contact = contact_grasp_size(task.hand, policy.postures(td, sizes[None])[0], sizes, recorded.tip_distance)

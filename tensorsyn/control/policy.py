@@ -73,7 +73,7 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if aperture and hand is None:
             raise ValueError("SynergyForcePolicy(aperture=True) needs the hand (HandSpec) for its fingertip kinematics")
         self._kinematics = HandKinematics(hand) if aperture else None
-        self._conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
+        self.conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.grasp_type_name = grasp_type
         self.grasp_type = torch.nn.functional.one_hot(torch.tensor(grasp_types.index(grasp_type)), len(grasp_types)).float()
         self.conditioner = model.conditioner
@@ -114,13 +114,13 @@ class SynergyForcePolicy(TensorDictModuleBase):
         td.set(GRASP_TYPE, self.grasp_type.expand(b, -1))
         td.set(POSTURE, torch.full((b, self.model.hand.n_joints), float("nan")))
         if self.aperture:
-            fk = self._kinematics.grasp_size(self.postures(td, self._conditions.expand(b, -1)).flatten(0, 1).double())
+            fk = self._kinematics.grasp_size(self.postures(td, self.conditions.expand(b, -1)).flatten(0, 1).double())
             table = torch.cummax(fk.reshape(b, -1), -1).values
             span = table[:, -1] - table[:, 0]
             if bool((span < 1e-3).any()):
                 raise ValueError(f"the cVAE's decoded {self.grasp_type_name!r} family spans under 1 mm of fingertip "
-                                 f"aperture over grasp_size condition {self._conditions[0].item():.3f}-"
-                                 f"{self._conditions[-1].item():.3f} (rows {torch.nonzero(span < 1e-3).flatten().tolist()}): "
+                                 f"aperture over grasp_size condition {self.conditions[0].item():.3f}-"
+                                 f"{self.conditions[-1].item():.3f} (rows {torch.nonzero(span < 1e-3).flatten().tolist()}): "
                                  f"it ignores its grasp-size condition (train longer, or aperture=false)")
             td.set(APERTURE_TABLE, table)
         return self.decode(td, first=True)
@@ -135,7 +135,7 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if not self.aperture:
             return sizes
         table = td.get(APERTURE_TABLE)
-        cond = self._conditions.double()
+        cond = self.conditions.double()
         cols = [interp(sizes[:, k].double(), table, cond) for k in range(sizes.shape[1])]
         return torch.stack(cols, -1).to(sizes.dtype)
 
