@@ -15,7 +15,8 @@ def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    t, phase = signals["time"], signals["phase"]
+    t = signals["time"]
+    phase = np.array([p.split("_")[0] if p.startswith("coin_") else p for p in signals["phase"].tolist()])  # one band colour for all coins
     grows = np.ptp(signals["mass"]) > 1e-9 if len(signals["mass"]) else False
     fig, axes = plt.subplots(3 if grows else 2, 1, figsize=(11, 7.5 if grows else 5.5), sharex=True)
     ax_f, ax_g = axes[0], axes[1]
