@@ -32,16 +32,16 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from tensorsyn.sim.arena import GraspArena
 from tasks.force.person import Person
 from tasks.force.sensors import FingertipForceSensors
 from tasks.force.waypoints import WristTrajectory
-from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import axis_angle_quat, matrix_to_quat, quat_conj, quat_mul, quat_rotate, quat_to_matrix
+from tensorsyn.sim.arena import GraspArena
 from tensorsyn.sim.osc import orientation_error
+from tensorsyn.sim.scene import build_grasp_scene
 
 ENDINGS = ("place", "handover")
 STARTS = ("table", "person")
