@@ -99,7 +99,7 @@ def test_same_seed_regenerates_bit_for_bit(small_run, shadow, thesis_objects, gr
 
 def test_impossible_combination_is_reported_not_forced(shadow, grasp_physics):
     """An adduction grip (object between index and middle finger) on a 14 cm ball cannot be formed."""
-    objects = ObjectSet({"huge_ball": {"shape": "sphere", "size": [0.07], "size_label": "large"}})
+    objects = ObjectSet({"huge_ball": {"shape": "sphere", "size": [0.07], "size_label": "large", "mass": 0.1}})
     cfg = SynthesisConfig(grasps_per_cell=1, attempts_per_grasp=1, grasp_types=["adduction_grip", "tip_pinch"])
     with pytest.raises(RuntimeError, match="no cell produced a grasp"):
         synthesize(shadow, objects, grasp_physics, cfg, seed=0, progress=False)
