@@ -351,16 +351,6 @@ def _bundled(hand):
     return load_dataset(bundled_dataset_path(hand.name), hand)[0]
 
 
-def _bundled_outside_limits():
-    hand = hydra.utils.instantiate(omegaconf.OmegaConf.load("conf/hand/shadow.yaml"))
-    lim = joint_limits(hand)
-    q = _bundled(hand)["posture"]
-    return bool(((q < lim[:, 0] - 1e-6) | (q > lim[:, 1] + 1e-6)).any())
-
-
-@pytest.mark.xfail(_bundled_outside_limits(), strict=True,
-                   reason="the bundled dataset predates the coupled-joint limit fix in HandSpec.apply_coupling; "
-                          "regenerate it with launchers/datagen.py write_bundled=true")
 def test_bundled_dataset_round_trips_through_csv(tmp_path, hand):
     """Any dataset the synthesizer makes can be exported with write_grasps_csv and read back equal."""
     td = _bundled(hand)

@@ -48,25 +48,35 @@ def test_recorded_fields_are_consistent(small_run, shadow):
     torch.testing.assert_close(td[schema.GRASP_SIZE], fk.grasp_size(td[schema.POSTURE].double()).float())
     torch.testing.assert_close(td[schema.ROTATION].norm(dim=-1), torch.ones(len(td)), atol=1e-5, rtol=0)
     assert set(td[schema.OBJECT_SIZE].tolist()) == {0.0}  # both objects are the small ones
+    torch.testing.assert_close(td[schema.CONTACT_POSTURE], td[schema.MEASURED_POSTURE])
+    assert not torch.equal(td[schema.START_POSTURE], td[schema.CONTACT_POSTURE])  # the fingers moved
+    # verified = the gravity hold and all six disturbance directions
+    assert (td[schema.DIRECTIONS_HELD][td[schema.VERIFIED]] == 6).all()
+    assert (td[schema.DIRECTIONS_HELD][~td[schema.VERIFIED]] < 6).all()
+    assert (td[schema.WORST_DISPLACEMENT] <= 0.05).all()
 
 
 def test_verification_keeps_a_held_grasp(small_run, shadow, thesis_objects, grasp_physics):
     g = _held_grasp(small_run[0])
-    # Start in the measured (touching) posture and command the recorded (squeezing) one.
-    result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], g[schema.POSITION])
-    assert result.held[0] and result.drift[0] < 0.02
+    # Start in the stored start posture and command the recorded (squeezing) one: the same verdict.
+    result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.START_POSTURE], g[schema.POSTURE], g[schema.POSITION])
+    assert result.held[0] and result.drift[0] < 0.02 and result.directions_held[0] == 6
 
 
 def test_six_direction_disturbance_separates_light_and_heavy_loads(small_run, shadow, thesis_objects, grasp_physics):
-    """A held grasp holds a tiny load in all six directions; a load of 50 N pulls it out in all six;
-    without the disturbance phase nothing is recorded and the hold verdict is unchanged."""
+    """A held grasp holds a tiny load in all six directions; a load of 50 N pulls it out in all six
+    (not verified: the verdict needs all six; the flying object's displacement is capped); without
+    the disturbance phase nothing is recorded and the hold verdict is unchanged."""
+    from tensorsyn.data.verify import DISPLACEMENT_CAP
+
     g = _held_grasp(small_run[0])
-    args = (shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], g[schema.POSITION])
-    off, light = _verify(*args), _verify(*args, disturb_time=0.5, disturb_load=1e-3)
+    args = (shadow, thesis_objects, grasp_physics, g, g[schema.START_POSTURE], g[schema.POSTURE], g[schema.POSITION])
+    off, light = _verify(*args, disturb_time=0.0), _verify(*args, disturb_time=0.5, disturb_load=1e-3)
     heavy = _verify(*args, disturb_time=0.5, disturb_load=50.0)
-    assert off.directions_held is None and light.held[0] == off.held[0]
+    assert off.directions_held is None and off.held[0] and light.held[0]
     assert light.directions_held[0] == 6 and light.worst_displacement[0] < 0.005
-    assert heavy.directions_held[0] == 0 and heavy.worst_displacement[0] > 0.02
+    assert heavy.directions_held[0] == 0 and not heavy.held[0]
+    assert 0.02 < heavy.worst_displacement[0] <= DISPLACEMENT_CAP
 
 
 def test_verification_rejects_an_open_hand(small_run, shadow, thesis_objects, grasp_physics):

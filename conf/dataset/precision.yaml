@@ -22,8 +22,8 @@ verify:
   hold_time: 2.0         # s, gravity on
   max_drift: 0.02        # m, object motion relative to the hand during the hold
   max_rotation: 0.6      # rad
-  # six-direction disturbance test after the hold (issue 17): 0 = off until the bundled dataset is
-  # regenerated with it; 2.0 s each direction; load null = the object's weight, or newtons
-  disturb_time: 0.0
+  # six-direction disturbance test after the hold: s per direction (0 = off); a grasp is verified
+  # when it holds all six; load null = the object's weight, or newtons
+  disturb_time: 2.0
   disturb_load: null
   nthread: 2

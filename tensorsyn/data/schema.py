@@ -7,6 +7,12 @@ key                shape / dtype   meaning
 =================  ==============  ===========================================================
 posture            [n_joints] f32  commanded joint angles of the grasp, hand config's joint order
 measured_posture   [n_joints] f32  joint angles measured at the end of the physics hold
+start_posture      [n_joints] f32  joint angles the physics verification started from (the IK contact
+                                   posture): replaying it with ``posture`` reproduces ``verified``
+contact_posture    [n_joints] f32  joint angles in contact at the end of verification (after the hold,
+                                   where the disturbance test and a regrasp start)
+directions_held    [] i64          disturbance directions (of 6: +-x, +-y, +-z of the hand) held
+worst_displacement [] f32          largest object displacement over the six directions (m, capped)
 grasp_type         [n_types] f32   one-hot over the manifest's ``grasp_types`` (the hand's vocabulary)
 object_shape       [3] f32         one-hot over OBJECT_SHAPES
 object_size        [] f32          size label: large 1.0, medium 0.5, small 0.0 (thesis 3.2.1)
@@ -17,7 +23,7 @@ position           [3] f32         object centre in the hand frame (m)
 rotation           [4] f32         object orientation in the hand frame, unit quaternion (w,x,y,z)
 object_id          [] i64          index into the manifest's ``objects`` list
 side_id            [] i64          index into that object's ``sides`` list
-verified           [] bool         held in MuJoCo physics (close, gravity on, hold)
+verified           [] bool         held in MuJoCo physics (close, gravity on, hold, six directions)
 =================  ==============  ===========================================================
 
 The grasp-type vocabulary is not fixed here: each hand declares its grasp types
@@ -35,6 +41,10 @@ from tensorsyn.objects import OBJECT_SHAPES, SIZE_LABELS  # the object vocabular
 
 POSTURE = "posture"
 MEASURED_POSTURE = "measured_posture"
+START_POSTURE = "start_posture"
+CONTACT_POSTURE = "contact_posture"
+DIRECTIONS_HELD = "directions_held"
+WORST_DISPLACEMENT = "worst_displacement"
 GRASP_TYPE = "grasp_type"
 OBJECT_SHAPE = "object_shape"
 OBJECT_SIZE = "object_size"

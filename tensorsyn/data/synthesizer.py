@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Callable
 
+import numpy as np
 import torch
 from tensordict import TensorDict
 from tqdm.auto import tqdm
@@ -27,7 +28,7 @@ from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import canonical, matrix_to_quat
 
-GENERATOR_VERSION = "precision-synth-2"
+GENERATOR_VERSION = "precision-synth-3"
 _IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what synthesis keeps of an IK batch
 
 
@@ -134,8 +135,9 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
         raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
     idx = torch.tensor(chosen)
     cat = lambda name: torch.cat([getattr(s, name) for s in solutions])[idx]
-    posture, command, position, rotation = cat("posture"), cat("command"), cat("position"), cat("rotation")
-    quat = canonical(matrix_to_quat(rotation.numpy()))
+    # Verified exactly as stored (float32), so a replay of the stored grasp reproduces its verdict.
+    posture, command, position, rotation = (cat(k).float().double() for k in ("posture", "command", "position", "rotation"))
+    quat = canonical(matrix_to_quat(rotation.numpy())).astype(np.float32).astype(np.float64)
     chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
     with GraspVerifier(hand, physics, config.verify) as verifier:
         parts = []
@@ -155,6 +157,8 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     td = TensorDict({
         schema.POSTURE: command.float(),
         schema.MEASURED_POSTURE: measured.float(),
+        schema.START_POSTURE: posture.float(),
+        schema.CONTACT_POSTURE: measured.float(),
         schema.GRASP_TYPE: schema.one_hot([c.grasp_type for c in chosen_cells], hand.grasp_type_names),
         schema.OBJECT_SHAPE: torch.nn.functional.one_hot(torch.tensor([c.obj.shape_index for c in chosen_cells]), len(schema.OBJECT_SHAPES)).float(),
         schema.OBJECT_SIZE: torch.tensor([c.obj.size_value for c in chosen_cells], dtype=torch.float32),
@@ -167,6 +171,9 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
         schema.SIDE_ID: torch.tensor([c.obj.sides.index(c.side) for c in chosen_cells]),
         schema.VERIFIED: torch.as_tensor(result.held),
     }, batch_size=[len(chosen)])
+    if result.directions_held is not None:
+        td[schema.DIRECTIONS_HELD] = torch.as_tensor(result.directions_held, dtype=torch.int64)
+        td[schema.WORST_DISPLACEMENT] = torch.as_tensor(result.worst_displacement, dtype=torch.float32)
     counts = []
     for c, cell in enumerate(cells):
         members = [k for k, i in enumerate(chosen) if int(cell_of_row[i]) == c]
@@ -193,6 +200,7 @@ def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions
     return {
         "hand": hand.name,
         "joints": list(hand.joints),
+        "actuator": hand.actuator,
         "grasp_types": hand.grasp_type_names,
         "seed": int(seed),
         "generator_version": GENERATOR_VERSION,
@@ -211,5 +219,5 @@ def synthesis_identity(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptio
                        seed: int) -> dict:
     """What a synthesis run produces (the checkpoint folder's identity): equal identities, equal datasets."""
     manifest = dataset_manifest(hand, objects, physics, config, seed, SynthesisReport([], []))
-    return {k: manifest[k] for k in ("hand", "joints", "grasp_types", "seed", "generator_version", "objects",
+    return {k: manifest[k] for k in ("hand", "joints", "actuator", "grasp_types", "seed", "generator_version", "objects",
                                      "synthesis", "physics")}

@@ -1,9 +1,11 @@
-"""Physics verification of candidate grasps: close the fingers, switch gravity on, hold.
+"""Physics verification of candidate grasps: close the fingers, switch gravity on, hold, disturb.
 
 A grasp counts as verified only if, after ``close_time`` s of the position actuators pressing the
 pads into the object (gravity off) and ``hold_time`` s with gravity on, the object has moved less
 than ``max_drift`` relative to the hand and both virtual fingers of its grasp type (the two sides of
-the opposition, GRASP taxonomy) still touch it through at least one of their designated segments. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
+the opposition, GRASP taxonomy) still touch it through at least one of their designated segments,
+and then (``disturb_time`` > 0) the same holds under a load of the object's weight along each of
+the six directions of the hand frame in turn, gravity off. Grasps are simulated in batches with ``mujoco.rollout`` on ``nthread`` threads;
 gravity is a model option, so each phase uses its own model copy (``docs/simulation.md``).
 """
 
@@ -22,6 +24,8 @@ from tensorsyn.sim.rollouts import CTRL_AND_FORCES, BatchedPhysics
 
 # The six load directions of the disturbance test, in the hand frame.
 DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [0, 0, 1.0], [0, 0, -1.0]])
+# Recorded displacements stop here (m): past the drift bound the distance says nothing more.
+DISPLACEMENT_CAP = 0.05
 
 
 @dataclass
@@ -35,8 +39,9 @@ class VerifyConfig:
     segment_steps: int = 250
     # Six-direction disturbance test after the hold (0 s = off): gravity off, an external force on
     # the object along +-x, +-y, +-z of the hand frame in turn, each for ``disturb_time`` from the
-    # held state; ``disturb_load`` newtons, or None for the object's own weight.
-    disturb_time: float = 0.0
+    # held state; ``disturb_load`` newtons, or None for the object's own weight. With it on, a grasp
+    # is verified when it holds the gravity hold and all six directions.
+    disturb_time: float = 2.0
     disturb_load: float | None = None
 
 
@@ -48,7 +53,7 @@ class VerifyResult:
     contacts_ok: np.ndarray  # [B] bool: each virtual finger touches the object with a designated segment
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
     directions_held: np.ndarray | None = None  # [B] int: disturbance directions (of 6) held; None when off
-    worst_displacement: np.ndarray | None = None  # [B] largest object drift over the six directions (m)
+    worst_displacement: np.ndarray | None = None  # [B] largest object drift over the six directions (m, capped)
 
 
 class GraspVerifier(BatchedPhysics):
@@ -99,33 +104,52 @@ class GraspVerifier(BatchedPhysics):
             self._disturb(idx, scenes, [p[1] for p in pairs], state, control, grasp_types, out)
 
     def _disturb(self, idx, scenes, weightless_models, state, control, grasp_types, out) -> None:
-        """The six-direction test: all 6 x B worlds in one batched rollout (ctrl + xfrc_applied)."""
-        B, rows = len(idx), []
-        for s, ctrl, m in zip(scenes, control[:, 0], weightless_models):
-            load = self.cfg.disturb_load
+        """The six-direction test: the 6 x B' worlds of the grasps that held the gravity hold in one
+        batched rollout (ctrl + xfrc_applied), checked every ``segment_steps``; a world whose object
+        has left the drift or rotation bound is stopped there (it failed; with gravity off a slipping
+        object would fly on, so its displacement is recorded where it was caught, at most
+        ``DISPLACEMENT_CAP``)."""
+        nd, held = len(DIRECTIONS), [k for k, i in enumerate(idx) if out.held[i]]
+        for k, i in enumerate(idx):  # failed the hold: no direction held
+            out.directions_held[i], out.worst_displacement[i] = 0, min(out.drift[i], DISPLACEMENT_CAP)
+        if not held:
+            return
+        rows, models, worlds = [], [], []
+        for k in held:
+            s, load = scenes[k], self.cfg.disturb_load
             if load is None:
                 load = float(s.model.body_subtreemass[s.object_body_id]) * float(np.linalg.norm(self.physics.gravity))
             frame = quat_to_matrix(s.hand_quat)  # hand-frame axes in world coordinates (columns)
             for d in DIRECTIONS:
                 xfrc = np.zeros((s.model.nbody, 6))
                 xfrc[s.object_body_id, :3] = load * (frame @ d)
-                rows.append(np.concatenate([ctrl, xfrc.ravel()]))
-        models = [m for m in weightless_models for _ in DIRECTIONS]
-        start = np.repeat(state, len(DIRECTIONS), axis=0)
-        ref = [s.object_pose_in_hand(self.load(s.model, st, collisions=False)) for s, st in zip(scenes, state)]
-        final = self.rollout(models, start, np.stack(rows)[:, None, :], int(round(self.cfg.disturb_time / self.dt)),
-                             segment=self.cfg.segment_steps, control_spec=CTRL_AND_FORCES)
-        for k, (s, i) in enumerate(zip(scenes, idx)):
-            held, worst = 0, 0.0
-            for j in range(len(DIRECTIONS)):
-                data = self.load(s.model, final[k * len(DIRECTIONS) + j])
-                p, q = s.object_pose_in_hand(data)
-                drift = float(np.linalg.norm(p - ref[k][0]))
-                rotation = float(np.linalg.norm(quat_difference(q, ref[k][1])))
-                worst = max(worst, drift)
-                held += bool(virtual_fingers_touch(s, data, grasp_types[i]) and drift < self.cfg.max_drift
-                             and rotation < self.cfg.max_rotation)
-            out.directions_held[i], out.worst_displacement[i] = held, worst
+                rows.append(np.concatenate([control[k, 0], xfrc.ravel()]))
+                models.append(weightless_models[k])
+                worlds.append(k)
+        rows, worlds = np.stack(rows)[:, None, :], np.array(worlds)
+        current = np.repeat(state[held], nd, axis=0)
+        ref = {k: scenes[k].object_pose_in_hand(self.load(scenes[k].model, state[k], collisions=False)) for k in held}
+        displacement, ok = np.zeros(len(worlds)), np.ones(len(worlds), bool)
+        nstep, done = int(round(self.cfg.disturb_time / self.dt)), 0
+        while done < nstep and ok.any():
+            alive = np.flatnonzero(ok)
+            n = min(self.cfg.segment_steps, nstep - done)
+            current[alive] = self.rollout([models[w] for w in alive], current[alive], rows[alive], n,
+                                          control_spec=CTRL_AND_FORCES)
+            done += n
+            for w in alive:
+                s, (p0, q0) = scenes[worlds[w]], ref[worlds[w]]
+                p, q = s.object_pose_in_hand(self.load(s.model, current[w], collisions=done >= nstep))
+                displacement[w] = min(float(np.linalg.norm(p - p0)), DISPLACEMENT_CAP)
+                ok[w] = displacement[w] < self.cfg.max_drift and float(np.linalg.norm(quat_difference(q, q0))) < self.cfg.max_rotation
+                if ok[w] and done >= nstep:  # the end: both virtual fingers still touch
+                    ok[w] = virtual_fingers_touch(s, self.probe(s.model), grasp_types[idx[worlds[w]]])
+        self._buffers.clear()  # shrinking batches leave one trajectory buffer per size
+        for k in held:
+            mine = worlds == k
+            i = idx[k]
+            out.directions_held[i], out.worst_displacement[i] = int(ok[mine].sum()), float(displacement[mine].max())
+            out.held[i] = bool(out.directions_held[i] == len(DIRECTIONS))
 
 
 def touching_geoms(scene, data) -> set[int]:

@@ -26,9 +26,9 @@ _START, _NOISE = 0, 1
 
 
 def start_posture(grasps: TensorDictBase) -> torch.Tensor:
-    """Joint angles a start grasp is placed at: the dataset's measured posture (fingers resting on
-    the object after its verification) where there is one, else the commanded posture."""
-    key = schema.MEASURED_POSTURE if schema.MEASURED_POSTURE in grasps.keys() else schema.POSTURE
+    """Joint angles a start grasp is placed at: the dataset's contact posture (fingers in contact
+    at the end of its verification) where there is one, else the measured, else the commanded posture."""
+    key = next(k for k in (schema.CONTACT_POSTURE, schema.MEASURED_POSTURE, schema.POSTURE) if k in grasps.keys())
     return grasps[key]
 
 

@@ -1,6 +1,6 @@
 """Verification throughput and the six-direction disturbance pass rate on the bundled grasps.
 
-Replays every verified bundled grasp (qpos = stored ``measured_posture``, targets = ``posture``)
+Replays every verified bundled grasp (qpos = stored ``start_posture``, targets = ``posture``)
 through :class:`GraspVerifier` three times: the gravity hold only, + six directions at each
 object's own weight, + six directions at 1 N (a 100 g object's weight). Prints evaluations/s and
 pass rates per grasp type. Run: ``python tests/benchmarks/verify_directions.py [n_grasps]``.
@@ -27,23 +27,24 @@ if len(sys.argv) > 1:  # an evenly spaced subset: every type and object
 names = [o["name"] for o in manifest["objects"]]
 objs = [objects[names[int(i)]] for i in td[schema.OBJECT_ID]]
 types = [manifest["grasp_types"][int(i)] for i in td[schema.GRASP_TYPE].argmax(-1)]
-args = (objs, types, td[schema.MEASURED_POSTURE].double().numpy(), td[schema.POSTURE].double().numpy(),
+args = (objs, types, td[schema.START_POSTURE].double().numpy(), td[schema.POSTURE].double().numpy(),
         td[schema.POSITION].double().numpy(), td[schema.ROTATION].double().numpy())
 print(f"{len(objs)} verified bundled grasps; masses (g): "
       + ", ".join(f"{o.name} {1000 * o.mass:.0f}" for o in objects))
-for label, extra in (("hold only", {}), ("6 dirs, own weight", dict(disturb_time=2.0)),
-                     ("6 dirs, 1 N", dict(disturb_time=2.0, disturb_load=1.0))):
+runs = (("hold only", dict(disturb_time=0.0)), ("6 dirs, own weight", dict(disturb_time=2.0)),
+        ("6 dirs, own weight 1 s", dict(disturb_time=1.0)), ("6 dirs, 1 N", dict(disturb_time=2.0, disturb_load=1.0)))
+for label, extra in runs:
     with GraspVerifier(hand, physics, VerifyConfig(**extra)) as v:
         t = time.perf_counter()
         r = v.verify(*args)
         dt = time.perf_counter() - t
     line = f"{label:20s} {len(objs) / dt:6.1f} evaluations/s  held {r.held.mean():.1%}"
     if r.directions_held is not None:
-        all6 = r.held & (r.directions_held == 6)
+        all6 = r.held
         by = defaultdict(list)
         for t_, ok in zip(types, all6):
             by[t_].append(ok)
-        line += (f"  held + all 6 {all6.mean():.1%}  mean directions {r.directions_held.mean():.2f}  worst drift "
+        line += (f"  (= hold + all 6)  mean directions {r.directions_held.mean():.2f}  worst drift "
                  f"median {100 * np.median(r.worst_displacement):.1f} cm\n    per type: "
                  + ", ".join(f"{k} {np.mean(v_):.0%} ({len(v_)})" for k, v_ in sorted(by.items())))
     print(line, flush=True)
