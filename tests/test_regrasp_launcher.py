@@ -35,3 +35,5 @@ def test_regrasp_launcher_smoke_run_and_report(tmp_path):
     assert "| joint |" in rep.stdout
     for name in ("regrasp_report.md", "regrasp_success_box.png", "regrasp_correlation.png"):
         assert (run / name).exists(), name
+    report = (run / "regrasp_report.md").read_text()
+    assert "## Success by pair class" in report and "| joint |" in report.split("## Success by pair class")[1]

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from tensorsyn.data import schema
 from tensorsyn.regrasp.execute import RegraspExecutor
-from tensorsyn.regrasp.grasps import grasp_type_names
+from tensorsyn.regrasp.grasps import grasp_type_names, thumb_opposed
 from tensorsyn.regrasp.protocol import HoldOutcome, StartPerturbation, actuator_noise, control_schedule, run_seed, targets
 from tensorsyn.synergy import RegraspTrajectory, SynergyModel
 from tensorsyn.synergy.keys import TRAJECTORY
@@ -121,5 +121,7 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
     out["pairs"] = pairs
     out["trajectories"] = np.stack([trajectories[n] for n in names])  # [V, P, steps, n_joints]
     out["grasp_posture"] = command  # commanded posture of each grasp, what the hand holds before the trajectory
+    out["grasp_type"] = np.asarray(types)  # per grasp: the pair classes of the report
+    out["thumb_opposed"] = np.asarray([thumb_opposed(scene.hand, t) for t in types])
     return out
 

@@ -56,3 +56,12 @@ def ordered_pairs(n: int, pairs: int | Sequence[Sequence[int]] | None = None) ->
 def grasp_type_names(td: TensorDictBase, vocabulary: list[str]) -> list[str]:
     """Each grasp's type name; ``vocabulary`` is the one-hot's (``hand.grasp_type_names`` for a dataset loaded with the hand)."""
     return schema.decode(td[schema.GRASP_TYPE], vocabulary)
+
+
+def thumb_opposed(hand, grasp_type: str) -> bool:
+    """Whether ``grasp_type`` touches the object with the thumb: the digit of the grasp size's first
+    fingertip (``grasp_size_tips``: thumb tip to index tip). A grasp without it (adduction grip)
+    holds the object between two fingers."""
+    thumb = set(hand.digits.get(hand.grasp_size_tips[0], ()))
+    spec = hand.grasp_type_specs[grasp_type]
+    return any(hand.contact_points[p].body in thumb for p in spec.contacts)

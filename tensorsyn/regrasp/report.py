@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs  # noqa: E402
+from tensorsyn.stats import mcnemar_exact, wilson_interval  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -209,6 +210,40 @@ def claim_verdict(corr: list[dict], grid: int = 15) -> str:
             f"over {s['n_models']} models (criterion: smoothness rho < 0 and larger in magnitude than reconstruction's)")
 
 
+PAIR_CLASSES = ("same type", "cross type, both thumb-opposed", "with a grasp without thumb opposition")
+
+
+def pair_class(results: dict[str, np.ndarray]) -> np.ndarray:
+    """Per execution row, the index of its pair's class in ``PAIR_CLASSES``."""
+    types, thumb, s, g = results["grasp_type"], results["thumb_opposed"], results["start"], results["goal"]
+    return np.where(types[s] == types[g], 0, np.where(thumb[s] & thumb[g], 1, 2))
+
+
+def pair_class_table(results: dict[str, np.ndarray], baseline: str = "joint") -> str:
+    """Success by pair class, each with its 95% Wilson interval, and an exact McNemar test of each
+    variant against ``baseline`` on the same executions (pair, run; starts that did not settle are
+    excluded for every variant alike)."""
+    names, cls = results["variants"].tolist(), pair_class(results)
+    keep = ~results["excluded"]
+    order = np.lexsort((results["run"], results["pair"]))  # every variant's rows in the same (pair, run) order
+    head = ["variant", *PAIR_CLASSES, "all"] + ([f"vs {baseline}: only this / only {baseline}, p"] if baseline in names else [])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for v, name in enumerate(names):
+        cells = []
+        for mask in [cls == c for c in range(len(PAIR_CLASSES))] + [np.ones_like(keep)]:
+            m = (results["variant"] == v) & keep & mask
+            k, n = int(results["success"][m].sum()), int(m.sum())
+            lo, hi = wilson_interval(k, n)
+            cells.append(f"{100 * k / n:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] (n={n})" if n else "-")
+        if baseline in names:
+            mine, base = order[results["variant"][order] == v], order[results["variant"][order] == names.index(baseline)]
+            ok = keep[mine]
+            a, b, p = mcnemar_exact(results["success"][mine][ok], results["success"][base][ok])
+            cells.append("-" if name == baseline else f"{a} / {b}, p={p:.3g}")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid: int = 15) -> dict[str, Path]:
     """Report of every regrasp run dir below ``sweep_dir``, written into that run dir."""
     sweep_dir = Path(sweep_dir)
@@ -232,6 +267,9 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid
                 f"Thesis claim: {claim_verdict(corr, correlation_grid)}\n\n"
                 f"## Trajectory-level predictors (success rate of each trajectory over its runs)\n\n"
                 f"{trajectory_predictors(results)}\n")
+        if "thumb_opposed" in results:
+            text += f"\n## Success by pair class (95% Wilson intervals; exact McNemar test against joint)\n\n" \
+                    f"{pair_class_table(results)}\n"
         outputs[prefix + "success table"] = atomic_write_text(run_dir / "regrasp_report.md", text)
         atomic_write_text(run_dir / "regrasp_summary.json", json.dumps({"rows": rows, "correlations": corr}, indent=2))
         outputs[prefix + "box plot"] = box_plot(success_by_run(results), run_dir / "regrasp_success_box.png")

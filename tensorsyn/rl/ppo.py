@@ -21,6 +21,9 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
+from tensorsyn.stats import wilson_interval
+
+
 def episode_stats(data: TensorDictBase) -> dict[str, float]:
     """Mean return, success (lifted) rate and the oriented share of the successes over the episodes
     that ended in ``data`` (NaN if none did / none succeeded)."""
@@ -167,15 +170,6 @@ def evaluate(env, policy, n_episodes: int, episode_steps: int, deterministic: bo
             out["intent"].append(int(step["intent"].argmax()))
             out["category"].append(int(step["category"].argmax()))
     return {k: np.asarray(v[:n_episodes]) for k, v in out.items()}
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95% Wilson score interval of a rate (sensible at 0 and 1, unlike the normal approximation)."""
-    if n == 0:
-        return float("nan"), float("nan")
-    p = successes / n
-    centre, half = (p + z * z / (2 * n)) / (1 + z * z / n), z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(centre - half), float(centre + half)
 
 
 def _rate(mask: np.ndarray) -> float:
