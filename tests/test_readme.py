@@ -45,7 +45,7 @@ def test_compose_section_runs_as_written(compose_run, monkeypatch):
     td = scope["td"]
     assert scope["postures"].shape == (4, scope["hand"].n_joints) and torch.isfinite(scope["postures"]).all()
     assert td.batch_size == (4,) and torch.isfinite(td["posture"]).all()
-    assert (td["grasp_size"] < 0.08).all()  # 0.2 N is below f_low: the grasp closed
+    assert (td["grasp_size"] < 0.08).all()  # 20 mN is below f_low (50 mN, no tangential load): the grasp closed
 
 
 def test_modules_name_what_is_missing_or_wrong(compose_run, shadow):
