@@ -101,9 +101,10 @@ grasp_types:
     rest: {robot0:THJ4: 0.3, robot0:RFJ2: 1.3, robot0:RFJ1: 1.3, robot0:LFJ2: 1.3, robot0:LFJ1: 1.3, robot0:LFJ4: 0.3}
 # Finger servo strength, set on every position actuator when the hand model is built (all chapters).
 # The gymnasium-robotics MJCF ships kp = 1 N m/rad with +-0.72-0.9 N m on the fingers (about 1 N at a
-# fingertip), too weak for 50-120 g objects. The rule of grasp benchmarks for this hand
-# (DexGraspBench / BODex evaluate Shadow-hand grasps with kp 5 N m/rad and +-3 N m) is used instead;
-# tests/test_hand_servo.py checks that a finger still tracks a step without oscillating.
+# fingertip), too weak for 50-120 g objects. No published Shadow joint stiffness is used; the rule is
+# the grasp benchmarks' for this MuJoCo hand: DexGraspBench (BODex, ICRA 2025; its README: "raising
+# the hand's kp from 1 to 5", objects 100 g) -> kp 5 N m/rad, with a uniform +-3 N m force range.
+# tests/test_hand_servo.py checks that each servo still tracks a step without oscillating.
 actuator: {kp: 5.0, force_range: 3.0, source: "grasp-benchmark rule for the Shadow hand (DexGraspBench, BODex): kp 5 N m/rad, +-3 N m"}
 # Hand bodies get gravity compensation so the position-controlled hand does not sag.
 gravcomp: true
