@@ -14,7 +14,7 @@
 defaults:
   - hand: shadow
   - physics: grasp
-  - retarget: shadow
+  - retarget: ${hand}            # conf/retarget/<hand>.yaml: human keypoints -> this hand
   - robot: floating
   - action: vae
   - policy: recurrent

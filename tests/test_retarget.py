@@ -99,3 +99,18 @@ def test_bad_mappings_are_named(shadow):
         Retargeter(shadow, [{"joint": "robot0:FFJ2", "u": [0, 30], "v": [1, 2], "human": [0, 1]}])
     with pytest.raises(ValueError, match="increasing"):
         Retargeter(shadow, [{"joint": "robot0:FFJ2", "u": [0, 5], "v": [5, 6], "human": [1, 0]}])
+
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "hand").glob("*.yaml")))
+def test_every_hand_has_a_retarget_map(name):
+    """`tog.py hand=<name>` needs conf/retarget/<name>.yaml; bending the human index MCP moves the
+    robot joints read from index bones (keypoints 5-8) and the joints coupled to them, nothing else."""
+    hand = instantiate(OmegaConf.load(CONF / f"hand/{name}.yaml"))
+    cfg = OmegaConf.load(CONF / f"retarget/{name}.yaml")
+    retarget = instantiate(cfg, _partial_=True)(hand=hand)
+    flat, bent = retarget(flat_hand()), retarget(bend(flat_hand(), 5, math.pi / 4))
+    moved = {hand.joints[i] for i in torch.nonzero((bent - flat).abs() > 1e-3).flatten().tolist()}
+    index = {m.joint for m in cfg.mappings if {*m.u, *m.v} & {6, 7, 8}}
+    assert moved - set(dict(hand.coupled)), f"{name}: bending the index MCP moved no joint"
+    assert moved - set(dict(hand.coupled)) <= index, f"{name}: bending the index MCP moved {sorted(moved)}"
