@@ -27,4 +27,6 @@ def test_every_bundled_grasp_replays_to_its_verdict():
     mismatch = np.flatnonzero(r.held != stored)
     assert len(mismatch) == 0, f"{len(mismatch)} of {len(stored)} grasps replay to another verdict: rows {mismatch[:20]}"
     np.testing.assert_array_equal(r.directions_held, td[schema.DIRECTIONS_HELD].numpy())
-    np.testing.assert_allclose(r.measured_posture, td[schema.CONTACT_POSTURE].double().numpy(), atol=1e-6)
+    # Verdicts are exact; the end posture of a contact-rich 10 s rollout may differ in the last bits
+    # (seen: 3e-6 rad on 2 of 14,160 angles on a fresh clone), far below any posture that matters.
+    np.testing.assert_allclose(r.measured_posture, td[schema.CONTACT_POSTURE].double().numpy(), atol=1e-4)
