@@ -199,6 +199,8 @@ def plot_target_distances(outcome: dict, path: Path, title: str) -> Path:
             ax.scatter(idx, 100 * d[keep, 0], s=8, label="to use target")
             ax.scatter(idx, 100 * d[keep, 1], s=8, label="to handoff target")
             ax.set(title=f"{CATEGORIES[c]}, intent {name}: {int(keep.sum())} lifted", xlabel="lifted trial", ylabel="distance (cm)")
+            if not keep.any():  # an empty panel says so rather than showing blank axes
+                ax.text(0.5, 0.5, "no lifted trial", ha="center", va="center", transform=ax.transAxes, color="0.4")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
