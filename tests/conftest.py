@@ -1,4 +1,5 @@
-"""Shared fixtures: the configured Shadow hand, the thesis objects, the grasp physics options."""
+"""Shared fixtures (the configured Shadow hand, the thesis objects, the grasp physics options) and the
+forward-kinematics check every hand's tests use."""
 
 from __future__ import annotations
 
@@ -18,6 +19,35 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 
 def load_conf(group: str, name: str):
     return instantiate(OmegaConf.load(CONF / group / f"{name}.yaml"))
+
+
+def random_postures(hand, n: int, seed: int = 0):
+    """[n, n_joints] float64 postures uniform within the MJCF's joint limits."""
+    import torch
+
+    from tensorsyn.hands.mjcf import joint_limits
+
+    lim = joint_limits(hand).double()
+    g = torch.Generator().manual_seed(seed)
+    return lim[:, 0] + torch.rand(n, hand.n_joints, generator=g, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])
+
+
+def assert_fingertips_match_mujoco(hand, q) -> None:
+    """The torch FK's fingertips equal MuJoCo's site positions at each posture of ``q``."""
+    import mujoco
+    import numpy as np
+
+    from tensorsyn.hands import HandKinematics, hand_model
+
+    fk, model = HandKinematics(hand), hand_model(hand)
+    data = mujoco.MjData(model)
+    tips = fk.fingertips(q).numpy()
+    qadr = model.jnt_qposadr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in hand.joints]]
+    sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in hand.fingertips.values()]
+    for i in range(len(q)):
+        data.qpos[qadr] = q[i].numpy()
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(tips[i], data.site_xpos[sites], atol=1e-6)
 
 
 def compose_task_config(tmp_dir: Path, task: str, overrides: list[str]):

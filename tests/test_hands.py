@@ -17,10 +17,9 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from tensorsyn.data import load_dataset, save_dataset, schema
-from tensorsyn.hands import HandKinematics, HandSpec, hand_model
-from tensorsyn.hands.mjcf import joint_limits
+from tensorsyn.hands import HandSpec, hand_model
+from tests.conftest import CONF, assert_fingertips_match_mujoco, random_postures
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
 
 # ---- the synthetic hand -------------------------------------------------------------------------
 # A palm box, two fingers on top (flexing towards -y, the palm side) and a thumb on the palm's front
@@ -102,24 +101,8 @@ def shipped(request):
     return instantiate(OmegaConf.load(CONF / "hand" / f"{request.param}.yaml"))
 
 
-def _random_postures(hand, n, seed=0):
-    lim = joint_limits(hand).double()
-    g = torch.Generator().manual_seed(seed)
-    q = lim[:, 0] + torch.rand(n, hand.n_joints, generator=g, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])
-    return hand.apply_coupling(q)
-
-
 def _fk_matches_mujoco(hand):
-    fk, model = HandKinematics(hand), hand_model(hand)
-    data = mujoco.MjData(model)
-    q = _random_postures(hand, 16)
-    tips = fk.fingertips(q).numpy()
-    qadr = model.jnt_qposadr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in hand.joints]]
-    sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in hand.fingertips.values()]
-    for i in range(len(q)):
-        data.qpos[qadr] = q[i].numpy()
-        mujoco.mj_kinematics(model, data)
-        np.testing.assert_allclose(tips[i], data.site_xpos[sites], atol=1e-6)
+    assert_fingertips_match_mujoco(hand, hand.apply_coupling(random_postures(hand, 16)))
 
 
 def _points_on_their_geoms(hand):

@@ -1,37 +1,21 @@
 """Torch forward kinematics agrees with MuJoCo's and the hand description behaves."""
 
 import mujoco
-import numpy as np
 import pytest
 import torch
 
 from tensorsyn.hands import HandKinematics, hand_model
-from tensorsyn.hands.mjcf import joint_limits
-
-
-def _random_postures(hand, n, seed=0):
-    lim = joint_limits(hand).double()
-    g = torch.Generator().manual_seed(seed)
-    return lim[:, 0] + torch.rand(n, hand.n_joints, generator=g, dtype=torch.float64) * (lim[:, 1] - lim[:, 0])
+from tests.conftest import assert_fingertips_match_mujoco, random_postures
 
 
 def test_fingertips_match_mujoco(shadow):
-    fk, model = HandKinematics(shadow), hand_model(shadow)
-    data = mujoco.MjData(model)
-    q = _random_postures(shadow, 64)
-    tips = fk.fingertips(q).numpy()
-    qadr = model.jnt_qposadr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in shadow.joints]]
-    sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in shadow.fingertips.values()]
-    for i in range(len(q)):
-        data.qpos[qadr] = q[i].numpy()
-        mujoco.mj_kinematics(model, data)
-        np.testing.assert_allclose(tips[i], data.site_xpos[sites], atol=1e-6)
+    assert_fingertips_match_mujoco(shadow, random_postures(shadow, 64))
 
 
 def test_contact_points_follow_their_bodies(shadow):
     """A contact point moves rigidly with its body: its distance to the body origin is constant."""
     fk = HandKinematics(shadow)
-    q = _random_postures(shadow, 16, seed=1)
+    q = random_postures(shadow, 16, seed=1)
     rot, pos = fk.body_frames(q)
     pts, normals = fk.points_from_frames(rot, pos)
     local = torch.tensor([p.pos for p in shadow.contact_points.values()], dtype=torch.float64)
@@ -42,7 +26,7 @@ def test_contact_points_follow_their_bodies(shadow):
 
 def test_grasp_size_is_thumb_index_distance(shadow):
     fk = HandKinematics(shadow)
-    q = _random_postures(shadow, 8, seed=2)
+    q = random_postures(shadow, 8, seed=2)
     tips = fk.fingertips(q)
     names = list(shadow.fingertips)
     expected = (tips[:, names.index("th")] - tips[:, names.index("ff")]).norm(dim=-1)

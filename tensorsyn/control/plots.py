@@ -9,6 +9,17 @@ from pathlib import Path
 import numpy as np
 
 
+def save_figure(fig, path: str | Path) -> Path:
+    """Write ``fig`` to ``path`` (folders made as needed) and close it."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -> Path:
     import matplotlib
 
@@ -59,8 +70,4 @@ def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -
         axes[2].set_xlabel("time (s)")
         ax_g.set_xlabel("")
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -84,12 +84,12 @@ def mass_table(rows: list[dict]) -> str:
 
 def mass_plot(rows: list[dict], path) -> "Path | None":
     """Mass held per method (one dot per seed, bar = mean), the coins experiment; None without coins rows."""
-    from pathlib import Path
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from tensorsyn.control.plots import save_figure
 
     coins = [r for r in rows if r["experiment"] == "coins"]
     if not coins:
@@ -105,11 +105,7 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
     ax.set_ylabel("mass held (g)")
     ax.set_title("Coins: mass the hand held before the cup slipped (dots: seeds; dotted: all coins in)")
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def write_report(rows: list[dict], out_dir) -> str:

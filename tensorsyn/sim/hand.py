@@ -4,10 +4,9 @@ The MJCF comes from :func:`tensorsyn.hands.hand_spec_to_mjspec` (the one place t
 :class:`HandSpec` into MuJoCo), so the composer worlds, the raw-MuJoCo grasp checks and the torch
 kinematics all see the same hand.
 
-Touch: the Shadow MJCF that ``reach.xml`` includes carries five fingertip touch sensors
-(``robot0:ST_Tch_*tip``); they are exposed as the ``touch`` observable. ``hand.touch_sensors_mjcf``
-(92 sensors) is not merged: its sensors name sites that exist only in gymnasium's
-``robot_touch_sensors_92.xml`` hand, not in the ``robot.xml`` hand loaded here.
+Touch: whatever touch sensors the hand's MJCF carries (the Shadow hand's: five fingertip sensors)
+are exposed as the ``touch`` observable. Gymnasium's 92-sensor file is not merged: its sensors name
+sites that exist only in its ``robot_touch_sensors_92.xml`` hand, not in the hand loaded here.
 """
 
 from __future__ import annotations
