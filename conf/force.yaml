@@ -42,7 +42,10 @@ runner:                   # tensorsyn/control/experiment.py
   methods: [feedback, no_release, open_loop, open_loop_tight]   # open_loop: the dataset's grasp size; _tight: g_min
   seeds: ["${seed}"]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
   latent: prior           # prior: one N(0, I) sample per grasp (thesis 4.2.3); dataset: the posterior mean of the recorded grasp
-  open_margin: 0.005      # m of fingertip aperture: g_max = contact aperture + this (the open pre-grasp; the loop closes at ~5 mm/s)
+  candidates: 256         # latent=prior: prior samples tried in turn (seeded); the first admissible one is used
+  clearance: 0.008        # m: the family's pads must open this far beyond the prop's width; the hand starts there (g_max)
+  squeeze: 0.005          # m: ... and close this far below it (grip to build after contact)
+  min_facing: 0.5         # cosine: ... and where they span the prop, the pads face each other (60 deg at most)
   squeeze_range: 0.05     # m: g_min = contact aperture - this (or the family's smallest aperture)
   released_force: 0.01    # N: filtered normal force below which the object counts as released
   released_steps: 5
@@ -51,4 +54,5 @@ runner:                   # tensorsyn/control/experiment.py
   place_tolerance: 0.015  # m from the placing target
   handover_tolerance: 0.03
   pre_contact_tolerance: 0.005  # m the prop may move before the first hand contact; more: the episode is invalid (set-up)
+  touch_force: 0.05      # N: a grasp fingertip pressing harder touches the prop (close_tips, lift_tips in results.json)
   plots: true

@@ -73,9 +73,9 @@ def test_wrist_trajectory_interpolates_and_names_phases():
 
 
 def test_force_launcher_smoke(tmp_path):
-    """launchers/force.py smoke=true: trains a small cVAE, runs feedback + open loop on one prop."""
+    """launchers/force.py smoke=true: trains the cVAE (a 40-epoch one ignores its grasp-size condition, and no prior sample can grasp the bottle), runs feedback + open loop on one prop."""
     out = tmp_path / "run"
-    cmd = [sys.executable, str(ROOT / "launchers" / "force.py"), "smoke=true", "model.epochs=40",
+    cmd = [sys.executable, str(ROOT / "launchers" / "force.py"), "smoke=true",
            f"hydra.run.dir={out}"]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=170,
                          env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)})
@@ -207,3 +207,105 @@ def test_coins_grow_the_mass_smoothly_without_divergence(shadow, one_thread):
     steps = np.diff(masses)
     assert steps.min() >= -1e-12 and steps.max() <= exp.coin_mass * 0.02 / exp.durations["pour"] + 1e-9
     assert masses[-1] == pytest.approx(obj.mass + 4 * exp.coin_mass)
+
+
+def _tripod_family(shadow, n: int = 41) -> torch.Tensor:
+    """[n, n_joints] a tripod closing family: the dataset's first tripod posture scaled from 0.3x to 1.3x."""
+    from tensorsyn.data import bundled_dataset_path, load_dataset, schema
+
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    wanted = schema.one_hot(["tripod"], manifest["grasp_types"], "grasp types")
+    posture = td.get(schema.POSTURE)[(td.get(schema.GRASP_TYPE) == wanted).all(-1)][0].double()
+    from tensorsyn.hands.mjcf import joint_limits
+
+    lim = joint_limits(shadow).double()
+    scale = torch.linspace(0.3, 1.3, n, dtype=torch.float64)[:, None]
+    return torch.minimum(torch.maximum(scale * posture, lim[:, 0]), lim[:, 1])
+
+
+def test_admissible_families_open_beyond_and_close_below_the_prop(shadow):
+    """A decoded family can grasp a prop only if its pads open past the prop's width + clearance
+    and close below its width - squeeze: a family that never closes on the prop (the old dominant
+    failure) or cannot open around it is rejected."""
+    from tensorsyn.control.experiment import admissible, pad_gap
+
+    family = _tripod_family(shadow)
+    gap, facing = pad_gap(shadow, "tripod", family)
+    lo, hi = float(gap.min()), float(gap.max())
+    assert hi - lo > 0.02, "the test family must span a range of pad gaps"
+    check = lambda width, **kw: bool(admissible(shadow, "tripod", family[None], width, kw.get("squeeze", 0.005),
+                                                kw.get("clearance", 0.005), kw.get("min_facing", -1.0))[0])
+    mid = (lo + hi) / 2
+    assert check(mid)
+    assert not check(lo + 0.003)       # the pads cannot squeeze 5 mm into it: contact without grip
+    assert not check(hi - 0.003)       # the pads cannot open 5 mm past it: the hand starts inside it
+    at_mid = int((gap - mid).abs().argmin())
+    assert not check(mid, min_facing=float(facing[at_mid]) + 1e-3)  # pads not facing enough across the prop
+
+
+def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(shadow):
+    """``latent: prior`` draws seeded prior samples and keeps the first whose family can grasp the
+    prop; the rejections are reported, and no admissible sample is a set-up failure, not a crash."""
+    from types import SimpleNamespace
+
+    from tensorsyn.control.experiment import ForceExperimentRunner, NoAdmissibleLatent, pad_gap
+    from tensorsyn.synergy.keys import SYNERGY_Z
+
+    family = _tripod_family(shadow)
+    gap = pad_gap(shadow, "tripod", family)[0]
+    width = float((gap.min() + gap.max()) / 2)
+    too_open = family[gap >= width + 0.006]   # never closes on the prop
+    too_shut = family[gap <= width - 0.006]   # starts inside it
+
+    class Policy:
+        grasp_type_name, conditions = "tripod", torch.linspace(0.0, 1.0, len(family))
+
+        def __init__(self, kinds):
+            self.kinds = kinds
+
+        def sample_prior(self, batch, generator):
+            return torch.arange(batch, dtype=torch.float32)[:, None].repeat(1, 2)
+
+        def postures(self, td, conditions):
+            pick = {"open": too_open, "shut": too_shut, "ok": family}
+            return torch.stack([pick[self.kinds[int(z[0])]][torch.linspace(0, len(pick[self.kinds[int(z[0])]]) - 1,
+                                                                            conditions.shape[1]).long()] for z in td.get(SYNERGY_Z)])
+
+    box = SimpleNamespace(name="box", sides=["x"], side_width=lambda side: width)
+    task = SimpleNamespace(hand=shadow, obj=box)
+    runner = ForceExperimentRunner.__new__(ForceExperimentRunner)
+    runner.latent, runner.candidates, runner.clearance, runner.squeeze, runner.min_facing = "prior", 4, 0.005, 0.005, 0.0
+    z, rejected = runner._latent(task, Policy(["open", "shut", "ok", "ok"]), None, seed=0)
+    assert rejected == 2 and float(z[0, 0]) == 2.0
+    with pytest.raises(NoAdmissibleLatent, match="box"):
+        runner._latent(task, Policy(["open", "shut", "open", "shut"]), None, seed=0)
+
+
+def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):
+    """The hand's joints start at the open pre-grasp posture (not the flat hand sweeping onto it):
+    holding that posture, the 8 g cup on its support does not move in 0.5 s."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tensorsyn.control.calibration import recorded_grasp
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force")
+    exp = instantiate(cfg.experiments.pick_place)
+    obj = instantiate(cfg.props)["plastic_cup"]
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    family = _tripod_family(shadow)
+    start = family[0]  # far more open than the contact posture
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), start)
+    env = task.environment(0)
+    env.reset()
+    np.testing.assert_allclose(env.physics.data.qpos[task.scene.hand_qpos_adr], start.numpy())
+    p0 = task.measure(env.physics)["object_pos"]
+    ctrl = task.posture_to_ctrl(start.numpy())
+    for _ in range(25):
+        env.step(ctrl)
+    m = task.measure(env.physics)
+    assert not m["contact"] and np.linalg.norm(m["object_pos"] - p0) < 1e-3

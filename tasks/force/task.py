@@ -227,8 +227,8 @@ class ForceTask(composer.Task):
         """The grasp of the next episode: ``posture``, where the fingers meet the object, and the
         object's recorded orientation in the hand frame (dataset). The object is centred between the
         posture's contact points with its graspable side turned (minimally) onto their axis. The
-        joints start at the model's reference (flat) posture, commanded towards ``start_posture``:
-        decoded postures can self-intersect slightly, and starting inside them makes the solver blow up."""
+        joints start at ``start_posture`` (the open pre-grasp), at rest: starting from the flat hand,
+        the fingers swept through the prop on their way there and knocked light props away."""
         self._start_posture = start_posture.double().numpy()
         centre, axis = grasp_frame(self.scene.hand, posture, grasp_type)
         rot = quat_to_matrix(obj_quat)
@@ -329,12 +329,14 @@ class ForceTask(composer.Task):
         model.geom_friction[g, 0] = self.obj.friction[0] * random_state.uniform(1 - self.friction_jitter, 1 + self.friction_jitter)
         centre, obj_rot = self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
+        data.qpos[self.scene.hand_qpos_adr] = self._start_posture  # pre-shaped: no finger sweeps through the prop
+        data.qvel[self.scene.hand_dof_adr] = 0.0
         if self.robot is None:
             data.mocap_pos[self.scene.mocap_id], data.mocap_quat[self.scene.mocap_id] = pos, quat
             free = self.scene.mount_qpos_adr[0]
             data.qpos[free:free + 7] = np.concatenate([pos, quat])
             data.qvel[self.scene.model.jnt_dofadr[self.scene.model.body_jntadr[self.scene.mount_body_id]] + np.arange(6)] = 0.0
-        else:  # arm joints by IK for the first waypoint (the hand joints are at the model's reference)
+        else:  # arm joints by IK for the first waypoint (the hand joints at the start posture)
             self.robot.bind(physics)
             mujoco.mj_kinematics(model, data)
             self.robot.reset(physics, *self._palm_target(data, pos, quat))
@@ -462,14 +464,14 @@ class ForceTask(composer.Task):
         return max([-float(c.dist) for c in self._hand_prop_contacts(physics.data.ptr)], default=0.0)
 
     def measure(self, physics) -> dict[str, float | np.ndarray]:
-        """This step's noise-free measurements: mean normal force and summed tangential force
+        """This step's noise-free measurements: mean normal force, each grasp fingertip's normal force and summed tangential force
         (norm of the world vector sum) on the grasp's fingertips (N), object position in the hand frame and the world (m), object speed (m/s),
         any hand-prop contact, and the object mass (kg)."""
         data = physics.data.ptr
         b = self.scene.object_body_id
         force, rot = (v[self.grasp_tips] for v in self.sensors.exact(data))
         tangential = np.einsum("tij,tj->i", rot[:, :, :2], force[:, :2])  # world vector sum, as the controller's f_t
-        return {"f_n": float(force[:, 2].mean()), "f_t": float(np.linalg.norm(tangential)),
+        return {"f_n": float(force[:, 2].mean()), "f_t": float(np.linalg.norm(tangential)), "tip_normals": force[:, 2].copy(),
                 "pos_in_hand": self.scene.object_pose_in_hand(data)[0].copy(), "object_pos": data.xpos[b].copy(),
                 "speed": float(np.linalg.norm(data.qvel[self.scene.object_dof_adr[:3]])),
                 "contact": any(True for _ in self._hand_prop_contacts(data)), "mass": float(physics.model.body_mass[b])}

@@ -37,7 +37,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 
 from tensorsyn.control.calibration import RecordedGrasp, recorded_grasp
 from tensorsyn.control.grasp_size import RELEASE, GraspSizeController
@@ -48,6 +48,7 @@ from tensorsyn.control.policy import SynergyForcePolicy
 from tensorsyn.control.results import results_table, summary, write_report
 from tensorsyn.hands import HandKinematics
 from tensorsyn.runs import atomic_write_text
+from tensorsyn.synergy.keys import SYNERGY_Z
 
 log = logging.getLogger(__name__)
 
@@ -90,34 +91,69 @@ def release_speed(time: np.ndarray, contact: np.ndarray, speed: np.ndarray, rele
     return float(speed[after].max()) if np.any(after) else float("nan")
 
 
+def pad_gap(hand, grasp_type: str, postures: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(gap, opposition) of the grasp type's contact points (pads) for ``postures`` [..., n_joints]:
+    the distance (m) between the mean thumb-side and the mean finger-side pad, and the smaller of
+    the two sides' mean outward normals' cosines with the axis towards the other side (1: the pads
+    face each other across the gap; 0 or less: they cannot squeeze anything between them)."""
+    contacts = hand.grasp_type_specs[grasp_type].contacts
+    pts, normals = HandKinematics(hand).points(postures.to(torch.float64), list(contacts))
+    sides = torch.tensor(list(contacts.values()))
+    neg, pos = pts[..., sides < 0, :].mean(-2), pts[..., sides > 0, :].mean(-2)
+    gap = (pos - neg).norm(dim=-1)
+    axis = (pos - neg) / gap.clamp_min(1e-9).unsqueeze(-1)
+    n_neg, n_pos = normals[..., sides < 0, :].mean(-2), normals[..., sides > 0, :].mean(-2)
+    facing = torch.minimum((n_neg * axis).sum(-1) / n_neg.norm(dim=-1).clamp_min(1e-9),
+                           -(n_pos * axis).sum(-1) / n_pos.norm(dim=-1).clamp_min(1e-9))
+    return gap, facing
+
+
 def pad_contact_aperture(hand, grasp_type: str, postures: torch.Tensor, apertures: torch.Tensor, width: float) -> float:
     """The fingertip aperture (m) at which the grasp type's contact points (the pads, thumb side
     against finger side) of a decoded posture family are ``width`` apart: where the family first
     touches a prop of that width. ``postures`` [n, n_joints] and ``apertures`` [n] tabulate the
     family; the gap is interpolated (clamped at the family's ends)."""
-    contacts = hand.grasp_type_specs[grasp_type].contacts
-    pts, _ = HandKinematics(hand).points(postures.to(torch.float64), list(contacts))
-    sides = torch.tensor(list(contacts.values()))
-    gap = (pts[:, sides > 0].mean(1) - pts[:, sides < 0].mean(1)).norm(dim=-1).numpy()
+    gap = pad_gap(hand, grasp_type, postures)[0].numpy()
     order = np.argsort(gap)
     return float(np.interp(width, gap[order], apertures.double().numpy()[order]))
+
+
+def admissible(hand, grasp_type: str, families: torch.Tensor, width: float, squeeze: float, clearance: float,
+               min_facing: float) -> torch.Tensor:
+    """[B] bool: which decoded posture families [B, n, n_joints] can grasp a prop ``width`` wide
+    between the grasp type's pads: the family opens the pads to at least ``width + clearance`` (the
+    hand approaches without touching), closes them to at most ``width - squeeze`` (room to build
+    grip after contact), and where the pads are ``width`` apart they face each other (opposition
+    cosine of :func:`pad_gap` at least ``min_facing``)."""
+    gap, facing = pad_gap(hand, grasp_type, families)
+    at_contact = (gap - width).abs().argmin(-1, keepdim=True)
+    return ((gap.max(-1).values >= width + clearance) & (gap.min(-1).values <= width - squeeze)
+            & (facing.gather(-1, at_contact).squeeze(-1) >= min_facing))
+
+
+class NoAdmissibleLatent(ValueError):
+    """No prior sample of the runner's candidates decodes a family that can grasp the prop: the
+    episode is a set-up failure (``valid: false``), not the method's."""
 
 
 class ForceExperimentRunner:
     """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
     episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
 
-    Episode parameters (metres, newtons, seconds): the hand opens at g_c + ``open_margin`` (= g_max,
-    g_c: the contact aperture, see the module docstring), the controller may
-    close to g_c - ``squeeze_range`` (= g_min); a release is complete after ``released_steps``
+    Episode parameters (metres, newtons, seconds): the latent point (``latent: prior``) is the first
+    of ``candidates`` prior samples whose family is :func:`admissible` for the prop (pads open to its
+    width + ``clearance``, close to its width - ``squeeze``, facing each other with cosine >=
+    ``min_facing``; the rejections are in each row's ``latent_rejections``); the hand opens where
+    the family's pads are the width + ``clearance`` apart (= g_max), the controller may close to
+    g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring); a release is complete after ``released_steps``
     samples of filtered normal force under ``released_force`` or after ``release_timeout``.
     """
 
     def __init__(self, *, task: Callable[..., Any], policy: Callable[..., SynergyForcePolicy],
                  controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
-                 latent: str, open_margin: float, squeeze_range: float, released_force: float, released_steps: int,
+                 latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, squeeze_range: float, released_force: float, released_steps: int,
                  release_timeout: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
-                 pre_contact_tolerance: float, plots: bool, logger=None, out_dir: str | Path | None = None):
+                 pre_contact_tolerance: float, touch_force: float, plots: bool, logger=None, out_dir: str | Path | None = None):
         bad = [m for m in methods if m not in METHODS]
         if bad:
             raise ValueError(f"runner.methods: {bad} not in {METHODS}")
@@ -125,10 +161,14 @@ class ForceExperimentRunner:
             raise ValueError(f"runner.latent={latent!r}: expected one of {LATENTS}")
         self.task, self.policy, self.controller = task, policy, controller
         self.methods, self.seeds, self.latent = list(methods), [int(s) for s in seeds], latent
-        self.open_margin, self.squeeze_range = float(open_margin), float(squeeze_range)
+        if candidates < 1 or clearance <= 0 or squeeze < 0:
+            raise ValueError(f"runner.candidates={candidates} must be >= 1, runner.clearance={clearance} > 0, "
+                             f"runner.squeeze={squeeze} >= 0")
+        self.candidates, self.clearance, self.squeeze, self.min_facing = int(candidates), float(clearance), float(squeeze), float(min_facing)
+        self.squeeze_range = float(squeeze_range)
         self.released_force, self.released_steps, self.release_timeout = float(released_force), int(released_steps), float(release_timeout)
         self.drop_slip, self.place_tolerance, self.handover_tolerance = float(drop_slip), float(place_tolerance), float(handover_tolerance)
-        self.pre_contact_tolerance = float(pre_contact_tolerance)
+        self.pre_contact_tolerance, self.touch_force = float(pre_contact_tolerance), float(touch_force)
         self.plots, self.logger = bool(plots), logger
         self.out_dir = Path(out_dir) if out_dir is not None else None
 
@@ -152,7 +192,13 @@ class ForceExperimentRunner:
                                                          g_max=1.0, release=method == "feedback")
                         policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
                                              grasp_types=manifest["grasp_types"], hand=task.hand)
-                        signals, metrics = self.episode(task, policy, method, recorded, seed)
+                        try:
+                            signals, metrics = self.episode(task, policy, method, recorded, seed)
+                        except NoAdmissibleLatent as err:
+                            log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
+                            rows.append({"experiment": exp.name, "prop": prop, "method": method, "seed": seed,
+                                         "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
+                            continue
                         row = {"experiment": exp.name, "prop": prop, "method": method, "seed": seed, **metrics}
                         if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
                             row.update(task.tracking_error())
@@ -184,32 +230,54 @@ class ForceExperimentRunner:
                 self.logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
 
     # ---- one episode -------------------------------------------------------------------------------
-    def _start(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
-        """Latent point, grasp-size limits and the reset environment (opened further until the
-        pre-grasp hand clears the prop)."""
+    def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int]:
+        """(latent point [1, latent_dim], prior samples rejected). ``prior``: the first of
+        ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible` for the
+        prop (rejection sampling from the prior restricted to families that can grasp it); none
+        admissible raises, naming the prop. ``dataset``: the recorded grasp's posterior mean."""
         if self.latent == "dataset":
-            z = policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size]))
-        else:
-            z = policy.sample_prior(1, torch.Generator().manual_seed(seed))
+            return policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size])), 0
+        z = policy.sample_prior(self.candidates, torch.Generator().manual_seed(seed))
+        families = policy.postures(TensorDict({SYNERGY_Z: z}, [len(z)]), policy.conditions.expand(len(z), -1))
+        ok = admissible(task.hand, policy.grasp_type_name, families, task.obj.side_width(task.obj.sides[0]),
+                        self.squeeze, self.clearance, self.min_facing)
+        if not bool(ok.any()):
+            raise NoAdmissibleLatent(f"none of runner.candidates={self.candidates} prior samples decodes a "
+                             f"{policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
+                             f"{task.obj.side_width(task.obj.sides[0]):.3f} m + runner.clearance={self.clearance} and closes to "
+                             f"it - runner.squeeze={self.squeeze} with facing pads (runner.min_facing={self.min_facing})")
+        first = int(torch.nonzero(ok)[0])
+        return z[first:first + 1], first
+
+    def _start(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
+        """Latent point, grasp-size limits and the reset environment. The hand opens where the
+        family's pads are the prop's width + ``clearance`` apart (further, 5 mm at a time, until the
+        pre-grasp hand clears the prop)."""
+        z, rejected = self._latent(task, policy, recorded, seed)
         td = policy.reset(z, torch.zeros(1))
-        open_margin = self.open_margin
+        width = task.obj.side_width(task.obj.sides[0])
         if policy.aperture:  # grasp sizes are fingertip apertures; contact where this family's pads span the prop
             lo, hi = (float(v) for v in policy.aperture_range(td)[0])
-            conditions = policy.conditions[None]
-            g_contact = min(pad_contact_aperture(task.hand, policy.grasp_type_name, policy.postures(td, conditions)[0],
-                                                 td.get(APERTURE_TABLE)[0], task.obj.side_width(task.obj.sides[0])),
-                            hi - open_margin)
+            family, apertures = policy.postures(td, policy.conditions[None])[0], td.get(APERTURE_TABLE)[0]
+
+            def aperture_at(gap: float) -> float:
+                return pad_contact_aperture(task.hand, policy.grasp_type_name, family, apertures, gap)
+            g_contact = aperture_at(width)
             g_fixed = g_contact - (recorded.tip_distance - recorded.grasp_size)  # the recorded grasp's squeeze
         else:
             sizes = torch.linspace(0.0, 0.15, 76)
             g_contact = contact_grasp_size(task.hand, policy.postures(td, sizes[None])[0], sizes, recorded.tip_distance)
-            g_fixed, lo = g_contact - (recorded.tip_distance - recorded.grasp_size), 0.0
+            g_fixed, lo, hi = g_contact - (recorded.tip_distance - recorded.grasp_size), 0.0, 0.15
+
+            def aperture_at(gap: float) -> float:
+                return g_contact + gap - width
         g_min = max(lo, g_contact - self.squeeze_range)
         if method == "open_loop_tight":
             g_fixed = g_min
         env = task.environment(seed)
+        clearance = self.clearance
         for _ in range(5):
-            g_open = g_contact + open_margin
+            g_open = max(min(aperture_at(width + clearance), hi), g_contact + 1e-4)
             if policy.feedback:
                 policy.controller.set_limits(g_min, g_open)
             td = policy.reset(z, torch.tensor([g_open]))
@@ -219,8 +287,9 @@ class ForceExperimentRunner:
             ts = env.reset()
             if task.penetration(env.physics) < 0.002:
                 break
-            open_margin += 0.01
-        return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed)
+            clearance += 0.005
+        return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed, g_min=g_min,
+                                 latent_rejections=rejected)
 
     def episode(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
                 seed: int) -> tuple[dict[str, np.ndarray], dict[str, float]]:
@@ -237,6 +306,7 @@ class ForceExperimentRunner:
         quiet, released, false_release = 0, False, False
         carried = task.carried_phases
         drop_mass = None
+        at_close = at_lift = None   # (grasp tips touching, their mean normal force, prop rise) when the phase ends
         error, step = None, 0
         while not task.done() and ts is not None and not ts.last():
             if task.diverged(physics):
@@ -277,6 +347,10 @@ class ForceExperimentRunner:
             step += 1
             m = task.measure(physics)
             phase = task.phase
+            if at_close is None and phase != "close":
+                at_close = _touch(m, start_pos, self.touch_force)
+            if at_lift is None and phase not in ("close", "lift", "let_go"):
+                at_lift = _touch(m, start_pos, self.touch_force)
             positions.append(m["object_pos"])
             if phase in carried:
                 ref = m["pos_in_hand"] if ref is None else ref
@@ -317,6 +391,11 @@ class ForceExperimentRunner:
             "final_mass_kg": float(task.measure(physics)["mass"]) if error is None else float(rows["mass"][-1] if rows["mass"] else "nan"),
             "drop_mass_kg": float("nan") if drop_mass is None else drop_mass,
             "physics_error": error is not None,
+            "close_tips": at_close[0] if at_close else float("nan"),
+            "close_normal_n": at_close[1] if at_close else float("nan"),
+            "close_rise_mm": at_close[2] if at_close else float("nan"),
+            "lift_tips": at_lift[0] if at_lift else float("nan"),
+            "lift_rise_mm": at_lift[2] if at_lift else float("nan"),
             **sizes,
         }
         if error is not None:
@@ -324,6 +403,19 @@ class ForceExperimentRunner:
             log.warning("physics error in %s / %s / %s / seed %d at %s", task.experiment.name, task.obj.name, method,
                         seed, metrics["physics_error_at"])
         return signals, metrics
+
+
+_FAILED_SETUP = {"success": 0.0, "dropped": float("nan"), "released": float("nan"), "on_target": float("nan"),
+                 "false_release": 0.0, "slip_mm": float("nan"), "pre_contact_mm": float("nan"),
+                 "peak_normal_n": float("nan"), "release_time_s": float("nan"), "post_release_speed": float("nan"),
+                 "drop_mass_kg": float("nan"), "physics_error": False}
+
+
+def _touch(m: dict, start: np.ndarray, force: float) -> tuple[int, float, float]:
+    """(grasp fingertips pressing the prop with more than ``force`` N, their mean normal force (N),
+    the prop's rise above its start (mm)) from one step's measurements."""
+    normals = np.asarray(m["tip_normals"])
+    return int((normals > force).sum()), float(normals.mean()), 1000 * float(m["object_pos"][2] - start[2])
 
 
 def _get(td: TensorDictBase, key, default: float = float("nan")) -> float:
