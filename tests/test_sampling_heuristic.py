@@ -28,27 +28,83 @@ def _mujoco_points(hand, posture, names):
     return np.array(out)
 
 
-@pytest.mark.parametrize("grasp_type", ["tripod", "palmar_pinch"])
-def test_midpoint_and_axis_alignment(shadow, grasp_type):
-    posture = torch.zeros(shadow.n_joints, dtype=torch.float64)
-    posture[shadow.joint_index("robot0:FFJ2")] = 0.9
-    posture[shadow.joint_index("robot0:THJ4")] = 1.0
-    posture[shadow.joint_index("robot0:THJ1")] = 0.4
-    h = OppositionHeuristic(shadow)
+def _bundled_postures(hand, grasp_type, n):
+    """The first n bundled grasps' postures of one type."""
+    from tensorsyn.data import bundled_dataset_path, load_dataset, schema
+
+    td, manifest = load_dataset(bundled_dataset_path(hand.name), hand)
+    return td[td[schema.GRASP_TYPE][:, manifest["grasp_types"].index(grasp_type)].bool()][:n][schema.POSTURE].double()
+
+
+def _opening(h, posture, grasp_type):
+    opp = h.opposition_points(posture, [grasp_type] * len(posture))
+    return (opp[:, 1] - opp[:, 0]).norm(dim=-1)
+
+
+@pytest.mark.parametrize("grasp_type,object_name", [("tripod", "ball_small"), ("palmar_pinch", "ball_large")])
+def test_faces_at_the_opposition_points_and_axis_alignment(shadow, thesis_objects, grasp_type, object_name):
+    posture = _bundled_postures(shadow, grasp_type, 1)[0]
+    h = OppositionHeuristic(shadow, open_fraction=0.3)
     g = torch.Generator().manual_seed(0)
+    obj = thesis_objects[object_name]
     n = 6
     axis = torch.arange(n) % 3
-    place = h.place(posture.expand(n, -1), [grasp_type] * n, g, axis=axis)
-    a, b = _mujoco_points(shadow, posture, shadow.grasp_type_specs[grasp_type].opposition)
-    np.testing.assert_allclose(place.position.numpy(), np.tile((a + b) / 2, (n, 1)), atol=1e-6)
-    u = (b - a) / np.linalg.norm(b - a)
+    place = h.place(posture.expand(n, -1), [grasp_type] * n, [obj] * n, g, axis=axis)
+    assert place.fits.all()
+    # The opposition points where the object's faces are: one side width apart, the centre between
+    # them, as MuJoCo's own kinematics puts them for the posture on the closing path at contact.
+    a, b = place.opposition[:, 0].numpy(), place.opposition[:, 1].numpy()
+    np.testing.assert_allclose(np.linalg.norm(b - a, axis=1), obj.width(0), atol=5e-4)
+    np.testing.assert_allclose(place.position.numpy(), (a + b) / 2, atol=1e-9)
+    lam = torch.linspace(0.3, 1.6, 1301, dtype=torch.float64)
+    gap = h.opening(posture[None], [grasp_type], lam)[0]
+    first = gap[: int(gap.argmin()) + 1]  # the first closing stretch, before the tips pass each other
+    contact = h.along_path(posture, lam[(first - obj.width(0)).abs().argmin()])
+    np.testing.assert_allclose(_mujoco_points(shadow, contact, shadow.grasp_type_specs[grasp_type].opposition),
+                               place.opposition[0].numpy(), atol=2e-3)
+    u = (b[0] - a[0]) / np.linalg.norm(b[0] - a[0])
     for k in range(n):
         e = torch.nn.functional.one_hot(axis[k], 3).double()
         mapped = quat_rotate(place.rotation[k], e).numpy()
         assert abs(abs(mapped @ u) - 1) < 1e-6  # the chosen canonical axis lies on the opposition axis
+    # The command closes on past contact by the squeeze; the executor's open start clears the object.
+    np.testing.assert_allclose(_opening(h, place.posture, grasp_type).numpy(), obj.width(0) - h.cfg.squeeze, atol=5e-4)
+    assert (_opening(h, 0.7 * place.posture, grasp_type) >= obj.width(0) + h.cfg.clearance).all()
     # The spin about the axis is free (random): two placements of the same axis differ.
     assert not torch.allclose(place.rotation[0], place.rotation[3])
     assert torch.all(place.rotation[:, 0] >= 0)
+
+
+def test_only_sides_that_fit_are_aligned(shadow, thesis_objects):
+    """box_large is 3 x 5 x 8 cm; this palmar pinch's closing path opens 9 cm at most and closes to
+    no less than about 3.5 cm: only the 5 cm side fits (3 - 0.5 cm is out of reach, 8 cm + clearance too)."""
+    posture = _bundled_postures(shadow, "palmar_pinch", 1)[0]
+    h = OppositionHeuristic(shadow, open_fraction=0.3)
+    box = thesis_objects["box_large"]
+    n = 30
+    place = h.place(posture.expand(n, -1), ["palmar_pinch"] * n, [box] * n, torch.Generator().manual_seed(1))
+    assert place.fits.all() and set(place.axis.tolist()) == {1}
+    forced = h.place(posture.expand(2, -1), ["palmar_pinch"] * 2, [box] * 2, torch.Generator(), axis=torch.tensor([0, 2]))
+    assert not forced.fits.any()
+
+
+def test_placed_grasp_starts_clear_and_closes_on_the_object(shadow, thesis_objects, grasp_physics):
+    """In MuJoCo: a bundled tripod posture opens wider than ball_small (3.2 vs 3.0 cm), so at its own
+    midpoint the fingers never squeeze it; placed by the heuristic, the start state has no overlap
+    and thumb and index both touch the ball at the end of the close."""
+    from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
+
+    posture = _bundled_postures(shadow, "tripod", 4)
+    ball = thesis_objects["ball_small"]
+    h = OppositionHeuristic(shadow, open_fraction=0.3)
+    assert (_opening(h, posture, "tripod") > ball.width(0)).all()
+    place = h.place(posture, ["tripod"] * 4, [ball] * 4, torch.Generator().manual_seed(2))
+    cfg = ExecutionConfig(shake_time=0.004, hold_time=0.004, timestep=0.004, nthread=1)
+    with GraspExecutor(shadow, grasp_physics, cfg) as ex:
+        r = ex.execute([ball] * 4, place.posture.numpy(), place.position.numpy(), place.rotation.numpy())
+    digits = list(shadow.digits)
+    assert (r.start_penetration < 1e-3).all(), r.start_penetration
+    assert r.close_digits[:, digits.index("th")].all() and r.close_digits[:, digits.index("ff")].all(), r.close_digits
 
 
 def test_opposition_segments_follow_the_thesis(shadow):
@@ -61,7 +117,8 @@ def test_opposition_segments_follow_the_thesis(shadow):
 
 def test_unknown_grasp_type_is_a_clear_error(shadow):
     with pytest.raises(ValueError, match=r"grasp types of hand 'shadow'.*unknown \['power'\]; the known ones are"):
-        OppositionHeuristic(shadow).place(torch.zeros(1, shadow.n_joints), ["power"], torch.Generator())
+        OppositionHeuristic(shadow, open_fraction=0.3).place(torch.zeros(1, shadow.n_joints), ["power"], [None],
+                                                             torch.Generator())
 
 
 def test_side_widths(thesis_objects):

@@ -13,6 +13,12 @@ prior:                   # the initial cVAE (posture | grasp type), used only he
   batch_size: 64
   lr: 0.001
   kl_weight: 0.05
+heuristic:               # the object's faces at the opposition points on the posture's closing path
+  squeeze: 0.005         # m, the command closes on to side width - squeeze (thesis 5.2.2: g_s = s - 0.5 cm)
+  clearance: 0.005       # m, the open start is at least this much wider than the side
+  max_draws: 10          # prior batches per shard to find postures that fit the object (then: closest side)
+  path: [0.3, 1.6]       # closing path = joint angles scaled by lam in this range
+  path_points: 66
 execution:
   close_time: 0.5        # s, gravity off, finger targets ramp closed
   shake_time: 1.0        # s, gravity off: forward-back, then left-right

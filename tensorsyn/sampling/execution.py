@@ -56,6 +56,10 @@ class ExecutionResult:
     object_grasp_size: np.ndarray  # [B] thumb-index tip distance with the object, end of shake (m)
     measured_posture: np.ndarray   # [B, n_joints] joint angles when gravity comes on
     steps: int                     # mj_steps simulated in total (all grasps)
+    # Failure modes (tests/benchmarks/heuristic_diagnosis.py tabulates them per grasp type):
+    start_penetration: np.ndarray | None = None  # [B] deepest hand-object overlap at the start state (m, >= 0)
+    close_digits: np.ndarray | None = None       # [B, len(hand.digits) + 1] digits (then the palm) touching at the end of close
+    drop_time: np.ndarray | None = None          # [B] s into the hold when the drift passed max_drift (inf: never)
 
 
 class GraspExecutor(BatchedPhysics):
@@ -68,6 +72,29 @@ class GraspExecutor(BatchedPhysics):
         super().__init__(hand, physics, nthread=self.cfg.nthread, mount="slides")
         a, b = hand.grasp_size_tips
         self._tips = [list(hand.fingertips).index(a), list(hand.fingertips).index(b)]
+        self._digit_maps: dict[str, dict[int, int]] = {}
+
+    def _digit_of_geom(self, scene) -> dict[int, int]:
+        """Hand geom id -> index of its digit in ``hand.digits`` (the palm and other bodies: len(digits))."""
+        if scene.obj.name in self._digit_maps:
+            return self._digit_maps[scene.obj.name]
+        m = scene.model
+        digit_of = {b: k for k, bodies in enumerate(self.hand.digits.values()) for b in bodies}
+        body = {}  # scene body names carry the hand entity's namespace: "<model>/<MJCF body name>"
+        for i in range(m.nbody):
+            k = digit_of.get(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i).rsplit("/", 1)[-1])
+            if k is not None:
+                body[i] = k
+        self._digit_maps[scene.obj.name] = {int(g): body.get(int(m.geom_bodyid[g]), len(self.hand.digits))
+                                            for g in scene.hand_geom_ids}
+        return self._digit_maps[scene.obj.name]
+
+    def _penetration(self, scene, data) -> float:
+        """Deepest overlap (m) between the object and a hand geom in ``data``'s contacts."""
+        g, hand = scene.object_geom_id, set(scene.hand_geom_ids.tolist())
+        depth = [-c.dist for c in data.contact[: data.ncon]
+                 if g in (c.geom1, c.geom2) and (c.geom2 if c.geom1 == g else c.geom1) in hand]
+        return max([0.0, *depth])
 
     def _steps(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.dt)))
@@ -80,7 +107,8 @@ class GraspExecutor(BatchedPhysics):
         for name, a, width in (("posture", posture, self.hand.n_joints), ("position", position, 3), ("quaternion", quaternion, 4)):
             if a.shape != (B, width):
                 raise ValueError(f"execute: {name} must be [{B}, {width}], got {list(a.shape)}")
-        out = ExecutionResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros((B, self.hand.n_joints)), 0)
+        out = ExecutionResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros((B, self.hand.n_joints)), 0,
+                              np.zeros(B), np.zeros((B, len(self.hand.digits) + 1), bool), np.full(B, np.inf))
         for start in range(0, B, self.cfg.chunk):
             idx = np.arange(start, min(B, start + self.cfg.chunk))
             self._chunk(idx, objects, posture, position, quaternion, out)
@@ -111,12 +139,18 @@ class GraspExecutor(BatchedPhysics):
             start = (1.0 - self.cfg.open_fraction) * target
             s.set_state(data, start, position[i], quaternion[i])
             mujoco.mj_forward(s.model, data)
+            out.start_penetration[i] = self._penetration(s, data)
             states.append(self.state_of(s.model, data))
             ctrl = s.posture_to_ctrl(target)
             c, sh = self._controls(s, s.posture_to_ctrl(start), ctrl)
             close.append(c), shake.append(sh), hold.append(ctrl)
         state = np.stack(states)
         state = self.rollout(closing, state, np.stack(close), len(close[0]))
+        for k, i in enumerate(idx):
+            s = scenes[k]
+            digit = self._digit_of_geom(s)
+            touching = touching_geoms(s, self.load(s.model, state[k])) & digit.keys()
+            out.close_digits[i, [digit[g] for g in touching]] = True
         state = self.rollout(closing, state, np.stack(shake), len(shake[0]))
         steps = len(idx) * (len(close[0]) + len(shake[0]))
         # Object pose relative to the (translating, non-rotating) mount, from qpos in the state.
@@ -144,6 +178,7 @@ class GraspExecutor(BatchedPhysics):
             steps += len(alive) * n
             done += n
             drift[alive] = np.maximum(drift[alive], np.linalg.norm(rel(state[alive]) - origin[alive], axis=1))
+            out.drop_time[idx[alive[drift[alive] >= self.cfg.max_drift]]] = done * self.dt
             alive = alive[drift[alive] < self.cfg.max_drift]
         for k in alive:
             s = scenes[k]

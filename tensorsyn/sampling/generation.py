@@ -3,7 +3,9 @@
 1. An initial cVAE conditioned on grasp type only (trained on the small bundled dataset, then only
    used here) samples candidate postures for the chapter-5 grasp types.
 2. :class:`~tensorsyn.sampling.heuristic.OppositionHeuristic` places each object between the
-   posture's opposition segments, one canonical axis along the opposition axis.
+   posture's opposition segments, one canonical axis along the opposition axis, its faces where the
+   segments meet it on the posture's closing path; the commanded posture closes on past contact
+   (postures no side of the object fits are redrawn).
 3. :class:`~tensorsyn.sampling.execution.GraspExecutor` closes, shakes and holds; every evaluation
    is recorded with its outcome (``verified``), so the heuristic's success rate is the baseline.
 
@@ -38,7 +40,7 @@ from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
 from tensorsyn.sampling.keys import OBJECT_AXIS, OBJECT_TYPE
-from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, OppositionHeuristic, check_grasp_types
+from tensorsyn.sampling.heuristic import CHAPTER5_TYPES, HeuristicConfig, OppositionHeuristic, Placement, check_grasp_types
 from tensorsyn.synergy import CVAE
 
 log = logging.getLogger(__name__)
@@ -64,11 +66,14 @@ class GenerationConfig:
     per_cell: int = 40                     # evaluations per object and grasp type (paper: 5000)
     shard_size: int = 40
     prior: PriorConfig = field(default_factory=PriorConfig)
+    heuristic: HeuristicConfig = field(default_factory=HeuristicConfig)
     execution: ExecutionConfig = field(default_factory=ExecutionConfig)
 
     def __post_init__(self) -> None:
         if not isinstance(self.prior, PriorConfig):
             self.prior = PriorConfig(**dict(self.prior))
+        if not isinstance(self.heuristic, HeuristicConfig):
+            self.heuristic = HeuristicConfig(**dict(self.heuristic))
         if not isinstance(self.execution, ExecutionConfig):
             self.execution = ExecutionConfig(**dict(self.execution))
         self.grasp_types = [str(t) for t in self.grasp_types]
@@ -142,10 +147,31 @@ def sample_prior(prior: CVAE, grasp_types: list[str], grasp_type: str, n: int, g
 
 
 def heuristic_candidates(prior: CVAE, heuristic: OppositionHeuristic, grasp_type: str, n: int,
-                         generator: torch.Generator):
-    """n candidate grasps of one type: prior postures and their heuristic object poses."""
-    posture = sample_prior(prior, heuristic.hand.grasp_type_names, grasp_type, n, generator)
-    return posture, heuristic.place(posture, [grasp_type] * n, generator)
+                         generator: torch.Generator, obj: ObjectSpec) -> tuple[Placement, int]:
+    """n candidate grasps of one type on ``obj`` and how many prior postures were drawn for them.
+
+    Postures whose closing path no side of ``obj`` fits (:meth:`OppositionHeuristic.place`) are
+    redrawn, in batches of n, at most ``heuristic.cfg.max_draws`` batches; if still short, the rest
+    are filled with non-fitting ones at their closest side (``fits`` False), so every shard has n."""
+    kept, drawn, left = [], 0, []
+    for _ in range(heuristic.cfg.max_draws):
+        posture = sample_prior(prior, heuristic.hand.grasp_type_names, grasp_type, n, generator)
+        place = heuristic.place(posture, [grasp_type] * n, [obj] * n, generator)
+        drawn += n
+        kept.append(_rows(place, place.fits))
+        left.append(_rows(place, ~place.fits))
+        if sum(len(p.axis) for p in kept) >= n:
+            break
+    rows = _cat(kept + left)
+    return _rows(rows, torch.arange(n)), drawn
+
+
+def _rows(place: Placement, index) -> Placement:
+    return Placement(*(getattr(place, f.name)[index] for f in dataclasses.fields(Placement)))
+
+
+def _cat(places: list[Placement]) -> Placement:
+    return Placement(*(torch.cat([getattr(p, f.name) for p in places]) for f in dataclasses.fields(Placement)))
 
 
 def grasp_record(hand: HandSpec, fk: HandKinematics, objects: list[ObjectSpec], all_objects: list[str],
@@ -182,6 +208,7 @@ def generation_identity(hand: HandSpec, objects: ObjectSet, physics: PhysicsOpti
     return run_identity({
         "hand": hand.name, "seed": int(seed), "objects": [o.name for o in chosen], "grasp_types": types,
         "per_cell": config.per_cell, "shard_size": config.shard_size, "prior": dataclasses.asdict(config.prior),
+        "heuristic": dataclasses.asdict(config.heuristic),
         "execution": dataclasses.asdict(config.execution), "physics": dataclasses.asdict(physics),
         "prior_data": dataset_fingerprint(prior_data),
         "shards": [s.name for s in plan_shards(chosen, usable, config.per_cell, config.shard_size)]})
@@ -215,15 +242,17 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
     done = store.done([s.name for s in mine])
     todo = [s for s in mine if s.name not in done]
     stats = {"shards_total": len(plan), "shards_this_job": len(mine), "shards_skipped": len(mine) - len(todo),
-             "evaluations": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in {s.grasp_type for s in plan}]}
+             "evaluations": 0, "postures_drawn": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in {s.grasp_type for s in plan}]}
     if todo:
         prior, _ = train_prior(hand, prior_data, types, config.prior, seed)
-        heuristic = OppositionHeuristic(hand)
+        heuristic = OppositionHeuristic(hand, config.heuristic, open_fraction=config.execution.open_fraction)
         with GraspExecutor(hand, physics, config.execution) as executor:
             for shard in tqdm(todo, desc="graspgen shards", disable=not progress):
                 gen = torch.Generator().manual_seed(shard.seed(seed))
                 obj = objects[shard.obj]
-                posture, place = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen)
+                place, drawn = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen, obj)
+                posture = place.posture
+                stats["postures_drawn"] += drawn
                 start = time.perf_counter()
                 result = executor.execute([obj] * shard.size, posture.numpy(), place.position.numpy(), place.rotation.numpy())
                 stats["sim_seconds"] += time.perf_counter() - start
@@ -234,6 +263,7 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
                 if on_shard is not None:
                     on_shard(shard)
     stats["evals_per_second"] = stats["evaluations"] / max(stats["sim_seconds"], 1e-9)
+    stats["postures_fitting_share"] = stats["evaluations"] / stats["postures_drawn"] if stats["postures_drawn"] else None
     return stats
 
 

@@ -39,13 +39,14 @@ def setup():
     config = instantiate(gen_cfg)
     prior, types = train_prior(hand, load_dataset(bundled_dataset_path(hand.name), hand)[0], config.grasp_types,
                                config.prior, seed=0)
-    heuristic, g = OppositionHeuristic(hand), torch.Generator().manual_seed(0)
+    heuristic = OppositionHeuristic(hand, config.heuristic, open_fraction=config.execution.open_fraction)
+    g = torch.Generator().manual_seed(0)
     objs, posture, position, rotation = [], [], [], []
     for obj in objects.dataset_objects():
         for t in types:
-            q, place = heuristic_candidates(prior, heuristic, t, PER_CELL, g)
+            place, _ = heuristic_candidates(prior, heuristic, t, PER_CELL, g, obj)
             objs += [obj] * PER_CELL
-            posture.append(q), position.append(place.position), rotation.append(place.rotation)
+            posture.append(place.posture), position.append(place.position), rotation.append(place.rotation)
     grasps = (objs, torch.cat(posture).numpy(), torch.cat(position).numpy(), torch.cat(rotation).numpy())
     reference_cfg = dataclasses.replace(config.execution, timestep=0.002, early_stop=False)
     with GraspExecutor(hand, physics, reference_cfg) as ref:
