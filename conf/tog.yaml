@@ -1,6 +1,6 @@
 # Chapter 6: task-oriented grasping with PPO in the synergy action space.
 #   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
-#   python launchers/tog.py robot=jaco                        # the Kinova Jaco (6 DoF; the thesis: a Kinova Gen3, 7 DoF)
+#   python launchers/tog.py robot=jaco env=composer           # the Kinova Jaco (6 DoF; the thesis: a Kinova Gen3, 7 DoF)
 #   python launchers/tog.py action=joint                      # baseline: full joint action space
 # The chapter's tables, equal frames per run (no wall-clock cap), two jobs at a time on 2 cores:
 #   python launchers/tog.py --multirun hydra/launcher=local_pool train.max_minutes=null eval.variants=true \
@@ -20,6 +20,7 @@ defaults:
   - policy: recurrent
   - ppo: clip
   - task: tog
+  - env: batched                # how the worlds are stepped (conf/env/; robot=jaco: env=composer)
   - collector: direct
   - logger: csv
   - _self_
@@ -42,7 +43,7 @@ grasps:                         # the human grasps on the tools (tensorsyn/rl/ex
 physics:
   timestep: 0.005               # 5 ms (agrees with 2 ms on 59/64 grasp holds), 8 substeps
 train:
-  n_envs: 8                     # environments per batch (SerialEnv in one process)
+  n_envs: 8                     # worlds per batch (env=batched: one env; env=composer: a SerialEnv)
   steps_per_batch: ${task.episode_steps}   # T: one episode per env per batch
   iterations: 800               # PPO epochs (thesis: 20,000)
   max_minutes: 30               # wall-clock cap (null: none); stops after that iteration. Comparisons: null,

@@ -69,12 +69,18 @@ class _Robot:
     hand: HandEntity
     spec: HandSpec
 
+    palm_id: int
+    state_qpos: np.ndarray  # qpos addresses of the robot's state (its observation)
+
     def bind(self, physics) -> None:
         self.palm_id = int(physics.bind(self.hand.mjcf_model.find("body", self.spec.palm_body)).element_id)
 
     def palm_pose(self, physics) -> tuple[np.ndarray, np.ndarray]:
         d = physics.data.ptr
         return d.xpos[self.palm_id].copy(), d.xquat[self.palm_id].copy()
+
+    def observation(self, physics) -> np.ndarray:
+        return physics.data.ptr.qpos[self.state_qpos].copy()
 
 
 class FloatingRobot(_Robot):
@@ -96,6 +102,9 @@ class FloatingRobot(_Robot):
         super().bind(physics)
         self._target = physics.bind(self._mocap)  # a mocap body binds to mocap_pos / mocap_quat
         self._joint = physics.bind(self._frame.freejoint)
+        self.state_qpos = np.arange(7) + int(self._joint.qposadr)  # the base pose (position, quaternion)
+        body = mujoco.mj_name2id(physics.model.ptr, mujoco.mjtObj.mjOBJ_BODY, self._mocap.full_identifier)
+        self.mocap_id = int(physics.model.body_mocapid[body])
 
     def reset(self, physics, palm_pos, palm_quat) -> None:
         """Base and target such that the palm is at (``palm_pos``, ``palm_quat``) in the world."""
@@ -106,16 +115,23 @@ class FloatingRobot(_Robot):
         self._target.mocap_pos, self._target.mocap_quat = mount_pos, mount_quat
 
     def displace(self, physics, dpos, drot) -> None:
-        actual = np.asarray(self._joint.qpos[:3])
-        target = np.asarray(self._target.mocap_pos) + np.asarray(dpos, float)
-        self._target.mocap_pos = actual + np.clip(target - actual, -self.max_lead, self.max_lead)
-        if drot is not None and np.any(drot):
-            dq = axis_angle_quat(drot / np.linalg.norm(drot), float(np.linalg.norm(drot)))
-            self._target.mocap_quat = quat_mul(dq, self._target.mocap_quat)
+        d = physics.data.ptr
+        pos, quat = self.moved_target(d.qpos[None, self.state_qpos[:3]], d.mocap_pos[None, self.mocap_id],
+                                      d.mocap_quat[None, self.mocap_id], np.asarray(dpos, float)[None],
+                                      None if drot is None else np.asarray(drot, float)[None])
+        d.mocap_pos[self.mocap_id], d.mocap_quat[self.mocap_id] = pos[0], quat[0]
 
-    def observation(self, physics) -> np.ndarray:
-        """Base pose (position, quaternion): the floating robot's 'arm joints'."""
-        return np.asarray(self._joint.qpos, dtype=float).copy()
+    def moved_target(self, base_pos, target_pos, target_quat, dpos, drot):
+        """The base target (pos [B, 3], quat [B, 4]) after displacements ``dpos`` [B, 3] and rotations
+        ``drot`` [B, 3] (rotation vectors, or None) from the target (``target_pos``, ``target_quat``),
+        never more than ``max_lead`` from the base (``base_pos`` [B, 3]). One world or a batch of them."""
+        pos = base_pos + np.clip(target_pos + dpos - base_pos, -self.max_lead, self.max_lead)
+        quat = np.array(target_quat, dtype=float)
+        if drot is not None:
+            angle = np.linalg.norm(drot, axis=-1)
+            for i in np.flatnonzero(angle > 0):
+                quat[i] = quat_mul(axis_angle_quat(drot[i] / angle[i], float(angle[i])), quat[i])
+        return pos, quat
 
 
 class JacoRobot(_Robot):
@@ -141,6 +157,7 @@ class JacoRobot(_Robot):
         model = physics.model.ptr
         joints = physics.bind(self.entity.arm.joints)
         self._qpos_ids, self._dof_ids = np.asarray(joints.qposadr), np.asarray(joints.dofadr)
+        self.state_qpos = self._qpos_ids  # the arm's joints
         self._act = physics.bind(self.entity.arm.actuators)
         self._vmax = np.asarray(self._act.ctrlrange)[:, 1].copy()
         self.osc = OperationalSpaceController(model, self.palm_id, self._dof_ids, self._qpos_ids, **self._osc_kwargs)
@@ -200,8 +217,5 @@ class JacoRobot(_Robot):
         self.osc.target_quat = quat_mul(self._mount_quat, quat_mul(quat_conj(d.xquat[self._mount_id]), d.xquat[self.palm_id]))
         self.osc.displace(d, dpos, None)
         self._act.ctrl = np.clip(self.osc.joint_velocity(physics.data.ptr), -self._vmax, self._vmax)
-
-    def observation(self, physics) -> np.ndarray:
-        return np.asarray(physics.data.ptr.qpos[self._qpos_ids], dtype=float).copy()
 
 

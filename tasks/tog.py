@@ -24,6 +24,7 @@ other's, the task orientation of a successful grasp (Figures 6.7, 6.9).
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Callable, Mapping, Sequence
 
 import mujoco
@@ -48,9 +49,19 @@ N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the t
 _DIVERGENCE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 
 
+# The MjData fields TogTask.measure reads (each world's, stacked)
+FRAME_FIELDS = ("xpos", "xquat", "xmat", "xipos", "site_xpos", "qpos")
+
+
 def _divergence_warnings(data) -> int:
-    """How many times MuJoCo flagged a diverging state (what makes dm_control raise PhysicsError)."""
+    """How many times MuJoCo flagged a diverging state (bad qpos, qvel or qacc)."""
     return sum(int(data.warning[w].number) for w in _DIVERGENCE)
+
+
+def diverged(data, warnings_before: int) -> float:
+    """1.0 if ``data`` diverged since MuJoCo's divergence count was ``warnings_before``, or its
+    accelerations are not finite (the ``diverged`` observable)."""
+    return float(_divergence_warnings(data) > warnings_before or not np.isfinite(data.qacc).all())
 
 
 def _yaw_quat(yaw: float) -> np.ndarray:
@@ -215,68 +226,101 @@ class TogTask(composer.Task):
         self._update(physics)
 
     def before_step(self, physics, action, random_state):
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        drot = a[3:6] * self._rot_scale if self._rotation else None
-        palm = self._robot.palm_pose(physics)[0]
-        self._robot.displace(physics, np.clip(palm + a[:3] * self._ee_scale, *self._workspace) - palm, drot)
-        self._warnings = _divergence_warnings(physics.data)
-        posture = self._head(torch.from_numpy(a[self._n_arm:]).float()).double().numpy()
-        physics.data.ctrl[self._act_ids] = np.clip(posture[self._act_joint], self._ctrl_range[:, 0], self._ctrl_range[:, 1])
+        d = physics.data.ptr
+        dpos, drot, ctrl = self.command(d.xpos[None, self._robot.palm_id], np.asarray(action, dtype=float)[None])
+        self._robot.displace(physics, dpos[0], None if drot is None else drot[0])
+        self._warnings = _divergence_warnings(d)
+        d.ctrl[self._act_ids] = ctrl[0]
+
+    def command(self, palm: np.ndarray, action: np.ndarray):
+        """What actions [B, n] do to B worlds whose palms are at ``palm`` [B, 3]: the end-effector
+        displacements [B, 3] (the palm target kept inside the workspace), rotations [B, 3] (None
+        without ``rotation``) and the hand's actuator controls [B, n_act] (:attr:`ctrl_ids`)."""
+        a = np.clip(action, -1.0, 1.0)
+        drot = a[:, 3:6] * self._rot_scale if self._rotation else None
+        dpos = np.clip(palm + a[:, :3] * self._ee_scale, *self._workspace) - palm
+        posture = self._head(torch.from_numpy(a[:, self._n_arm:]).float()).double().numpy()
+        return dpos, drot, np.clip(posture[:, self._act_joint], self._ctrl_range[:, 0], self._ctrl_range[:, 1])
+
+    @property
+    def ctrl_ids(self) -> np.ndarray:
+        """The hand's actuators (the controls :meth:`command` returns)."""
+        return self._act_ids
+
+    @property
+    def episode(self) -> tuple[int, int, float]:
+        """This episode's (tool index, intent index, the tool's start height)."""
+        return self._active, self._intent, self._z0
 
     def after_step(self, physics, random_state):
         self._update(physics)
 
     # ---- measurements --------------------------------------------------------------------------
-    def _grasped(self, physics) -> bool:
-        """The thumb and at least one finger touch the tool (a palm, wrist or forearm alone does not count)."""
-        d = physics.data.ptr
-        n = d.ncon
+    def grasped(self, data, active: int) -> bool:
+        """The thumb and at least one finger touch tool ``active`` in ``data`` (an ``MjData``); a
+        palm, wrist or forearm alone does not count."""
+        n = data.ncon
         if n == 0:
             return False
-        g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
-        tool = self._is_tool[self._active]
+        g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
+        tool = self._is_tool[active]
         digits = set(self._digit[g1[tool[g2]]].tolist()) | set(self._digit[g2[tool[g1]]].tolist())
         return self._thumb in digits and bool(digits - {self._thumb, -1})
 
-    def _update(self, physics):
-        d = physics.data.ptr
-        spec = self._tools[self._active]
-        body = self._prop_bodies[self._active]
-        obj_pos, obj_quat = d.xpos[body].copy(), d.xquat[body].copy()
-        obj_rot = d.xmat[body].reshape(3, 3).copy()
-        targets_world = obj_pos + self._targets[spec.name] @ obj_rot.T
-        target = targets_world[self._intent]
-        tips = d.site_xpos[self._tip_ids]
-        palm_pos, _ = self._robot.palm_pose(physics)
-        d_tips = float(np.linalg.norm(tips - target, axis=1).mean())
-        d_palm = float(np.linalg.norm(d.xipos[self._robot.palm_id] - target))
-        grasp_point = (tips.mean(0) - obj_pos) @ obj_rot
-        target_dist = np.linalg.norm(self._targets[spec.name] - grasp_point, axis=1)
-        rise = float(obj_pos[2] - self._z0)
-        grasped = self._grasped(physics)
-        lifted = rise > self._lift_height and grasped
-        palm_down = -float((d.xmat[self._frame_id].reshape(3, 3) @ self._palm_normal)[2])
+    def measure(self, frames: Mapping[str, np.ndarray], active, intent, z0, grasped) -> dict[str, np.ndarray]:
+        """Observations, reward and outcome of B worlds of this task's model, from their ``MjData``
+        fields stacked in ``frames`` (xpos, xquat, xmat, xipos, site_xpos, qpos: [B, ...]) and each
+        world's tool index ``active``, ``intent``, start height ``z0`` and :meth:`grasped` [B].
+
+        The one implementation of the reward (module docstring): the composer task calls it with one
+        world, :class:`~tasks.tog_batched.BatchedTogEnv` with all of its worlds. Returns the
+        observables plus ``reward`` and ``fallen`` (all [B, ...] float64; ``fallen`` bool)."""
+        active, intent = np.asarray(active), np.asarray(intent)
+        rows = np.arange(len(active))
+        bodies = np.asarray(self._prop_bodies)[active]
+        obj_pos, obj_quat = frames["xpos"][rows, bodies], frames["xquat"][rows, bodies]
+        obj_rot = frames["xmat"][rows, bodies].reshape(-1, 3, 3)
+        targets_obj = np.stack([self._targets[self._tools[a].name] for a in active])  # [B, 2, 3] object frame
+        target = obj_pos + np.einsum("bij,bj->bi", obj_rot, targets_obj[rows, intent])
+        tips = frames["site_xpos"][:, self._tip_ids]
+        d_tips = np.linalg.norm(tips - target[:, None], axis=-1).mean(-1)
+        d_palm = np.linalg.norm(frames["xipos"][:, self._robot.palm_id] - target, axis=-1)
+        grasp_point = np.einsum("bji,bj->bi", obj_rot, tips.mean(1) - obj_pos)
+        target_dist = np.linalg.norm(targets_obj - grasp_point[:, None], axis=-1)
+        rise = obj_pos[:, 2] - np.asarray(z0, dtype=float)
+        grasped = np.asarray(grasped, dtype=bool)
+        lifted = (rise > self._lift_height) & grasped
+        frame_rot = frames["xmat"][:, self._frame_id].reshape(-1, 3, 3)
+        palm_down = -(frame_rot @ self._palm_normal)[:, 2]
         s = self._dist_scale
         r_dist = (1 - np.tanh(d_tips / s)) + (1 - np.tanh(d_palm / s))
-        r_lift = (min(max(rise, 0.0) / self._lift_height, 1.0) + self._lift_bonus * lifted) if grasped else 0.0
+        r_lift = np.where(grasped, np.minimum(np.maximum(rise, 0.0) / self._lift_height, 1.0) + self._lift_bonus * lifted, 0.0)
         if self._lift_at_target:
-            r_lift *= 1 - np.tanh(target_dist[self._intent] / s)
-        self._reward = float(self._w @ np.array([r_dist, r_lift, palm_down]))
-        self._fallen = obj_pos[2] < self._table_top - self._fall_margin
-        self._metrics = {
-            "robot_state": self._robot.observation(physics),
-            "hand_joints": d.qpos[self._hand_qpos].copy(),
-            "palm_position": palm_pos,
+            r_lift = r_lift * (1 - np.tanh(target_dist[rows, intent] / s))
+        qpos = frames["qpos"]
+        return {
+            "reward": np.stack([r_dist, r_lift, palm_down], -1) @ self._w,
+            "fallen": obj_pos[:, 2] < self._table_top - self._fall_margin,
+            "robot_state": qpos[:, self._robot.state_qpos],
+            "hand_joints": qpos[:, self._hand_qpos],
+            "palm_position": frames["xpos"][:, self._robot.palm_id],
             "object_position": obj_pos,
             "object_orientation": obj_quat,
-            "intent": np.eye(len(INTENTS))[self._intent],
-            "category": np.eye(len(CATEGORIES))[spec.category_index()],
-            "success": float(lifted),
-            "oriented": float(target_dist[self._intent] < target_dist[1 - self._intent]),
+            "intent": np.eye(len(INTENTS))[intent],
+            "category": np.eye(len(CATEGORIES))[[self._tools[a].category_index() for a in active]],
+            "success": lifted.astype(float),
+            "oriented": (target_dist[rows, intent] < target_dist[rows, 1 - intent]).astype(float),
             "target_distances": target_dist,  # grasp point to the (use, handoff) targets, m
-            # this step's physics diverged (a MuJoCo bad qpos/qvel/qacc warning): the env ends the episode
-            "diverged": float(_divergence_warnings(physics.data) > self._warnings or not np.isfinite(d.qacc).all()),
         }
+
+    def _update(self, physics):
+        d = physics.data.ptr
+        frames = {k: getattr(d, k)[None] for k in FRAME_FIELDS}
+        out = self.measure(frames, [self._active], [self._intent], [self._z0], [self.grasped(d, self._active)])
+        self._reward, self._fallen = float(out.pop("reward")[0]), bool(out.pop("fallen")[0])
+        self._metrics = {k: v[0] for k, v in out.items()}
+        # this step's physics diverged (a MuJoCo bad qpos/qvel/qacc warning): the env ends the episode
+        self._metrics["diverged"] = diverged(d, self._warnings)
 
     def get_reward(self, physics):
         return self._reward
@@ -314,8 +358,6 @@ def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions,
     ``task`` is the :class:`TogTask` factory (``conf/task/tog.yaml``); ``tools`` overrides its tools
     (the unseen variants of Table 6.4).
     """
-    from torchrl.envs import CatTensors, InitTracker, RewardSum, StepCounter
-
     from tasks.torchrl_env import make_torchrl_env
 
     task = task(hand, physics, hand_action, targets, **({"tools": list(tools)} if tools else {}))
@@ -324,9 +366,27 @@ def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions,
     composer_env = _Environment(task, time_limit=episode_steps * task.control_timestep - 1e-9,
                                         random_state=seed, strip_singleton_obs_buffer_dim=True,
                                         recompile_mjcf_every_episode=False, raise_exception_on_physics_error=False)
-    env = make_torchrl_env(composer_env)
-    env.append_transform(CatTensors(in_keys=task.observation_keys, out_key="observation", del_keys=False))
+    return tog_transforms(make_torchrl_env(composer_env), task.observation_keys)
+
+
+def tog_transforms(env, observation_keys: Sequence[str]):
+    """The policy's observables concatenated into ``observation``, episode start, step count and return
+    tracked: what both env kinds (:func:`make_tog_envs`, :func:`~tasks.tog_batched.make_batched_tog_env`) add."""
+    from torchrl.envs import CatTensors, InitTracker, RewardSum, StepCounter, TransformedEnv
+
+    env = env if isinstance(env, TransformedEnv) else TransformedEnv(env)
+    env.append_transform(CatTensors(in_keys=list(observation_keys), out_key="observation", del_keys=False))
     env.append_transform(InitTracker())
     env.append_transform(StepCounter())
     env.append_transform(RewardSum())
     return env
+
+
+def make_tog_envs(task: Callable[..., TogTask], *, n_envs: int, seed: int, **kwargs):
+    """``n_envs`` composer envs (:func:`make_tog_env`, ``env=composer``), env i seeded ``seed * 1000 + i``,
+    in a ``SerialEnv`` (one env: the env itself)."""
+    from torchrl.envs import SerialEnv
+
+    if int(n_envs) == 1:
+        return make_tog_env(task, seed=seed * 1000, **kwargs)
+    return SerialEnv(int(n_envs), [partial(make_tog_env, task, seed=seed * 1000 + i, **kwargs) for i in range(int(n_envs))])

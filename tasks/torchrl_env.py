@@ -22,6 +22,10 @@ class ComposerEnv(DMControlWrapper):
     def composer_env(self) -> composer.Environment:
         return self._env
 
+    @property
+    def task(self) -> composer.Task:
+        return self._env.task
+
     def _set_seed(self, seed: int | None) -> None:
         if seed is not None:
             self._env.random_state.seed(seed)

@@ -133,7 +133,7 @@ def test_only_thumb_and_finger_contacts_make_a_grasp(shadow, targets):
              for g in range(model.ngeom) if model.geom_bodyid[g] > 0}
     assert digit["robot0:forearm"] == -1 and digit["robot0:palm"] == -1
     assert digit["robot0:thdistal"] == 0 and digit["robot0:ffmiddle"] == 1 and digit["robot0:lfproximal"] == 4
-    assert not task._grasped(physics)  # the open hand starts above the tool
+    assert not task.grasped(physics.data.ptr, task.episode[0])  # the open hand starts above the tool
 
 
 def test_category_ablation_and_synergy_action(shadow, targets):

@@ -153,7 +153,7 @@ def test_ray_collection_trains(shadow):
     assert critic_error(trained) < 0.75 * critic_error(initial)
 
 
-@pytest.mark.parametrize("overrides", [["action=vae", "action.model.epochs=2"], ["action=joint", "robot=jaco"],
+@pytest.mark.parametrize("overrides", [["action=vae", "action.model.epochs=2"], ["action=joint", "robot=jaco", "env=composer"],
                                        ["scale=paper", "collector=submitit", "action=pca", "action.model.latent_dim=4"]])
 def test_launcher_dry_run(overrides, tmp_path):
     with initialize_config_dir(str(CONF), version_base="1.3"):

@@ -1,7 +1,8 @@
-# Task-oriented grasping (tasks/tog.py): the TorchRL env around the composer task. The experiment
-# calls the partial with the hand, physics, action head, grasp targets and a seed.
+# Task-oriented grasping (tasks/tog.py): the TorchRL env of n_envs worlds of the composer task. The
+# experiment calls the partial with the hand, physics, action head, grasp targets, n_envs and a seed;
+# conf/env/ picks how the worlds are stepped (env=batched: tasks/tog_batched.py, env=composer).
 # Reward weights w1 (distance), w2 (lift), w3 (palm down).
-_target_: tasks.tog.make_tog_env
+_target_: tasks.tog.make_tog_envs
 _partial_: true
 episode_steps: 40               # 40 x 8 x 5 ms = 1.6 s
 task:

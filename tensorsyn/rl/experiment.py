@@ -1,8 +1,8 @@
 """One chapter-6 experiment from built components: human grasps -> targets + synergy -> env -> PPO.
 
-:class:`TogExperiment` takes what Hydra built (the env factory ``tasks.tog.make_tog_env`` as a
-partial, the action head, actor-critic, PPO and collector factories, the human-grasp source) and
-plain settings; it never imports ``tasks``. :meth:`TogExperiment.setup` builds the grasp targets,
+:class:`TogExperiment` takes what Hydra built (the env factory of ``conf/env/`` as a partial,
+``tasks.tog_batched.make_batched_tog_env`` or ``tasks.tog.make_tog_envs``; the action head, actor-critic,
+PPO and collector factories, the human-grasp source) and plain settings; it never imports ``tasks``. :meth:`TogExperiment.setup` builds the grasp targets,
 fits the action head on the retargeted grasps and builds actor and critic; :meth:`run` evaluates a
 random policy, trains with a periodic deterministic evaluation (``train.eval_every``; the best
 checkpoint is kept), evaluates the best and the last policy on ``eval.episodes`` episodes (and the
@@ -135,10 +135,10 @@ class TogExperiment:
         self.head = self.action_factory(hand=self.hand).fit(postures, seed=self.seed)
         if run_dir is not None:
             self.head.save(Path(run_dir) / "synergy")
-        probe = self._one_env(seed=0)
+        probe = self._envs(1, seed=0)
         obs_dim = probe.observation_spec["observation"].shape[-1]
         self.act_dim = probe.action_spec.shape[-1]
-        task = probe.base_env.composer_env.task
+        task = probe.base_env.task
         self.robot, self.observe_category = task.robot.name, "category" in task.observation_keys
         probe.close()
         self.policy = self.policy_factory(obs_dim, self.act_dim)
@@ -147,17 +147,13 @@ class TogExperiment:
                               "targets": {k: v.tolist() for k, v in self.targets.items()}})
         return self
 
-    def _one_env(self, seed: int, tools=None):
+    def _envs(self, n: int, seed: int, tools=None):
         return self.env_factory(hand=self.hand, physics=self.physics, hand_action=self.head, targets=self.targets,
-                                episode_steps=self.episode_steps, seed=seed, tools=tools)
+                                episode_steps=self.episode_steps, n_envs=n, seed=seed, tools=tools)
 
     def make_env(self, tools=None, n_envs: int | None = None, seed: int | None = None):
-        """``n_envs`` (default ``train.n_envs``) envs in one batch, each with its own seed."""
-        from torchrl.envs import SerialEnv
-
-        n = int(n_envs or self.train_cfg.n_envs)
-        base = self.seed if seed is None else int(seed)
-        env = SerialEnv(n, [lambda i=i: self._one_env(base * 1000 + i, tools) for i in range(n)])
+        """``n_envs`` (default ``train.n_envs``) worlds in one batch (world i seeded ``seed * 1000 + i``)."""
+        env = self._envs(int(n_envs or self.train_cfg.n_envs), self.seed if seed is None else int(seed), tools)
         primer = self.policy.primer()
         return env if primer is None else env.append_transform(primer)
 

@@ -1,10 +1,12 @@
-"""Env steps per second of the task-oriented grasping env (TorchRL env, random actions, one thread).
+"""Env steps per second of the task-oriented grasping env (TorchRL env, random actions, one thread), and
+the batched env and training against raw physics.
 
 Run with ``.venv/bin/python -m pytest --benchmark-only --benchmark-enable tests/benchmarks/test_tog_bench.py``.
 One env step = 8 physics steps of 5 ms (conf/task/tog.yaml), plus the hand action head and the
 TorchRL wrapper; ``extra_info`` reports steps/s.
 """
 
+import os
 import time
 from functools import partial
 from pathlib import Path
@@ -68,26 +70,38 @@ def test_env_steps_per_second(benchmark, parts, robot, space):
     benchmark.extra_info["physics_steps_per_env_step"] = 8
 
 
+def _timed(fn):
+    """(wall seconds, CPU seconds of this process) of ``fn()``: CPU time leaves out what other
+    processes on a shared machine take."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
 def test_throughput_against_raw_physics(benchmark, parts):
-    """One run, three rates on the same floating-hand scene (joint action, one thread): raw physics
-    (``mujoco.rollout`` of the env's compiled model from its reset state, no Python per step), the
-    TorchRL env (random actions, 8 physics steps per env step) and PPO training (8 serial envs,
-    collection + updates). ``extra_info`` has the rates and the ratios the chapter-6 issue asks for:
-    env physics / raw physics (target >= 0.7) and training frames/s / 280 (target >= 3)."""
+    """One run, on the same floating-hand scene (joint action, one thread), wall and CPU time: raw
+    physics (``mujoco.rollout`` of the env's compiled model from its reset state, no Python per step),
+    the composer env (env=composer, random actions, 8 physics steps per env step) and the batched env
+    (env=batched, ``train.n_envs`` worlds), and PPO training with each (the composer baseline: 8 serial
+    envs; the batched env with conf/tog.yaml's ``train.n_envs`` and conf/ppo/clip.yaml). ``extra_info``
+    has the rates and the ratios the chapter-6 issue asks for: env physics / raw physics (target
+    >= 0.7) and training frames/s / 280 (target >= 3), and batched / composer training in this run."""
     import mujoco
     from mujoco import rollout
     from torchrl.collectors import Collector
-    from torchrl.envs import SerialEnv
-    from torchrl.modules import GRUModule
 
-    from tensorsyn.rl.policy import ActorCritic
+    from tasks.tog import make_tog_envs
+    from tasks.tog_batched import make_batched_tog_env
     from tensorsyn.rl.ppo import PPO, train
 
     targets, _ = parts
     head = JointActionHead(HAND)
-    make = partial(make_tog_env, partial(TogTask, robot=ROBOTS["floating"]), hand=HAND,
-                   physics=PhysicsOptions(timestep=0.005), hand_action=head, targets=targets, episode_steps=40)
-    env = make(seed=0)
+    kw = dict(hand=HAND, physics=PhysicsOptions(timestep=0.005), hand_action=head, targets=targets, episode_steps=40)
+    task = partial(TogTask, robot=ROBOTS["floating"])
+    cfg = OmegaConf.load(CONF / "tog.yaml")
+    n_batched = int(cfg.train.n_envs)
+    info = benchmark.extra_info
+    env = make_tog_env(task, seed=0, **kw)
     td = env.reset()
     physics = env.base_env.composer_env.physics
     model, data = physics.model.ptr, physics.data.ptr
@@ -95,35 +109,50 @@ def test_throughput_against_raw_physics(benchmark, parts):
     mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     n_phys = 8 * STEPS
     ctrl = np.tile(data.ctrl, (1, n_phys, 1))
-    start = time.perf_counter()
-    rollout.rollout(model, mujoco.MjData(model), state[None], ctrl)
-    raw = n_phys / (time.perf_counter() - start)
+    raw = _timed(lambda: rollout.rollout(model, mujoco.MjData(model), state[None], ctrl))
 
-    start = time.perf_counter()
-    for _ in range(STEPS):
-        td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
-        td = env.step_and_maybe_reset(td)[1]
-    env_steps = STEPS / (time.perf_counter() - start)
+    def steps(env, n):
+        td = env.reset()
+        for _ in range(n):
+            td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
+            td = env.step_and_maybe_reset(td)[1]
 
-    policy = ActorCritic(env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1],
-                         recurrent=partial(GRUModule, hidden_size=64), mlp=[64, 64], critic_mlp=[64, 64], init_scale=0.6)
-    ppo = PPO(policy.actor, policy.critic)
+    composer = _timed(lambda: steps(env, STEPS))
+    batched_env = make_batched_tog_env(task, n_envs=n_batched, seed=0, **kw)
+    batched = _timed(lambda: steps(batched_env, STEPS // 2))
+    batched_env.close()
+    for clock, i in (("", 0), ("_cpu", 1)):
+        info[f"raw_physics_steps_per_second{clock}"] = n_phys / raw[i]
+        info[f"composer_env_steps_per_second{clock}"] = STEPS / composer[i]
+        info[f"batched_env_steps_per_second{clock}"] = n_batched * (STEPS // 2) / batched[i]
+        info[f"composer_env_physics_over_raw{clock}"] = 8 * STEPS / composer[i] / (n_phys / raw[i])
+        info[f"env_physics_over_raw{clock}"] = 8 * n_batched * (STEPS // 2) / batched[i] / (n_phys / raw[i])
 
-    def make_batch():
-        return SerialEnv(8, [partial(make, seed=i) for i in range(8)]).append_transform(policy.primer())
+    def training(factory, n_envs, ppo_cfg):
+        probe = factory(task, n_envs=1, seed=0, **kw)
+        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(probe.observation_spec["observation"].shape[-1], probe.action_spec.shape[-1])
+        ppo = instantiate(ppo_cfg)(policy.actor, policy.critic)
+        frames = {}
 
+        def run():
+            frames["n"] = train(lambda: factory(task, n_envs=n_envs, seed=0, **kw).append_transform(policy.primer()), ppo,
+                                frames_per_batch=n_envs * 40, iterations=3, collector=partial(Collector, backend="direct"),
+                                progress=False)[0]
+        wall, cpu = _timed(run)
+        return frames["n"] / wall, frames["n"] / cpu
+
+    ppo_cfg = OmegaConf.load(CONF / "ppo/clip.yaml")
+    baseline_ppo = OmegaConf.merge(ppo_cfg, {"epochs": 8, "minibatches": 2})  # the earlier defaults, 8 serial envs
     result = {}
 
     def run():
-        t0 = time.perf_counter()
-        frames, _ = train(make_batch, ppo, frames_per_batch=320, iterations=3, collector=partial(Collector, backend="direct"),
-                          progress=False)
-        result["training"] = frames / (time.perf_counter() - t0)
+        result["composer"] = training(make_tog_envs, 8, baseline_ppo)
+        result["batched"] = training(make_batched_tog_env, n_batched, ppo_cfg)
 
     benchmark.pedantic(run, rounds=1, iterations=1)
-    info = benchmark.extra_info
-    info["raw_physics_steps_per_second"] = raw
-    info["env_steps_per_second"] = env_steps
-    info["env_physics_over_raw"] = 8 * env_steps / raw
-    info["training_frames_per_second"] = result["training"]
-    info["training_over_280"] = result["training"] / 280
+    for clock, i in (("", 0), ("_cpu", 1)):
+        info[f"composer_training_frames_per_second{clock}"] = result["composer"][i]
+        info[f"training_frames_per_second{clock}"] = result["batched"][i]
+        info[f"training_over_280{clock}"] = result["batched"][i] / 280
+        info[f"training_batched_over_composer{clock}"] = result["batched"][i] / result["composer"][i]
+    info["load_average"] = os.getloadavg()[0]

@@ -1,0 +1,6 @@
+# @package task
+# The task's worlds stepped together in one TorchRL env (tasks/tog_batched.py): the composer task's
+# model, reward and resets, without composer's per-world Python. Observations and rewards equal
+# env=composer's for the same seeds and actions. The floating robot only (robot=jaco: env=composer).
+_target_: tasks.tog_batched.make_batched_tog_env
+nthread: 1                      # threads stepping the worlds (1 on a shared 2-core machine)
