@@ -13,8 +13,9 @@ defaults:
   - objects: thesis
   - physics: grasp
   - generation: chapter5
-  - sizes: chapter5         # scale (default | paper), sizes, shards_root
+  - sizes: chapter5         # the sizes of each scale, shards_root
   - logger: csv
+  - scale: default          # default | medium | paper (conf/scale): picks the sizes
   - override hydra/output: tensorsyn
   - _self_
 

@@ -33,7 +33,8 @@ def main(cfg: DictConfig) -> None:
         start = time.perf_counter()
         sampler.fit(train, manifest["objects"], types, seed=run.seed, logger=run.logger, progress=cfg.progress)
         metrics = {"sampler": HydraConfig.get().runtime.choices.sampler, "rotation_head": sampler.rotation_head,
-                   "train_seconds": time.perf_counter() - start, "n_train": len(train), "n_generated": len(td)}
+                   "train_seconds": time.perf_counter() - start, "n_train": len(train), "n_generated": len(td),
+                   "per_cell": generation.per_cell, "eval_per_cell": cfg.eval_per_cell}
         sampler.save(run.dir)
         with GraspExecutor(hand, physics, generation.execution) as executor:
             start = time.perf_counter()

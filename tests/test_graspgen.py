@@ -108,3 +108,21 @@ def test_unknown_grasp_type_in_generation(tmp_path, shadow, thesis_objects, gras
     cfg = GenerationConfig(**{**TINY, "grasp_types": ["tripod", "pinch_of_salt"]})
     with pytest.raises(ValueError, match=r"unknown \['pinch_of_salt'\]"):
         generate(shadow, thesis_objects, grasp_physics, cfg, prior_data, tmp_path, seed=0, progress=False)
+
+
+@pytest.mark.parametrize("scale,per_cell,shard_size,eval_per_cell", [("default", 48, 48, 12), ("medium", 500, 100, 40),
+                                                                      ("paper", 5000, 250, 500)])
+def test_scale_picks_the_chapter5_sizes(scale, per_cell, shard_size, eval_per_cell):
+    """`scale=` is the config group TOG uses too (conf/scale); for graspgen and the sampler it picks
+    the generated grasps per cell, the shard size and the sampled grasps evaluated per cell."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tests.conftest import CONF
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        gen = compose("graspgen", overrides=[f"scale={scale}"])
+        sampler = compose("sampler", overrides=[f"scale={scale}"])
+    config = instantiate(gen.generation)
+    assert (config.per_cell, config.shard_size) == (per_cell, shard_size)
+    assert sampler.generation.per_cell == per_cell and sampler.eval_per_cell == eval_per_cell

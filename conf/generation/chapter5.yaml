@@ -1,6 +1,6 @@
 # Chapter-5 data generation (tensorsyn/sampling/generation.py): prior cVAE postures for the six
 # precision types, the opposition heuristic, close / shake / hold in MuJoCo. Sizes come from the
-# primary config's `scale` (small | paper).
+# primary config's `scale` (default | medium | paper).
 _target_: tensorsyn.sampling.generation.GenerationConfig
 grasp_types: [tripod, palmar_pinch, parallel_extension, writing_tripod, lateral_tripod, tip_pinch]
 objects: null            # null = the 9 dataset objects of `objects` (3 spheres, 3 boxes, 3 cylinders)

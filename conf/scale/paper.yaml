@@ -1,4 +1,7 @@
 # @package _global_
+# Chapter 5 (graspgen, sampler): the thesis' 5,000 generated grasps per object x grasp type
+# (conf/sizes/chapter5.yaml); the keys below are TOG's and unused there.
+scale: paper
 # Thesis 6.2 sizes: 2048 parallel environments, 20,000 epochs, GRU 768 + MLP 768-512-256, the
 # three tools, 5000 evaluation trials. Pair with collector=ray or collector=submitit.
 train:

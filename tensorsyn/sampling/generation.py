@@ -147,8 +147,9 @@ def sample_prior(prior: CVAE, grasp_types: list[str], grasp_type: str, n: int, g
 
 
 def heuristic_candidates(prior: CVAE, heuristic: OppositionHeuristic, grasp_type: str, n: int,
-                         generator: torch.Generator, obj: ObjectSpec) -> tuple[Placement, int]:
-    """n candidate grasps of one type on ``obj`` and how many prior postures were drawn for them.
+                         generator: torch.Generator, obj: ObjectSpec) -> tuple[Placement, int, int]:
+    """n candidate grasps of one type on ``obj``, how many prior postures were drawn for them and how
+    many of those fit the object.
 
     Postures whose closing path no side of ``obj`` fits (:meth:`OppositionHeuristic.place`) are
     redrawn, in batches of n, at most ``heuristic.cfg.max_draws`` batches; if still short, the rest
@@ -163,7 +164,7 @@ def heuristic_candidates(prior: CVAE, heuristic: OppositionHeuristic, grasp_type
         if sum(len(p.axis) for p in kept) >= n:
             break
     rows = _cat(kept + left)
-    return _rows(rows, torch.arange(n)), drawn
+    return _rows(rows, torch.arange(n)), drawn, sum(len(p.axis) for p in kept)
 
 
 def _rows(place: Placement, index) -> Placement:
@@ -242,7 +243,7 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
     done = store.done([s.name for s in mine])
     todo = [s for s in mine if s.name not in done]
     stats = {"shards_total": len(plan), "shards_this_job": len(mine), "shards_skipped": len(mine) - len(todo),
-             "evaluations": 0, "postures_drawn": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in {s.grasp_type for s in plan}]}
+             "evaluations": 0, "postures_drawn": 0, "postures_fitting": 0, "sim_seconds": 0.0, "skipped_types": [t for t in types if t not in {s.grasp_type for s in plan}]}
     if todo:
         prior, _ = train_prior(hand, prior_data, types, config.prior, seed)
         heuristic = OppositionHeuristic(hand, config.heuristic, open_fraction=config.execution.open_fraction)
@@ -250,9 +251,10 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
             for shard in tqdm(todo, desc="graspgen shards", disable=not progress):
                 gen = torch.Generator().manual_seed(shard.seed(seed))
                 obj = objects[shard.obj]
-                place, drawn = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen, obj)
+                place, drawn, fitting = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen, obj)
                 posture = place.posture
                 stats["postures_drawn"] += drawn
+                stats["postures_fitting"] += fitting
                 start = time.perf_counter()
                 result = executor.execute([obj] * shard.size, posture.numpy(), place.position.numpy(), place.rotation.numpy())
                 stats["sim_seconds"] += time.perf_counter() - start
@@ -263,7 +265,7 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
                 if on_shard is not None:
                     on_shard(shard)
     stats["evals_per_second"] = stats["evaluations"] / max(stats["sim_seconds"], 1e-9)
-    stats["postures_fitting_share"] = stats["evaluations"] / stats["postures_drawn"] if stats["postures_drawn"] else None
+    stats["postures_fitting_share"] = stats["postures_fitting"] / stats["postures_drawn"] if stats["postures_drawn"] else None
     return stats
 
 

@@ -2,6 +2,10 @@
 
 Every run dir below ``sweep_dir`` with a ``metrics.json`` written by ``launchers/sampler.py`` is one
 row. The thesis' numbers stand beside ours, and each table says whether the thesis' ordering holds.
+Runs trained on different amounts of generated data (``per_cell``: generated grasps per object and
+grasp type; ``scale=default|medium|paper``) can share a sweep dir (or sit in sub-folders of it):
+the tables come once per data size, and a curve of success against data size shows every model
+at whatever sizes exist.
 """
 
 from __future__ import annotations
@@ -23,17 +27,30 @@ SHAPES = ("box", "cylinder", "sphere")
 log = logging.getLogger(__name__)
 
 
-def _runs(sweep_dir: Path) -> dict[str, dict]:
+def _per_cell(m: dict) -> int:
+    """Generated grasps per object x grasp type of a run's data (older metrics: from n_generated)."""
+    if "per_cell" in m:
+        return int(m["per_cell"])
+    cells = len(m["heuristic"].get("per_object", {})) * len(m["heuristic"].get("per_grasp_type", {}))
+    return int(round(m["n_generated"] / cells)) if cells and "n_generated" in m else 0
+
+
+def _runs(sweep_dir: Path) -> dict[int, dict[str, dict]]:
+    """{per_cell: {"<sampler>/<head>": metrics}}; 0 = data size unknown."""
     ok, failed = finished_runs(sweep_dir, "metrics.json")
     if failed:
         log.warning("skipping %d failed sampler run(s) (run.json status is not ok): %s", len(failed),
                     ", ".join(str(p) for p in failed))
-    runs = {}
+    runs: dict[int, dict[str, dict]] = {}
     for run_dir in ok:
         m = json.loads((run_dir / "metrics.json").read_text())
         if "success" in m and "sampler" in m:
-            runs[f"{m['sampler']}/{m['rotation_head']}"] = m
-    return runs
+            group = runs.setdefault(_per_cell(m), {})
+            key = f"{m['sampler']}/{m['rotation_head']}"
+            if key in group:
+                log.warning("two runs of %s with %d per cell: keeping %s", key, _per_cell(m), run_dir)
+            group[key] = m
+    return dict(sorted(runs.items()))
 
 
 def ci95(table: dict) -> float:
@@ -71,13 +88,36 @@ def _avg(runs, key):
 
 
 def write_report(sweep_dir: Path, **_) -> dict[str, Path]:
-    """Markdown tables + a bar plot of average success per run, written into ``sweep_dir``."""
+    """Markdown tables (per data size) + a bar plot of average success per run + the data-size curve,
+    written into ``sweep_dir``."""
     sweep_dir = Path(sweep_dir)
-    runs = _runs(sweep_dir)
-    if not runs:
+    groups = _runs(sweep_dir)
+    if not groups:
         raise FileNotFoundError(f"{sweep_dir}: no sampler runs (metrics.json from launchers/sampler.py)")
-    heuristic = next(iter(runs.values()))["heuristic"]
     out: dict[str, Path] = {}
+    parts = []
+    if len(groups) > 1 or 0 not in groups:
+        parts.append(_size_table(groups))
+    for per_cell, runs in groups.items():
+        if len(groups) > 1 or per_cell:
+            parts.append(f"## Trained on {per_cell} generated grasps per object x grasp type\n" if per_cell
+                         else "## Data size unknown\n")
+        parts.append(_tables(runs))
+    out["tables"] = atomic_write_text(sweep_dir / "sampler_tables.md", "\n".join(parts))
+    largest = groups[max(groups)]
+    out["success_plot"] = _plot(largest, _heuristic(largest), sweep_dir / "sampler_success.png")
+    if len(groups) > 1 or 0 not in groups:
+        out["size_curve"] = _size_plot(groups, sweep_dir / "sampler_success_vs_data_size.png")
+    return out
+
+
+def _heuristic(runs: dict) -> dict:
+    return next(iter(runs.values()))["heuristic"]
+
+
+def _tables(runs: dict) -> str:
+    """Tables 5.2, 5.3, 5.5 and the per-object and per-type tables of one data size."""
+    heuristic = _heuristic(runs)
     parts = []
     # Table 5.2: models 1-3 (vMF head) and the heuristic.
     models = {f"Model {k[-1]}": runs[f"{k}/vmf"]["success"] for k in ("model1", "model2", "model3") if f"{k}/vmf" in runs}
@@ -113,19 +153,64 @@ def write_report(sweep_dir: Path, **_) -> dict[str, Path]:
                   compare("Variant 4", variants[4], "Variant 1", variants[1])]
     parts.append(_table("Table 5.5: conditioning variants (success %)", rows, checks))
     parts.append(_per_object(runs, heuristic))
-    out["tables"] = atomic_write_text(sweep_dir / "sampler_tables.md", "\n".join(parts))
-    out["success_plot"] = _plot(runs, heuristic, sweep_dir / "sampler_success.png")
+    parts.append(_per_key(runs, heuristic, "per_grasp_type", "grasp type"))
+    return "\n".join(parts)
+
+
+def _size_table(groups: dict[int, dict[str, dict]]) -> str:
+    """Average success ± 95% interval of every model (and the heuristic) at each data size."""
+    sizes = list(groups)
+    names = list(dict.fromkeys(n for runs in groups.values() for n in runs))
+    lines = ["### Success % against training-data size (generated grasps per object x grasp type)", "",
+             "| model | " + " | ".join(f"{n} per cell" for n in sizes) + " |", "|---|" + "---|" * len(sizes)]
+    cell = lambda t: f"{t['average']:.1f} ± {ci95(t):.1f} (n {t['n']})" if t else "-"
+    for name in names:
+        lines.append(f"| {name} | " + " | ".join(cell(groups[s].get(name, {}).get("success")) for s in sizes) + " |")
+    lines.append("| heuristic (the data itself) | " + " | ".join(cell(_heuristic(groups[s])) for s in sizes) + " |")
+    return "\n".join(lines + [""])
+
+
+def _size_plot(groups: dict[int, dict[str, dict]], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(n for runs in groups.values() for n in runs))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    series = [(n, [(s, runs[n]["success"]) for s, runs in groups.items() if n in runs]) for n in names]
+    series.append(("heuristic", [(s, _heuristic(runs)) for s, runs in groups.items()]))
+    for name, points in series:
+        x = [max(s, 1) for s, _ in points]
+        ax.errorbar(x, [t["average"] for _, t in points], yerr=[ci95(t) for _, t in points], marker="o",
+                    capsize=3, label=name, color="grey" if name == "heuristic" else None,
+                    linestyle="--" if name == "heuristic" else "-")
+    ax.set_xscale("log")
+    ax.set_xticks([max(s, 1) for s in groups], [str(s) for s in groups])
+    ax.set_xlabel("generated grasps per object x grasp type")
+    ax.set_ylabel("successful sampled grasps (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Success against training-data size (95% intervals)", fontsize=9)
+    fig.tight_layout()
+    out = atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    plt.close(fig)
     return out
 
 
 def _per_object(runs: dict, heuristic: dict) -> str:
     """Success % per object (the thesis' 9 object types) for the heuristic and every run."""
+    return _per_key(runs, heuristic, "per_object", "object")
+
+
+def _per_key(runs: dict, heuristic: dict, key: str, label: str) -> str:
+    """Success % per object or per grasp type (``key``) for the heuristic and every run."""
     names = list(runs)
-    lines = ["### Success % per object", "", "| object | heuristic | " + " | ".join(names) + " |",
+    lines = [f"### Success % per {label}", "", f"| {label} | heuristic | " + " | ".join(names) + " |",
              "|---|" + "---|" * (len(names) + 1)]
-    for obj, value in heuristic["per_object"].items():
-        cells = [f"{runs[n]['success']['per_object'].get(obj, float('nan')):.1f}" for n in names]
-        lines.append(f"| {obj} | {value:.1f} | " + " | ".join(cells) + " |")
+    for row, value in heuristic.get(key, {}).items():
+        cells = [f"{runs[n]['success'].get(key, {}).get(row, float('nan')):.1f}" for n in names]
+        lines.append(f"| {row} | {value:.1f} | " + " | ".join(cells) + " |")
     return "\n".join(lines + [""])
 
 

@@ -36,7 +36,7 @@ rows, drawn = [], 0  # (type, object, posture, placement)
 for obj in objects.dataset_objects():
     for t in types:
         g = torch.Generator().manual_seed(zlib.crc32(f"{obj.name}/{t}".encode()))
-        place, n = heuristic_candidates(prior, heuristic, t, per_cell, g, obj)
+        place, n, _ = heuristic_candidates(prior, heuristic, t, per_cell, g, obj)
         rows.append((t, obj, place.posture, place))
         drawn += n
 objs = [o for t, o, q, p in rows for _ in range(len(q))]

@@ -44,7 +44,7 @@ def setup():
     objs, posture, position, rotation = [], [], [], []
     for obj in objects.dataset_objects():
         for t in types:
-            place, _ = heuristic_candidates(prior, heuristic, t, PER_CELL, g, obj)
+            place, *_ = heuristic_candidates(prior, heuristic, t, PER_CELL, g, obj)
             objs += [obj] * PER_CELL
             posture.append(place.posture), position.append(place.position), rotation.append(place.rotation)
     grasps = (objs, torch.cat(posture).numpy(), torch.cat(position).numpy(), torch.cat(rotation).numpy())
