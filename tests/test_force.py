@@ -272,7 +272,7 @@ def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(
                                                                             conditions.shape[1]).long()] for z in td.get(SYNERGY_Z)])
 
     box = SimpleNamespace(name="box", sides=["x"], side_width=lambda side: width)
-    task = SimpleNamespace(hand=shadow, obj=box)
+    task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None))
     runner = ForceExperimentRunner.__new__(ForceExperimentRunner)
     runner.latent, runner.candidates, runner.clearance, runner.squeeze, runner.min_facing = "prior", 4, 0.005, 0.005, 0.0
     z, rejected = runner._latent(task, Policy(["open", "shut", "ok", "ok"]), None, seed=0)
@@ -309,3 +309,21 @@ def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(sha
         env.step(ctrl)
     m = task.measure(env.physics)
     assert not m["contact"] and np.linalg.norm(m["object_pos"] - p0) < 1e-3
+
+
+def test_wrist_trajectory_moves_the_tool_point_on_a_straight_line_while_turning():
+    """With a tool point (the grasp centre, 35 cm ahead of the wrist) the turn happens about it: it
+    stays on the straight line between waypoints (interpolating the wrist swung it 10 cm off)."""
+    from tensorsyn.rotations import axis_angle_quat, quat_rotate
+
+    tool = np.array([0.0, 0.0, 0.35])
+    q0, q1 = np.array([1.0, 0, 0, 0]), np.asarray(axis_angle_quat(np.array([1.0, 0, 0]), np.pi / 2))
+    start, end = np.array([0.0, 0.0, 0.2]), np.array([0.0, 0.15, 0.2])   # tool positions
+    traj = WristTrajectory(tool=tool).add(0.0, start - quat_rotate(q0, tool), q0, "hold")
+    traj.add(1.5, end - quat_rotate(q1, tool), q1, "transport")
+    for t in np.linspace(0.0, 1.5, 7):
+        pos, quat, _ = traj.pose(t)
+        np.testing.assert_allclose(pos + quat_rotate(quat, tool), start + (end - start) * t / 1.5, atol=1e-9)
+    plain = WristTrajectory().add(0.0, start - quat_rotate(q0, tool), q0, "hold").add(1.5, end - quat_rotate(q1, tool), q1, "transport")
+    pos, quat, _ = plain.pose(0.75)
+    assert np.linalg.norm(pos + quat_rotate(quat, tool) - (start + end) / 2) > 0.09

@@ -9,3 +9,4 @@ start: person
 ending: handover
 coins: 25
 coin_mass: 0.02
+squeeze: 0.015          # m: the latent's pads must close 15 mm below the cup (runner.squeeze: 5 mm); held 0.19-0.21 kg vs 0.17 (seeds 0-1)

@@ -68,6 +68,8 @@ class ForceExperiment:
     retreat_height: float = 0.08
     coins: int = 0                       # start=person: coins poured into the object, one per ``coin`` seconds
     coin_mass: float = 0.02              # kg per coin
+    squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
+                                         # a heavier load needs more (the coins: the grip is ~6 mm of aperture per newton)
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
     # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
@@ -83,6 +85,8 @@ class ForceExperiment:
                 raise ValueError(f"experiment {self.name!r}: {key}={value!r}, expected one of {allowed}")
         if self.coins and self.start != "person":
             raise ValueError(f"experiment {self.name!r}: coins need start=person (the cup held in the air)")
+        if self.squeeze is not None and self.squeeze < 0:
+            raise ValueError(f"experiment {self.name!r}: squeeze={self.squeeze} must be >= 0 (or null)")
         if self.coins < 0 or self.coin_mass <= 0:
             raise ValueError(f"experiment {self.name!r}: coins={self.coins} must be >= 0 and coin_mass={self.coin_mass} positive")
         self.props = list(self.props)
@@ -273,7 +277,7 @@ class ForceTask(composer.Task):
         grasp = centre  # the wrist waypoints place the object centre
         turn = {"none": np.eye(3), "grasp_axis": _rot(axis_world, exp.rotation_deg),
                 "vertical": _rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
-        traj = WristTrajectory()
+        traj = WristTrajectory(tool=np.asarray(self._grasp[0], dtype=float))  # the grasp centre moves on straight lines
         traj.add(0.0, *self._wrist_for(grasp, rot0), "close").add(d["close"], *self._wrist_for(grasp, rot0), "close")
         if exp.start == "person":
             traj.add(d["let_go"], *self._wrist_for(grasp, rot0), "let_go")

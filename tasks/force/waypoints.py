@@ -1,7 +1,11 @@
 """A pre-recorded wrist trajectory: timed waypoints (position + unit quaternion), played on a mocap body.
 
-Positions interpolate linearly and orientations by slerp between consecutive waypoints; before the
-first and after the last waypoint the pose is held.
+Orientations interpolate by slerp between consecutive waypoints and the ``tool`` point (a point
+fixed in the wrist frame, e.g. the grasp centre) moves on the straight line between the waypoints'
+tool positions; the wrist pose follows from both. Interpolating the wrist position itself would
+swing the grasp centre, 30-40 cm ahead of the Shadow mount, off its path by up to
+|tool| (1 - cos(angle / 2)) during a turn: 4.8 cm down into the place support for a 90 degree turn.
+Before the first and after the last waypoint the pose is held.
 """
 
 from __future__ import annotations
@@ -9,6 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from tensorsyn.rotations import quat_rotate
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
@@ -31,6 +37,7 @@ class WristTrajectory:
     pos: list[np.ndarray] = field(default_factory=list)
     quat: list[np.ndarray] = field(default_factory=list)
     phases: list[str] = field(default_factory=list)
+    tool: np.ndarray = field(default_factory=lambda: np.zeros(3))   # wrist frame
 
     def add(self, duration: float, pos, quat, phase: str) -> "WristTrajectory":
         """Append a waypoint ``duration`` seconds after the last (the first waypoint: duration 0)."""
@@ -39,8 +46,9 @@ class WristTrajectory:
         t = (self.times[-1] if self.times else 0.0) + float(duration)
         q = np.asarray(quat, dtype=float)
         self.times.append(t)
-        self.pos.append(np.asarray(pos, dtype=float))
-        self.quat.append(q / np.linalg.norm(q))
+        q = q / np.linalg.norm(q)
+        self.pos.append(np.asarray(pos, dtype=float) + quat_rotate(q, np.asarray(self.tool, dtype=float)))  # tool point
+        self.quat.append(q)
         self.phases.append(phase)
         return self
 
@@ -49,14 +57,16 @@ class WristTrajectory:
         return self.times[-1]
 
     def pose(self, t: float) -> tuple[np.ndarray, np.ndarray, str]:
-        """(position, quaternion, phase name) at time ``t``."""
+        """(wrist position, quaternion, phase name) at time ``t``."""
         if t <= self.times[0]:
-            return self.pos[0], self.quat[0], self.phases[min(1, len(self.phases) - 1)]
-        if t >= self.times[-1]:
-            return self.pos[-1], self.quat[-1], self.phases[-1]
-        i = int(np.searchsorted(self.times, t, side="right"))
-        s = (t - self.times[i - 1]) / (self.times[i] - self.times[i - 1])
-        return (1 - s) * self.pos[i - 1] + s * self.pos[i], slerp(self.quat[i - 1], self.quat[i], s), self.phases[i]
+            tool, quat, phase = self.pos[0], self.quat[0], self.phases[min(1, len(self.phases) - 1)]
+        elif t >= self.times[-1]:
+            tool, quat, phase = self.pos[-1], self.quat[-1], self.phases[-1]
+        else:
+            i = int(np.searchsorted(self.times, t, side="right"))
+            s = (t - self.times[i - 1]) / (self.times[i] - self.times[i - 1])
+            tool, quat, phase = (1 - s) * self.pos[i - 1] + s * self.pos[i], slerp(self.quat[i - 1], self.quat[i], s), self.phases[i]
+        return tool - quat_rotate(quat, np.asarray(self.tool, dtype=float)), quat, phase
 
     def phase_start(self, phase: str) -> float:
         """Start time of the first segment named ``phase``."""

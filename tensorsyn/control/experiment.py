@@ -144,8 +144,9 @@ class ForceExperimentRunner:
     of ``candidates`` prior samples whose family is :func:`admissible` for the prop (pads open to its
     width + ``clearance``, close to its width - ``squeeze``, facing each other with cosine >=
     ``min_facing``; the rejections are in each row's ``latent_rejections``); the hand opens where
-    the family's pads are the width + ``clearance`` apart (= g_max), the controller may close to
-    g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring); a release is complete after ``released_steps``
+    the family's pads are the width + ``clearance`` apart (g_open), the controller may close to
+    g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring) and open
+    (releasing) to the family's widest aperture (= g_max); a release is complete after ``released_steps``
     samples of filtered normal force under ``released_force`` or after ``release_timeout``.
     """
 
@@ -230,6 +231,11 @@ class ForceExperimentRunner:
                 self.logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
 
     # ---- one episode -------------------------------------------------------------------------------
+    def _squeeze(self, task) -> float:
+        """The experiment's ``squeeze`` where it sets one, else ``runner.squeeze``."""
+        own = getattr(task.experiment, "squeeze", None)
+        return self.squeeze if own is None else float(own)
+
     def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int]:
         """(latent point [1, latent_dim], prior samples rejected). ``prior``: the first of
         ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible` for the
@@ -239,13 +245,14 @@ class ForceExperimentRunner:
             return policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size])), 0
         z = policy.sample_prior(self.candidates, torch.Generator().manual_seed(seed))
         families = policy.postures(TensorDict({SYNERGY_Z: z}, [len(z)]), policy.conditions.expand(len(z), -1))
+        squeeze = self._squeeze(task)
         ok = admissible(task.hand, policy.grasp_type_name, families, task.obj.side_width(task.obj.sides[0]),
-                        self.squeeze, self.clearance, self.min_facing)
+                        squeeze, self.clearance, self.min_facing)
         if not bool(ok.any()):
             raise NoAdmissibleLatent(f"none of runner.candidates={self.candidates} prior samples decodes a "
                              f"{policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
                              f"{task.obj.side_width(task.obj.sides[0]):.3f} m + runner.clearance={self.clearance} and closes to "
-                             f"it - runner.squeeze={self.squeeze} with facing pads (runner.min_facing={self.min_facing})")
+                             f"it - squeeze={squeeze} with facing pads (runner.min_facing={self.min_facing})")
         first = int(torch.nonzero(ok)[0])
         return z[first:first + 1], first
 
@@ -278,8 +285,8 @@ class ForceExperimentRunner:
         clearance = self.clearance
         for _ in range(5):
             g_open = max(min(aperture_at(width + clearance), hi), g_contact + 1e-4)
-            if policy.feedback:
-                policy.controller.set_limits(g_min, g_open)
+            if policy.feedback:  # starts at g_open; a release may open the hand as far as the family goes
+                policy.controller.set_limits(g_min, max(hi, g_open))
             td = policy.reset(z, torch.tensor([g_open]))
             contact, start = policy.postures(td, policy.condition(td, torch.tensor([[g_contact, g_open]])))[0]
             task.set_grasp(contact, policy.grasp_type_name, recorded.rotation.numpy(), start)
@@ -288,7 +295,7 @@ class ForceExperimentRunner:
             if task.penetration(env.physics) < 0.002:
                 break
             clearance += 0.005
-        return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed, g_min=g_min,
+        return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed, g_min=g_min, g_max=max(hi, g_open),
                                  latent_rejections=rejected)
 
     def episode(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
@@ -323,7 +330,7 @@ class ForceExperimentRunner:
                 if opening and open_t is None:
                     open_t = task.time
                 closing = min(1.0, task.clock / task.experiment.durations["close"])  # the recorded closing motion
-                g = sizes["g_open"] if opening else sizes["g_open"] + closing * (sizes["g_fixed"] - sizes["g_open"])
+                g = sizes["g_max"] if opening else sizes["g_open"] + closing * (sizes["g_fixed"] - sizes["g_open"])
                 td.set(GRASP_SIZE, torch.tensor([g], dtype=torch.float64))
             td = policy(td)
             releasing = feedback and policy.controller.release and int(td.get(GRASP_STATE)[0]) == RELEASE
@@ -408,7 +415,7 @@ class ForceExperimentRunner:
 _FAILED_SETUP = {"success": 0.0, "dropped": float("nan"), "released": float("nan"), "on_target": float("nan"),
                  "false_release": 0.0, "slip_mm": float("nan"), "pre_contact_mm": float("nan"),
                  "peak_normal_n": float("nan"), "release_time_s": float("nan"), "post_release_speed": float("nan"),
-                 "drop_mass_kg": float("nan"), "physics_error": False}
+                 "drop_mass_kg": float("nan"), "final_mass_kg": float("nan"), "physics_error": False}
 
 
 def _touch(m: dict, start: np.ndarray, force: float) -> tuple[int, float, float]:
