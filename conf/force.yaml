@@ -50,6 +50,7 @@ runner:                   # tensorsyn/control/experiment.py
   released_force: 0.01    # N: filtered normal force below which the object counts as released
   released_steps: 5
   release_timeout: 3.0    # s: give up releasing and retreat
+  max_release_speed: 0.1  # m/s: faster just after the last contact = thrown, not a success
   drop_slip: 0.02         # m of slip in the hand that counts as a drop
   place_tolerance: 0.015  # m from the placing target
   handover_tolerance: 0.03

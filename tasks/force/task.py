@@ -66,6 +66,7 @@ class ForceExperiment:
     lift_height: float = 0.08
     press_depth: float = 0.015           # the recorded descent ends this far below first contact
     retreat_height: float = 0.08
+    backoff: float = 0.02                # m the hand backs away from fingertips still touching the released prop, before the retreat
     coins: int = 0                       # start=person: coins poured into the object, one per ``coin`` seconds
     coin_mass: float = 0.02              # kg per coin
     squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
@@ -75,7 +76,7 @@ class ForceExperiment:
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
     # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
     durations: dict = field(default_factory=lambda: dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0,
-                                                         handover=2.5, open=0.5, retreat=0.8, let_go=1.0, coin=0.8,
+                                                         handover=2.5, open=0.5, retreat=0.8, backoff=0.5, let_go=1.0, coin=0.8,
                                                          pour=0.5))
 
     def __post_init__(self) -> None:
@@ -403,13 +404,18 @@ class ForceTask(composer.Task):
         self._paused = bool(paused)
 
     def retreat(self, physics) -> None:
-        """The object is free: replace the rest of the trajectory by a move straight up from here."""
+        """The object is released: replace the rest of the trajectory by a move straight up from here,
+        after backing off by ``backoff`` along the force with which the prop still pushes the fingertips."""
         d = self.experiment.durations
         if self.robot is None:
             pos, quat = physics.data.mocap_pos[self.scene.mocap_id].copy(), physics.data.mocap_quat[self.scene.mocap_id].copy()
         else:
             pos, quat = (np.array(v, dtype=float) for v in self._wrist)
         traj = WristTrajectory().add(0.0, pos, quat, "retreat")
+        push = self.sensors.world_forces(physics.data.ptr).sum(0)  # the prop pushes the fingertips still touching it this way
+        if np.linalg.norm(push) > 1e-3:  # back off along it first: lifting straight up dragged the prop along (thrown)
+            pos = pos + self.experiment.backoff * push / np.linalg.norm(push)
+            traj.add(d["backoff"], pos, quat, "retreat")
         traj.add(d["retreat"], pos + [0.0, 0.0, self.experiment.retreat_height], quat, "retreat")
         self.trajectory, self._tau, self._paused = traj, 0.0, False
 

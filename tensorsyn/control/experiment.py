@@ -17,7 +17,8 @@ points (pads) the prop's width apart, so the prop, centred between them, is touc
 
 Scores (per episode): ``valid`` (the prop moved less than ``pre_contact_tolerance`` before the
 first hand contact: otherwise the set-up failed, not the method), ``success`` (never dropped, and
-released onto the support or into the person's hand), ``dropped``, ``slip_mm`` (largest
+released onto the support or into the person's hand without being thrown: ``thrown`` is a
+``post_release_speed`` above ``max_release_speed``), ``dropped``, ``slip_mm`` (largest
 displacement of the object in the hand frame while carried), ``peak_normal_n`` (largest mean
 normal force on the grasp's fingertips, noise-free), ``release_time_s`` (from the RELEASE switch,
 or the open-loop opening, to the last hand-object contact), ``post_release_speed`` (largest
@@ -147,13 +148,13 @@ class ForceExperimentRunner:
     the family's pads are the width + ``clearance`` apart (g_open), the controller may close to
     g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring) and open
     (releasing) to the family's widest aperture (= g_max); a release is complete after ``released_steps``
-    samples of filtered normal force under ``released_force`` or after ``release_timeout``.
+    samples of filtered normal force under ``released_force`` or after ``release_timeout``; the hand then opens to g_max and retreats.
     """
 
     def __init__(self, *, task: Callable[..., Any], policy: Callable[..., SynergyForcePolicy],
                  controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
                  latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, squeeze_range: float, released_force: float, released_steps: int,
-                 release_timeout: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
+                 release_timeout: float, max_release_speed: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
                  pre_contact_tolerance: float, touch_force: float, plots: bool, logger=None, out_dir: str | Path | None = None):
         bad = [m for m in methods if m not in METHODS]
         if bad:
@@ -168,6 +169,7 @@ class ForceExperimentRunner:
         self.candidates, self.clearance, self.squeeze, self.min_facing = int(candidates), float(clearance), float(squeeze), float(min_facing)
         self.squeeze_range = float(squeeze_range)
         self.released_force, self.released_steps, self.release_timeout = float(released_force), int(released_steps), float(release_timeout)
+        self.max_release_speed = float(max_release_speed)
         self.drop_slip, self.place_tolerance, self.handover_tolerance = float(drop_slip), float(place_tolerance), float(handover_tolerance)
         self.pre_contact_tolerance, self.touch_force = float(pre_contact_tolerance), float(touch_force)
         self.plots, self.logger = bool(plots), logger
@@ -340,7 +342,8 @@ class ForceExperimentRunner:
             if releasing and not released:
                 quiet = quiet + 1 if float(td.get(F_NORMAL)[0]) < self.released_force else 0
                 if quiet >= self.released_steps or task.time - switch_t > self.release_timeout:
-                    released = True
+                    released = True  # the hand opens fully and backs off: eq 4.3 alone stalls as f_n -> 0
+                    td.set(GRASP_SIZE, torch.full_like(td.get(GRASP_SIZE), policy.controller.g_max))
                     task.retreat(physics)
                 else:
                     task.pause(True)
@@ -382,10 +385,13 @@ class ForceExperimentRunner:
                                                            and last_contact_t >= release_start and free) else float("nan")
         pre_contact = pre_contact_movement(np.asarray(positions).reshape(-1, 3), start_pos, signals["contact"] > 0)
         dropped = slip > self.drop_slip or error is not None
+        speed = release_speed(signals["time"], signals["contact"] > 0, signals["speed"], release_start)
+        thrown = bool(speed > self.max_release_speed)  # NaN (never let go) is not a throw
         on_target = error is None and task.on_target(physics, self.place_tolerance, self.handover_tolerance)
         metrics = {
             "valid": pre_contact < self.pre_contact_tolerance,
-            "success": float(free and on_target and not dropped),
+            "success": float(free and on_target and not dropped and not thrown),
+            "thrown": float(thrown),
             "dropped": float(dropped),
             "released": float(free),
             "on_target": float(on_target),
@@ -394,7 +400,7 @@ class ForceExperimentRunner:
             "pre_contact_mm": 1000 * pre_contact,
             "peak_normal_n": float(np.nanmax(signals["f_n"])) if len(signals["f_n"]) else float("nan"),
             "release_time_s": float(release_time),
-            "post_release_speed": release_speed(signals["time"], signals["contact"] > 0, signals["speed"], release_start),
+            "post_release_speed": speed,
             "final_mass_kg": float(task.measure(physics)["mass"]) if error is None else float(rows["mass"][-1] if rows["mass"] else "nan"),
             "drop_mass_kg": float("nan") if drop_mass is None else drop_mass,
             "physics_error": error is not None,
@@ -412,7 +418,7 @@ class ForceExperimentRunner:
         return signals, metrics
 
 
-_FAILED_SETUP = {"success": 0.0, "dropped": float("nan"), "released": float("nan"), "on_target": float("nan"),
+_FAILED_SETUP = {"success": 0.0, "thrown": float("nan"), "dropped": float("nan"), "released": float("nan"), "on_target": float("nan"),
                  "false_release": 0.0, "slip_mm": float("nan"), "pre_contact_mm": float("nan"),
                  "peak_normal_n": float("nan"), "release_time_s": float("nan"), "post_release_speed": float("nan"),
                  "drop_mass_kg": float("nan"), "final_mass_kg": float("nan"), "physics_error": False}
