@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 from tensorsyn.cli import hydra_main
 from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.runs import start_run
-from tensorsyn.sampling.evaluation import evaluate_sampler, heuristic_baseline
+from tensorsyn.sampling.evaluation import evaluate_sampler, heuristic_baseline, trained_sides
 from tensorsyn.sampling.execution import GraspExecutor
 from tensorsyn.sampling.figures import object_pose_figure
 from tensorsyn.sampling.generation import generated_dataset
@@ -38,7 +38,8 @@ def main(cfg: DictConfig) -> None:
         sampler.save(run.dir)
         with GraspExecutor(hand, physics, generation.execution) as executor:
             start = time.perf_counter()
-            success, grasps = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, run.seed)
+            success, grasps = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, run.seed,
+                                               covered=trained_sides(train, manifest["objects"], manifest["grasp_types"]))
         metrics.update(eval_seconds=time.perf_counter() - start, success=success,
                        heuristic=heuristic_baseline(td, manifest, objects))
         run.finish(metrics, manifest)

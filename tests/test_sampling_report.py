@@ -49,6 +49,10 @@ def test_success_against_data_size(tmp_path):
     for name, avg in [("model1", 40.0), ("model3", 50.0)]:
         _run(tmp_path / "n48", name, "vmf", avg, per_cell=48)
     _run(tmp_path / "n500", "model3", "vmf", 70.0, per_cell=500, heuristic_average=55.0)
+    m = tmp_path / "n500" / "model3_vmf" / "metrics.json"
+    metrics = json.loads(m.read_text())
+    metrics["success"].update(covered_share=0.8, covered_sides={"average": 80.0, "n": 320})
+    m.write_text(json.dumps(metrics))
     out = write_report(tmp_path)
     text = out["tables"].read_text()
     assert "## Trained on 48 generated grasps per object x grasp type" in text
@@ -58,3 +62,19 @@ def test_success_against_data_size(tmp_path):
     assert "| model1/vmf | 40.0 ± 4.8 (n 400) | - |" in text
     assert "| heuristic (the data itself) | 30.0 ± 2.8 (n 1000) | 55.0 ± 3.1 (n 1000) |" in text
     assert out["size_curve"].stat().st_size > 0
+    assert "| model3/vmf | 70.0 ± 4.5 | 80.0 ± 4.4 | 80% |" in text  # success on the sides the data covers
+
+
+def test_trained_sides_are_the_held_grasps_cells(shadow):
+    import torch
+    from tensordict import TensorDict
+
+    from tensorsyn.data import schema
+    from tensorsyn.sampling.evaluation import trained_sides
+
+    types = shadow.grasp_type_names
+    train = TensorDict({schema.GRASP_TYPE: schema.one_hot(["tripod", "tip_pinch", "tripod"], types),
+                        schema.OBJECT_ID: torch.tensor([0, 1, 0]),
+                        schema.SIDE_SIZE: torch.tensor([0.025, 0.04, 0.025])}, batch_size=[3])
+    assert trained_sides(train, ["box_medium", "ball_small"], types) == {("box_medium", "tripod", 25),
+                                                                        ("ball_small", "tip_pinch", 40)}

@@ -39,9 +39,22 @@ def heuristic_baseline(td: TensorDictBase, manifest: dict, objects: ObjectSet) -
     return success_table(td[schema.VERIFIED].numpy(), names, objects, types)
 
 
+def trained_sides(train: TensorDictBase, object_names: Sequence[str], grasp_types: Sequence[str]) -> set:
+    """(object, grasp type, side width in mm) of every held training grasp: the sides each cell's data covers."""
+    types = schema.decode(train[schema.GRASP_TYPE], list(grasp_types))
+    return {(object_names[int(o)], t, round(1000 * float(s))) for o, t, s in
+            zip(train[schema.OBJECT_ID].tolist(), types, train[schema.SIDE_SIZE].tolist())}
+
+
 def evaluate_sampler(sampler: GraspSampler, executor: GraspExecutor, objects: ObjectSet, per_cell: int,
-                     seed: int, grasp_types: Sequence[str] | None = None) -> tuple[dict, TensorDictBase]:
-    """Sample ``per_cell`` grasps per trained object and grasp type, execute them, tabulate success."""
+                     seed: int, grasp_types: Sequence[str] | None = None,
+                     covered: set | None = None) -> tuple[dict, TensorDictBase]:
+    """Sample ``per_cell`` grasps per trained object and grasp type, execute them, tabulate success.
+
+    ``covered`` (:func:`trained_sides`): the table also gets ``covered_sides``, the success on the
+    requested sides that the training data holds grasps of for that object and type (the others ask
+    the sampler for a side its data never had, e.g. a 2 cm side in a palmar pinch), and
+    ``covered_share``, the fraction of requests that were such sides."""
     types = list(grasp_types or sampler.info["grasp_types"])
     rows = [(o, t, objects[o].width(k % 3)) for o in sampler.info["objects"] for t in types for k in range(per_cell)]
     cond = sampler.condition([r[1] for r in rows], [r[0] for r in rows], torch.tensor([r[2] for r in rows]))
@@ -51,4 +64,10 @@ def evaluate_sampler(sampler: GraspSampler, executor: GraspExecutor, objects: Ob
                               grasps[schema.POSITION].double().numpy(),
                               (rotation / rotation.norm(dim=-1, keepdim=True)).numpy())
     grasps.set(schema.VERIFIED, torch.as_tensor(result.held))
-    return success_table(result.held, [r[0] for r in rows], objects, [r[1] for r in rows]), grasps
+    table = success_table(result.held, [r[0] for r in rows], objects, [r[1] for r in rows])
+    if covered is not None:
+        mask = np.array([(o, t, round(1000 * s)) in covered for o, t, s in rows])
+        table["covered_share"] = float(mask.mean())
+        table["covered_sides"] = success_table(result.held[mask], [r[0] for r, m in zip(rows, mask) if m], objects,
+                                               [r[1] for r, m in zip(rows, mask) if m]) if mask.any() else None
+    return table, grasps

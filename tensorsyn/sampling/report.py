@@ -154,7 +154,22 @@ def _tables(runs: dict) -> str:
     parts.append(_table("Table 5.5: conditioning variants (success %)", rows, checks))
     parts.append(_per_object(runs, heuristic))
     parts.append(_per_key(runs, heuristic, "per_grasp_type", "grasp type"))
+    parts.append(_covered(runs))
     return "\n".join(parts)
+
+
+def _covered(runs: dict) -> str:
+    """Success on all requested sides against the sides the cell's training data covers."""
+    rows = [(n, m["success"]) for n, m in runs.items() if m["success"].get("covered_sides")]
+    if not rows:
+        return ""
+    lines = ["### Success % on the sides the training data covers", "",
+             "| model | all requested sides | covered sides | share of requests covered |", "|---|---|---|---|"]
+    for name, t in rows:
+        c = t["covered_sides"]
+        lines.append(f"| {name} | {t['average']:.1f} ± {ci95(t):.1f} | {c['average']:.1f} ± {ci95(c):.1f} | "
+                     f"{100 * t['covered_share']:.0f}% |")
+    return "\n".join(lines + [""])
 
 
 def _size_table(groups: dict[int, dict[str, dict]]) -> str:
