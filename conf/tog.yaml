@@ -43,9 +43,9 @@ grasps:                         # the human grasps on the tools (tensorsyn/rl/ex
 physics:
   timestep: 0.005               # 5 ms (agrees with 2 ms on 59/64 grasp holds), 8 substeps
 train:
-  n_envs: 8                     # worlds per batch (env=batched: one env; env=composer: a SerialEnv)
+  n_envs: 32                    # worlds per batch (env=batched: one env; env=composer: a SerialEnv, 8 there)
   steps_per_batch: ${task.episode_steps}   # T: one episode per env per batch
-  iterations: 800               # PPO epochs (thesis: 20,000)
+  iterations: 800               # PPO epochs (thesis: 20,000); 800 x 32 x 40 = 1.02M frames
   max_minutes: 30               # wall-clock cap (null: none); stops after that iteration. Comparisons: null,
                                 # so every run gets the same frames whatever the machine's load
   eval_every: 25                # iterations between deterministic evaluations (eval.periodic_episodes); the best
@@ -55,7 +55,7 @@ train:
 eval:
   episodes: 1000                # final evaluation of the best and the last policy (thesis: 5000)
   periodic_episodes: 50         # each train.eval_every evaluation
-  n_envs: 10
+  n_envs: 50                    # worlds per evaluation rollout (env=composer: 10)
   random_baseline: true         # the same evaluation with a uniformly random policy
   variants: false               # also the three unseen variants per trained category (Table 6.4)
 

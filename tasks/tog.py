@@ -42,6 +42,7 @@ from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import quat_mul, quat_to_matrix
 from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.tools import CATEGORIES, INTENTS, tool
+from torchrl.envs import SerialEnv
 
 N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the target is rewarded
 
@@ -385,8 +386,19 @@ def tog_transforms(env, observation_keys: Sequence[str]):
 def make_tog_envs(task: Callable[..., TogTask], *, n_envs: int, seed: int, **kwargs):
     """``n_envs`` composer envs (:func:`make_tog_env`, ``env=composer``), env i seeded ``seed * 1000 + i``,
     in a ``SerialEnv`` (one env: the env itself)."""
-    from torchrl.envs import SerialEnv
-
     if int(n_envs) == 1:
         return make_tog_env(task, seed=seed * 1000, **kwargs)
-    return SerialEnv(int(n_envs), [partial(make_tog_env, task, seed=seed * 1000 + i, **kwargs) for i in range(int(n_envs))])
+    return SerialEnvKeepingThreads(int(n_envs), [partial(make_tog_env, task, seed=seed * 1000 + i, **kwargs) for i in range(int(n_envs))])
+
+
+class SerialEnvKeepingThreads(SerialEnv):
+    """TorchRL's ``SerialEnv``, except that closing it leaves torch's thread count alone: TorchRL's
+    batched envs raise it on close (by their worker count, meant for ``ParallelEnv``'s workers), and
+    PPO's small updates then ran 10-40x slower (2 threads instead of 1 on a shared 2-core machine)."""
+
+    def close(self, *args, **kwargs):
+        threads = torch.get_num_threads()
+        try:
+            return super().close(*args, **kwargs)
+        finally:
+            torch.set_num_threads(threads)

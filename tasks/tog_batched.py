@@ -5,8 +5,8 @@ them together; what a step means is the composer task's: :meth:`TogTask.command`
 into palm displacements and hand controls, :meth:`FloatingRobot.moved_target` moves the base
 targets, :meth:`TogTask.measure` computes every world's observations and reward in one call (the
 composer task calls the same methods with one world). A world is reset by the composer
-environment itself (``make_tog_env``'s, with the world's own random state), and its ``MjData``
-copied, so episodes start as the composer env's do. Physics advances the way dm-control's legacy
+environment's episode hooks (``make_tog_env``'s, with the world's own random state), and its
+``MjData`` copied, so episodes start as the composer env's do. Physics advances the way dm-control's legacy
 step does (``mj_step2``, ``mj_step``, ``mj_step1``: positions and contacts are up to date when the
 task measures), so observations and rewards equal the composer env's for the same seeds and actions
 (``tests/test_tog_batched.py``). The only difference: composer stops a world's step at the physics
@@ -77,9 +77,11 @@ class BatchedTogEnv(EnvBase):
 
     # ---- worlds ----------------------------------------------------------------------------------
     def _reset_world(self, i: int) -> None:
+        """Composer's episode initialisation (``Environment.reset`` without its observation updater,
+        which this env does not read) with world i's random state, then its ``MjData`` copied."""
         env = self._composer
-        env._random_state = self._rngs[i]  # composer draws the episode from its random state
-        env.reset()
+        with env.physics.reset_context():
+            env._hooks.initialize_episode(env._physics_proxy, self._rngs[i])
         d = self._datas[i]
         mujoco.mj_copyData(d, self._model, env.physics.data.ptr)
         self._active[i], self._intent[i], self._z0[i] = self.task.episode

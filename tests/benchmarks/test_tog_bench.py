@@ -79,75 +79,97 @@ def _timed(fn):
 
 
 def test_throughput_against_raw_physics(benchmark, parts):
-    """One run, on the same floating-hand scene (joint action, one thread), wall and CPU time: raw
-    physics (``mujoco.rollout`` of the env's compiled model from its reset state, no Python per step),
-    the composer env (env=composer, random actions, 8 physics steps per env step) and the batched env
-    (env=batched, ``train.n_envs`` worlds), and PPO training with each (the composer baseline: 8 serial
-    envs; the batched env with conf/tog.yaml's ``train.n_envs`` and conf/ppo/clip.yaml). ``extra_info``
-    has the rates and the ratios the chapter-6 issue asks for: env physics / raw physics (target
-    >= 0.7) and training frames/s / 280 (target >= 3), and batched / composer training in this run."""
+    """One run, on the same floating-hand scene (joint action, one thread), wall and CPU time: the
+    batched env (env=batched, ``train.n_envs`` worlds, random actions, 8 physics steps per env step),
+    raw physics of the same work (``mujoco.rollout`` of the compiled model from every state the batched
+    env stepped from, under the controls it applied: no Python per step), the composer env
+    (env=composer, one env), and PPO training with each, in steady state (after the first iteration;
+    the composer baseline: 8 serial envs, 8 epochs of 2 minibatches; the batched env: conf/tog.yaml's
+    ``train.n_envs`` and conf/ppo/clip.yaml). ``extra_info`` has the rates and the ratios the chapter-6
+    issue asks for: env physics / raw physics (target >= 0.7), training frames/s / 280 (target >= 3)
+    and, measured in this run, batched / composer training (the 280 frames/s came from an idle machine)."""
     import mujoco
     from mujoco import rollout
     from torchrl.collectors import Collector
 
     from tasks.tog import make_tog_envs
     from tasks.tog_batched import make_batched_tog_env
-    from tensorsyn.rl.ppo import PPO, train
+    from tensorsyn.rl.ppo import train
 
     targets, _ = parts
-    head = JointActionHead(HAND)
-    kw = dict(hand=HAND, physics=PhysicsOptions(timestep=0.005), hand_action=head, targets=targets, episode_steps=40)
+    kw = dict(hand=HAND, physics=PhysicsOptions(timestep=0.005), hand_action=JointActionHead(HAND), targets=targets,
+              episode_steps=40)
     task = partial(TogTask, robot=ROBOTS["floating"])
     cfg = OmegaConf.load(CONF / "tog.yaml")
-    n_batched = int(cfg.train.n_envs)
+    n_worlds, steps = int(cfg.train.n_envs), STEPS // 2
     info = benchmark.extra_info
-    env = make_tog_env(task, seed=0, **kw)
-    td = env.reset()
-    physics = env.base_env.composer_env.physics
-    model, data = physics.model.ptr, physics.data.ptr
-    state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    n_phys = 8 * STEPS
-    ctrl = np.tile(data.ctrl, (1, n_phys, 1))
-    raw = _timed(lambda: rollout.rollout(model, mujoco.MjData(model), state[None], ctrl))
 
-    def steps(env, n):
+    def random_steps(env, n):
         td = env.reset()
         for _ in range(n):
             td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
             td = env.step_and_maybe_reset(td)[1]
 
-    composer = _timed(lambda: steps(env, STEPS))
-    batched_env = make_batched_tog_env(task, n_envs=n_batched, seed=0, **kw)
-    batched = _timed(lambda: steps(batched_env, STEPS // 2))
+    # the batched env, recording what it stepped from: (state, ctrl) of every world at every step
+    batched_env = make_batched_tog_env(task, n_envs=n_worlds, seed=0, **kw)
+    base = batched_env.base_env
+    model, full = base._model, mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states, controls = [], []
+    advance = base._advance
+
+    def recording(worlds):
+        for i in worlds:
+            state = np.empty(mujoco.mj_stateSize(model, full))
+            mujoco.mj_getState(model, base._datas[i], state, full)
+            states.append(state)
+            controls.append(base._datas[i].ctrl.copy())
+        advance(worlds)
+
+    base._advance = recording
+    random_steps(batched_env, 3)  # warm-up, recorded too: the replay below is of the same steps
+    states.clear()
+    controls.clear()
+    batched = _timed(lambda: random_steps(batched_env, steps))
+    base._advance = advance
+    # recording costs a copy of each state: time the same steps again without it
+    batched = _timed(lambda: random_steps(batched_env, steps))
     batched_env.close()
+    init = np.stack(states)
+    ctrl = np.repeat(np.stack(controls)[:, None], 8, axis=1)
+    raw = _timed(lambda: rollout.rollout(model, mujoco.MjData(model), init, ctrl))
+    n_phys = 8 * len(states)
+    env = make_tog_env(task, seed=0, **kw)
+    composer = _timed(lambda: random_steps(env, STEPS))
+    env.close()
     for clock, i in (("", 0), ("_cpu", 1)):
         info[f"raw_physics_steps_per_second{clock}"] = n_phys / raw[i]
         info[f"composer_env_steps_per_second{clock}"] = STEPS / composer[i]
-        info[f"batched_env_steps_per_second{clock}"] = n_batched * (STEPS // 2) / batched[i]
+        info[f"batched_env_steps_per_second{clock}"] = n_worlds * steps / batched[i]
         info[f"composer_env_physics_over_raw{clock}"] = 8 * STEPS / composer[i] / (n_phys / raw[i])
-        info[f"env_physics_over_raw{clock}"] = 8 * n_batched * (STEPS // 2) / batched[i] / (n_phys / raw[i])
+        info[f"env_physics_over_raw{clock}"] = 8 * n_worlds * steps / batched[i] / (n_phys / raw[i])
 
-    def training(factory, n_envs, ppo_cfg):
+    def training(factory, n_envs, ppo_cfg, iterations):
         probe = factory(task, n_envs=1, seed=0, **kw)
-        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(probe.observation_spec["observation"].shape[-1], probe.action_spec.shape[-1])
+        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(probe.observation_spec["observation"].shape[-1],
+                                                                             probe.action_spec.shape[-1])
         ppo = instantiate(ppo_cfg)(policy.actor, policy.critic)
-        frames = {}
+        marks = []
 
-        def run():
-            frames["n"] = train(lambda: factory(task, n_envs=n_envs, seed=0, **kw).append_transform(policy.primer()), ppo,
-                                frames_per_batch=n_envs * 40, iterations=3, collector=partial(Collector, backend="direct"),
-                                progress=False)[0]
-        wall, cpu = _timed(run)
-        return frames["n"] / wall, frames["n"] / cpu
+        def mark(i, frames, stats):
+            marks.append((frames, time.perf_counter(), time.process_time()))
 
-    ppo_cfg = OmegaConf.load(CONF / "ppo/clip.yaml")
-    baseline_ppo = OmegaConf.merge(ppo_cfg, {"epochs": 8, "minibatches": 2})  # the earlier defaults, 8 serial envs
+        train(lambda: factory(task, n_envs=n_envs, seed=0, **kw).append_transform(policy.primer()), ppo,
+              frames_per_batch=n_envs * 40, iterations=iterations, collector=partial(Collector, backend="direct"),
+              progress=False, on_iteration=mark)
+        (f0, w0, c0), (f1, w1, c1) = marks[0], marks[-1]
+        return (f1 - f0) / (w1 - w0), (f1 - f0) / (c1 - c0)
+
+    baseline_ppo = OmegaConf.merge(OmegaConf.load(CONF / "ppo/clip.yaml"), {"epochs": 8, "minibatches": 2})
     result = {}
 
     def run():
-        result["composer"] = training(make_tog_envs, 8, baseline_ppo)
-        result["batched"] = training(make_batched_tog_env, n_batched, ppo_cfg)
+        result["composer"] = training(make_tog_envs, 8, baseline_ppo, 4)
+        result["batched"] = training(make_batched_tog_env, n_worlds, OmegaConf.load(CONF / "ppo/clip.yaml"), 3)
 
     benchmark.pedantic(run, rounds=1, iterations=1)
     for clock, i in (("", 0), ("_cpu", 1)):
@@ -155,4 +177,4 @@ def test_throughput_against_raw_physics(benchmark, parts):
         info[f"training_frames_per_second{clock}"] = result["batched"][i]
         info[f"training_over_280{clock}"] = result["batched"][i] / 280
         info[f"training_batched_over_composer{clock}"] = result["batched"][i] / result["composer"][i]
-    info["load_average"] = os.getloadavg()[0]
+    info["load_average_1min"] = os.getloadavg()[0]
