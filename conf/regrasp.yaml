@@ -21,6 +21,7 @@ defaults:
   - model@models.bcgplvm_mlp: bcgplvm_mlp
   - model@models.bcgplvm_rbf: bcgplvm_rbf
   - evaluation: chapter3
+  - grasp_set: default   # which grasps are paired up (conf/grasp_set/; thesis_round_robin: the thesis-like set)
   - override hydra/output: tensorsyn
   - _self_
 
@@ -29,10 +30,10 @@ progress: true
 
 regrasp:
   models: [pca, ae, vae, cvae, bcgplvm_linear, bcgplvm_mlp, bcgplvm_rbf, joint]
-  object: box_large      # the thesis' box, grasped on its large side: side x = the opposition
-  side: x                # across its 3 cm width, fingers on its two largest faces (5 x 8 cm)
-  n_grasps: 16
   pairs: null            # null: all ordered pairs (240 for 16 grasps); an int: that many, spread out
+  anchor: start          # start: the start's reconstruction residual is blended out over the waypoints, so
+                         # the trajectory starts at the held grasp and follows the decoded path to D(E(goal));
+                         # both: also ends at the goal (PCA = joint interpolation); none: D(z) only (thesis)
   steps: 10              # waypoints per trajectory (thesis: 10)
   runs: 5                # perturbed executions per trajectory
   condition_shift:       # offsets of condition labels while decoding; a non-zero one adds a variant

@@ -13,6 +13,7 @@ from tensorsyn.data import (bundled_dataset_path, dataset_fingerprint, load_data
 from tensorsyn.data.shards import ShardDir, identity_dir
 from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesis_identity, synthesize
 from tensorsyn.runs import start_run
+from tensorsyn.synergy.report import write_dataset_spread
 
 
 @hydra_main("datagen")
@@ -21,7 +22,7 @@ def main(cfg: DictConfig) -> None:
         hand = instantiate(cfg.hand)
         if cfg.use_bundled:
             td, manifest = load_dataset(bundled_dataset_path(hand.name), hand)
-            print(summarize(td, manifest))
+            print(summarize(td, manifest), write_dataset_spread(td, hand, run.dir), sep="\n\n")
             if cfg.export_csv:  # the verified grasps in the user-grasp CSV format (tensorsyn/data/loaders.py)
                 print(f"exported: {write_grasps_csv(td[td[schema.VERIFIED]], cfg.export_csv, hand)}")
             run.finish({"bundled": str(bundled_dataset_path(hand.name))}, manifest)
@@ -36,7 +37,7 @@ def main(cfg: DictConfig) -> None:
                    "seconds": time.perf_counter() - start}
         manifest = dataset_manifest(hand, objects, physics, config, run.seed, report)
         out = save_dataset(td, run.dir / "dataset", manifest)
-        print(summarize(td, load_dataset(out, hand)[1]), format_report(report), sep="\n")
+        print(summarize(td, load_dataset(out, hand)[1]), format_report(report), write_dataset_spread(td, hand, run.dir), sep="\n")
         if cfg.check_bundled:
             metrics["matches_bundled"] = dataset_fingerprint(load_dataset(bundled_dataset_path(hand.name), hand)[0]) \
                 == dataset_fingerprint(td)

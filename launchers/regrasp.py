@@ -12,7 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from tensorsyn.cli import hydra_main
 from tensorsyn.data import load_dataset_config
-from tensorsyn.regrasp import RegraspExecutor, ordered_pairs, run_experiment, select_grasps, trajectories
+from tensorsyn.regrasp import RegraspExecutor, ordered_pairs, run_experiment, trajectories
 from tensorsyn.regrasp.models import model_metrics, train_models, variants
 from tensorsyn.regrasp.report import save_results, summary, write_report
 from tensorsyn.runs import start_run
@@ -29,10 +29,12 @@ def main(cfg: DictConfig) -> None:
         models = train_models(list(rg.models), cfg.models, hand, td, seed=run.seed, logger=run.logger, progress=cfg.progress)
         metrics_by_model = model_metrics(models, td, tuple(rg.smoothness_grids))
         train_seconds, timer = time.perf_counter() - timer, time.perf_counter()
-        grasps = td[select_grasps(td, manifest, rg.object, rg.side, rg.n_grasps)]
-        pairs = ordered_pairs(rg.n_grasps, OmegaConf.to_container(rg.pairs) if OmegaConf.is_config(rg.pairs) else rg.pairs)
-        trajs = trajectories(variants(models, OmegaConf.to_container(rg.condition_shift)), grasps, pairs, rg.steps)
-        with RegraspExecutor(hand, objects[rg.object], physics, instantiate(rg.protocol), list(rg.hand_quat),
+        grasp_set = instantiate(cfg.grasp_set)
+        grasps = td[grasp_set.select(td, manifest)]
+        pairs = ordered_pairs(len(grasps), OmegaConf.to_container(rg.pairs) if OmegaConf.is_config(rg.pairs) else rg.pairs)
+        trajs = trajectories(variants(models, OmegaConf.to_container(rg.condition_shift)), grasps, pairs, rg.steps,
+                             rg.anchor)
+        with RegraspExecutor(hand, objects[grasp_set.object], physics, instantiate(rg.protocol), list(rg.hand_quat),
                              nthread=rg.nthread, chunk=rg.chunk) as executor:
             results = run_experiment(executor, grasps, pairs, trajs, rg.runs, run.seed, cfg.progress)
         sim_seconds, executions = time.perf_counter() - timer, int((~results["excluded"]).sum())

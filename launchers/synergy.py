@@ -25,7 +25,7 @@ def main(cfg: DictConfig) -> None:
         start = time.perf_counter()
         model.fit(td, seed=run.seed, logger=run.logger, progress=cfg.progress)
         metrics = {"model": model.name, "train_seconds": time.perf_counter() - start,
-                   "latent_dim": model.latent_dim, "n_grasps": len(td)}
+                   "latent_dim": model.latent_dim, "n_grasps": len(td), "seed": run.seed}
         model.save(run.dir)
         metrics.update(evaluate(model, td, cfg.smoothness_grids))
         run.finish(metrics, manifest)

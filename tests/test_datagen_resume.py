@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = ["dataset.grasps_per_cell=1", "dataset.attempts_per_grasp=2", "dataset.grasp_types=[tip_pinch]",
-        "dataset.objects=[ball_small]", "dataset.ik_batch=1", "progress=false"]  # 2 IK shards + 1 verification
+TINY = ["dataset.grasps_per_cell=1", "dataset.habits=2", "dataset.grasp_types=[tip_pinch]",
+        "dataset.objects=[ball_small]", "dataset.ik_batch=1", "progress=false"]  # 2 habit IK shards, their verification, 1 verification
 
 
 def _cmd(shards, run_dir):
@@ -39,17 +39,17 @@ def test_datagen_killed_then_rerun_gives_the_identical_dataset(tmp_path):
     proc = subprocess.Popen(_cmd(shards, tmp_path / "killed"), cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
-    while "ik_00000" not in _recorded(shards) and proc.poll() is None and time.time() < deadline:
+    while "habit_00000" not in _recorded(shards) and proc.poll() is None and time.time() < deadline:
         time.sleep(0.2)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
     kept = _recorded(shards)
-    assert "ik_00000" in kept and "verify_00000" not in kept and not (tmp_path / "killed" / "dataset").exists()
-    first = next(shards.glob("*/shards/ik_00000.pt")).stat().st_mtime_ns
+    assert "habit_00000" in kept and "verify_00000" not in kept and not (tmp_path / "killed" / "dataset").exists()
+    first = next(shards.glob("*/shards/habit_00000.pt")).stat().st_mtime_ns
 
     again = subprocess.run(_cmd(shards, tmp_path / "resumed"), cwd=ROOT, env=env, capture_output=True, text=True,
                            timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
-    assert next(shards.glob("*/shards/ik_00000.pt")).stat().st_mtime_ns == first  # not recomputed
+    assert next(shards.glob("*/shards/habit_00000.pt")).stat().st_mtime_ns == first  # not recomputed
     assert _fingerprint(tmp_path / "resumed") == _fingerprint(tmp_path / "ref")

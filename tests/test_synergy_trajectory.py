@@ -51,11 +51,42 @@ def test_full_rank_pca_trajectory_is_the_joint_trajectory(data):
 def test_latent_trajectory_decodes_evenly_spaced_latents_between_the_encodings(data):
     model = AE(HAND, 2, epochs=10).fit(data, seed=0, progress=False)
     start, goal = data["posture"][0], data["posture"][1]
-    trajectory = interpolate(model, start, goal, steps=7)
+    trajectory = interpolate(model, start, goal, steps=7, anchor="none")
     z0, z1 = model.encode(start)[0], model.encode(goal)[0]
     expected = model.decode(torch.stack([z0 + t * (z1 - z0) for t in torch.linspace(0, 1, 7)]))
     assert trajectory.shape == (7, HAND.n_joints)
     assert torch.allclose(trajectory, expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["ae", "cvae"])
+def test_anchored_trajectory_starts_at_the_held_grasp(name, cvae, data):
+    """The default: the first waypoint is the start posture itself (no jump of the reconstruction
+    error away from the grasp the hand holds), the last the model's decoding of the goal; ``both``
+    also ends at the goal. Every step is the decoded path's step plus the same share of the residuals."""
+    model = cvae if name == "cvae" else AE(HAND, 2, epochs=10).fit(data, seed=0, progress=False)
+    c = model.condition_of(data) if model.conditioned else None
+    start, goal = data["posture"][:3], data["posture"][3:6]
+    args = (c[:3], c[:3]) if c is not None else ()  # one condition per pair (one object, as in the regrasp)
+    start_only, both = interpolate(model, start, goal, *args), interpolate(model, start, goal, *args, anchor="both")
+    decoded = interpolate(model, start, goal, *args, anchor="none")
+    for anchored in (start_only, both):
+        torch.testing.assert_close(anchored[:, 0], start, atol=1e-5, rtol=0)
+        extra = anchored.diff(dim=1) - decoded.diff(dim=1)
+        torch.testing.assert_close(extra, extra[:, :1].expand_as(extra), atol=1e-5, rtol=0)
+    assert (decoded[:, 0] - start).norm(dim=-1).min() > 1e-3  # the decoded start is a jump away
+    torch.testing.assert_close(start_only[:, -1], decoded[:, -1], atol=1e-5, rtol=0)
+    torch.testing.assert_close(both[:, -1], goal, atol=1e-5, rtol=0)
+    module = RegraspTrajectory(model)(pairs(data, 3))[TRAJECTORY]
+    torch.testing.assert_close(module[:, 0], start, atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="regrasp.anchor"):
+        RegraspTrajectory(model, anchor="goal")
+
+
+def test_both_ends_anchored_pca_is_joint_interpolation(data):
+    model = PCA(HAND, 2).fit(data, seed=0)
+    start, goal = data["posture"][:3], data["posture"][3:6]
+    torch.testing.assert_close(interpolate(model, start, goal, anchor="both"), joint_interpolation(start, goal),
+                               atol=1e-5, rtol=0)
 
 
 def test_batched_pairs_match_single_pairs(cvae, data):
@@ -70,7 +101,7 @@ def test_batched_pairs_match_single_pairs(cvae, data):
 def test_cvae_trajectory_encodes_each_end_with_its_condition_and_decodes_with_the_starts(cvae, data):
     c = cvae.condition_of(data)
     start, goal = data["posture"][0], data["posture"][1]
-    trajectory = interpolate(cvae, start, goal, c[0], c[1])
+    trajectory = interpolate(cvae, start, goal, c[0], c[1], anchor="none")
     z_goal = cvae.encode(goal, c[1])[0]
     assert torch.allclose(trajectory[-1], cvae.decode(z_goal, c[0]), atol=1e-6)
     assert torch.allclose(trajectory[0], cvae.decode(cvae.encode(start, c[0])[0], c[0]), atol=1e-6)

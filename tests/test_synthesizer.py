@@ -4,14 +4,15 @@ import numpy as np
 import pytest
 import torch
 
-from tensorsyn.data import dataset_fingerprint, load_dataset, save_dataset
+from tensorsyn.data import bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset
 from tensorsyn.data import schema
 from tensorsyn.data.synthesizer import SynthesisConfig, dataset_manifest, synthesize
 from tensorsyn.data.verify import GraspVerifier, VerifyConfig
 from tensorsyn.objects import ObjectSet
 from tensorsyn.rotations import canonical, matrix_to_quat
 
-SMALL = dict(grasps_per_cell=2, attempts_per_grasp=2, grasp_types=["tip_pinch", "lateral"], objects=["box_small", "cylinder_small"])
+IDLE_STD_MEDIAN, CELL_STD_MAX = 4.0, 3.0  # degrees
+SMALL = dict(grasps_per_cell=2, habits=4, grasp_types=["tip_pinch", "lateral"], objects=["box_small", "cylinder_small"])
 
 
 @pytest.fixture(scope="module")
@@ -113,6 +114,37 @@ def test_impossible_combination_is_reported_not_forced(shadow, grasp_physics):
     cfg = SynthesisConfig(grasps_per_cell=1, attempts_per_grasp=1, grasp_types=["adduction_grip", "tip_pinch"])
     with pytest.raises(RuntimeError, match="no cell produced a grasp"):
         synthesize(shadow, objects, grasp_physics, cfg, seed=0, progress=False)
+
+
+def test_a_cells_grasps_are_repeats_of_one_held_habit(small_run, shadow):
+    """Every cell's first grasp is its habit, which held in physics; its repeats differ from it by a
+    person's repeat-to-repeat variation (a few degrees per joint), not across the joint ranges."""
+    td, report = small_run
+    cell = td[schema.OBJECT_ID] * 10 + td[schema.SIDE_ID] + 100 * td[schema.GRASP_TYPE].argmax(-1)
+    firsts = [int(torch.nonzero(cell == c)[0]) for c in cell.unique()]
+    assert td[schema.VERIFIED][firsts].all()
+    q = torch.rad2deg(td[schema.POSTURE])
+    repeats = [(i, j) for i in firsts for j in torch.nonzero(cell == cell[i]).flatten().tolist() if j != i]
+    assert repeats, "no cell has a repeat"
+    for i, j in repeats:
+        assert (q[i] - q[j]).abs().max() < 20 and (q[i] - q[j]).abs().mean() < 4, (i, j)
+
+
+def test_bundled_grasps_are_human_like(shadow):
+    """Within a grasp type the idle fingers keep the type's pose (small noise), and within an object x
+    side cell the postures vary by a few degrees (the synthesizer before the operator model, generator
+    precision-synth-3: idle-finger joint std median 6.7-8.6 degrees per type, 3.5-5.8 within a cell)."""
+    from tensorsyn.synergy.report import dataset_spread
+
+    td, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    stats, _ = dataset_spread(td[td[schema.VERIFIED]], shadow, shadow.grasp_type_names)
+    for row in stats["per_type"]:
+        assert row["idle_joint_std_median"] < IDLE_STD_MEDIAN and row["within_cell_std_mean"] < CELL_STD_MAX, row
+
+
+def test_bad_habit_count_names_the_field():
+    with pytest.raises(ValueError, match="dataset.habits"):
+        SynthesisConfig(habits=0)
 
 
 def test_quaternions_are_in_the_upper_hemisphere():

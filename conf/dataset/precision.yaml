@@ -1,7 +1,10 @@
 # Precision-grasp synthesizer (tensorsyn/data/synthesizer.py): the hand's grasp types x objects x sides.
 _target_: tensorsyn.data.synthesizer.SynthesisConfig
 grasps_per_cell: 8
-attempts_per_grasp: 4
+attempts_per_grasp: 4    # with habits: null, independent IK tries per wanted grasp
+habits: 16               # approaches (spins about the side axis) tried per cell; the first within the IK
+                         # tolerances that holds in physics is the cell's habit, repeated grasps_per_cell - 1 times with small noise
+                         # (an operator's repeats). null: independent tries (precision-synth-3's scheme)
 grasp_types: null        # null = all of the hand's grasp types; e.g. [tripod,tip_pinch]
 objects: null            # null = every object of the `objects` group with in_dataset: true
 ik_batch: 512
@@ -9,7 +12,9 @@ ik:
   iterations: 300
   squeeze_iterations: 120
   squeeze: 0.012         # m the commanded pads press into the object
-  rest_noise: 0.15       # rad of per-grasp ("operator") noise on the idle fingers' pose
+  rest_noise: 0.05       # rad of per-repeat noise on the idle fingers' type pose (precision-synth-3: 0.15)
+  spin_noise: 3.1416     # rad, a habit's spin about the side axis is uniform in +-spin_noise
+  repeat_spin_noise: 0.05 # rad, a repeat's spin about its habit's
   tol_surface: 0.002
   tol_normal: 0.6
   tol_penetration: 0.003 # m, deepest collision-capsule penetration at the contact posture

@@ -4,9 +4,11 @@ For a batch of (grasp type, object, side) problems we optimise, jointly and with
 :class:`~tensorsyn.hands.HandKinematics`, the hand posture and the object's pose in the hand frame so
 that each contact point of the type lies on the object surface, on its side of the opposition axis,
 with its pad normal facing the object; fingers that do not take part rest in the type's
-characteristic pose (with per-grasp noise: different "operators"), and no other hand point enters
-the object. A second, warm-started solve against the object shrunk by ``squeeze`` gives the
-commanded posture that presses the pads into the object, as a teleoperator closing a glove would.
+characteristic pose (with small per-grasp noise, a person's repeat-to-repeat variation), and no
+other hand point enters the object. The object's spin about its side axis (how the hand approaches it)
+is the problem's ``spin`` (an operator's habit for that grasp, shared by its repeats) plus
+``repeat_spin_noise``, or uniform in +-``spin_noise`` where a problem gives none. A second,
+warm-started solve against the object shrunk by ``squeeze`` gives the commanded posture that presses the pads into the object, as a teleoperator closing a glove would.
 """
 
 from __future__ import annotations
@@ -38,8 +40,9 @@ class IKConfig:
     w_torque: float = 5000.0
     w_penetration: float = 1.0e4
     w_rest: float = 0.05
-    rest_noise: float = 0.15
+    rest_noise: float = 0.05
     spin_noise: float = 3.1416
+    repeat_spin_noise: float = 0.05
     tol_surface: float = 0.002
     tol_normal: float = 0.6
     tol_penetration: float = 0.003
@@ -55,6 +58,7 @@ class IKProblem:
     grasp_types: list[str]
     objects: list[ObjectSpec]
     sides: list[str]
+    spin: torch.Tensor | None = None  # [B] rad, the habitual spin about the side axis; None: uniform per row
 
 
 @dataclass
@@ -234,7 +238,10 @@ class GraspIK:
             a, b = centroid(-1), centroid(1)
             direction = (b - a) / (b - a).norm(dim=-1, keepdim=True)
             rot0 = _rotation_between(axis, direction)
-            spin = cfg.spin_noise * (2 * torch.rand(B, generator=generator, dtype=torch.float64) - 1)
+            if problem.spin is None:
+                spin = cfg.spin_noise * (2 * torch.rand(B, generator=generator, dtype=torch.float64) - 1)
+            else:
+                spin = problem.spin.double() + cfg.repeat_spin_noise * torch.randn(B, generator=generator, dtype=torch.float64)
             rot0 = rot0 @ rotvec_to_matrix(axis * spin[:, None])
             pos0 = 0.5 * (a + b)
         u = self._logits(q0).requires_grad_(True)

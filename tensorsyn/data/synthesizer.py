@@ -1,8 +1,14 @@
 """The precision-grasp dataset synthesizer (replaces the thesis' teleoperated datasets).
 
 For every grasp type x object x graspable side (a "cell") it solves batched grasp IK
-(:mod:`tensorsyn.data.grasp_ik`) several times with different per-grasp noise, keeps up to
-``grasps_per_cell`` solutions that meet the IK tolerances, and checks each of them in MuJoCo physics
+(:mod:`tensorsyn.data.grasp_ik`) as an operator repeats a grasp: up to ``habits`` ways of approaching
+the object are tried (a spin about its side axis, uniform in +-``ik.spin_noise``), the first within
+the IK tolerances that also holds in physics becomes the cell's habit (an operator keeps an approach
+that works), and ``grasps_per_cell - 1`` repeats of it are solved with
+small per-repeat noise (``ik.repeat_spin_noise``; ``ik.rest_noise`` on the idle fingers' type pose).
+A cell's grasps are the habit and its repeats within tolerance, so they differ by a person's
+repeat-to-repeat variation, not across the joint ranges (``habits: null``: independent tries with a
+uniform spin each, the first feasible ``grasps_per_cell`` kept, generator precision-synth-3's scheme). and checks each of them in MuJoCo physics
 (:mod:`tensorsyn.data.verify`). Cells where no attempt meets the tolerances (a type the hand cannot
 form on that object) are reported and skipped, never forced. Same seed -> bit-identical dataset.
 """
@@ -28,16 +34,19 @@ from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import canonical, matrix_to_quat
 
-GENERATOR_VERSION = "precision-synth-3"
+GENERATOR_VERSION = "precision-synth-4"
 _IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what synthesis keeps of an IK batch
 
 
 @dataclass
 class SynthesisConfig:
-    """What to generate. ``attempts_per_grasp`` IK tries are made for every wanted grasp."""
+    """What to generate. ``habits`` approaches are tried per cell, the first within the IK tolerances
+    that holds in physics is repeated up to ``grasps_per_cell`` times; ``habits=None``: ``attempts_per_grasp`` independent IK
+    tries for every wanted grasp (generator precision-synth-3's scheme)."""
 
     grasps_per_cell: int = 8
     attempts_per_grasp: int = 4
+    habits: int | None = 16
     grasp_types: list[str] | None = None
     objects: list[str] | None = None
     ik_batch: int = 512
@@ -53,6 +62,8 @@ class SynthesisConfig:
         self.objects = list(self.objects) if self.objects is not None else None
         if self.grasps_per_cell < 1 or self.attempts_per_grasp < 1:
             raise ValueError("dataset.grasps_per_cell and dataset.attempts_per_grasp must be >= 1")
+        if self.habits is not None and self.habits < 1:
+            raise ValueError(f"dataset.habits must be >= 1 or null (independent tries), got {self.habits}")
 
 
 @dataclass
@@ -111,46 +122,85 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     generator = torch.Generator().manual_seed(seed)
     cells = enumerate_cells(hand, objects, config.grasp_types, config.objects)
     ik = GraspIK(hand, config.ik)
-    tries = config.grasps_per_cell * config.attempts_per_grasp
-    rows = [(c, k) for c, cell in enumerate(cells) for k in range(tries)]
-    solutions = []
-    for start in tqdm(range(0, len(rows), config.ik_batch), desc="grasp IK", disable=not progress):
-        batch = [cells[c] for c, _ in rows[start:start + config.ik_batch]]
 
-        def solve(batch=batch) -> dict:
-            s = ik.solve(IKProblem([b.grasp_type for b in batch], [b.obj for b in batch], [b.side for b in batch]), generator)
-            return {**{k: getattr(s, k) for k in _IK_FIELDS}, "generator": generator.get_state()}
-        solution = _cached(checkpoint, f"ik_{start // config.ik_batch:05d}", solve)
-        generator.set_state(solution.pop("generator"))
-        solutions.append(SimpleNamespace(**solution))
-    feasible = torch.cat([s.feasible for s in solutions])
-    cell_of_row = torch.tensor([c for c, _ in rows])
-    chosen, infeasible = [], []
-    for c, cell in enumerate(cells):
-        ok = torch.nonzero((cell_of_row == c) & feasible).flatten()[: config.grasps_per_cell]
-        if len(ok) == 0:
-            infeasible.append((cell.grasp_type, cell.obj.name, cell.side))
-        chosen.extend(ok.tolist())
-    if not chosen:
-        raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
-    idx = torch.tensor(chosen)
-    cat = lambda name: torch.cat([getattr(s, name) for s in solutions])[idx]
-    # Verified exactly as stored (float32), so a replay of the stored grasp reproduces its verdict.
-    posture, command, position, rotation = (cat(k).float().double() for k in ("posture", "command", "position", "rotation"))
-    quat = canonical(matrix_to_quat(rotation.numpy())).astype(np.float32).astype(np.float64)
-    chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
-    with GraspVerifier(hand, physics, config.verify) as verifier:
+    def solve_rows(row_cells: list[int], spin: torch.Tensor | None, stage: str) -> SimpleNamespace:
+        """IK for one cell per row, in ``ik_batch`` shards named ``<stage>_<batch>``."""
+        if not row_cells:
+            n = hand.n_joints
+            return SimpleNamespace(posture=torch.zeros(0, n), command=torch.zeros(0, n), position=torch.zeros(0, 3),
+                                   rotation=torch.zeros(0, 3, 3), feasible=torch.zeros(0, dtype=torch.bool))
         parts = []
-        for start in range(0, len(chosen), config.verify.chunk):  # the verifier's own chunks: same results
+        for start in tqdm(range(0, len(row_cells), config.ik_batch), desc=f"grasp IK ({stage})", disable=not progress):
+            part = slice(start, start + config.ik_batch)
+            batch = [cells[c] for c in row_cells[part]]
+
+            def solve(batch=batch, part=part) -> dict:
+                s = ik.solve(IKProblem([b.grasp_type for b in batch], [b.obj for b in batch], [b.side for b in batch],
+                                       None if spin is None else spin[part]), generator)
+                return {**{k: getattr(s, k) for k in _IK_FIELDS}, "generator": generator.get_state()}
+            solution = _cached(checkpoint, f"{stage}_{start // config.ik_batch:05d}", solve)
+            generator.set_state(solution.pop("generator"))
+            parts.append(solution)
+        return SimpleNamespace(**{k: torch.cat([p[k] for p in parts]) for k in _IK_FIELDS})
+
+    def stored(rows: list[int]) -> tuple[torch.Tensor, ...]:
+        """The rows' posture, command, position (float64 of the float32 stored) and quaternion."""
+        idx = torch.tensor(rows, dtype=torch.long)
+        posture, command, position, rotation = (getattr(solved_so_far(), k)[idx].float().double()
+                                                for k in ("posture", "command", "position", "rotation"))
+        return posture, command, position, canonical(matrix_to_quat(rotation.numpy())).astype(np.float32).astype(np.float64)
+
+    def verify_rows(verifier: GraspVerifier, rows: list[int], row_cells: torch.Tensor, stage: str) -> VerifyResult:
+        """Physics verification of the rows, in the verifier's own chunks (shards ``<stage>_<chunk>``),
+        exactly as stored (float32), so a replay of a stored grasp reproduces its verdict."""
+        posture, command, position, quat = stored(rows)
+        chosen_cells = [cells[int(row_cells[i])] for i in rows]
+        parts = []
+        for start in range(0, len(rows), config.verify.chunk):
             part = slice(start, start + config.verify.chunk)
 
             def check(part=part) -> dict:
                 r = verifier.verify([c.obj for c in chosen_cells[part]], [c.grasp_type for c in chosen_cells[part]],
-                                    posture[part].double().numpy(), command[part].double().numpy(),
-                                    position[part].double().numpy(), quat[part])
+                                    posture[part].numpy(), command[part].numpy(), position[part].numpy(), quat[part])
                 return {k: torch.as_tensor(v) for k, v in dataclasses.asdict(r).items() if v is not None}
-            parts.append(_cached(checkpoint, f"verify_{start // config.verify.chunk:05d}", check))
-        result = VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
+            parts.append(_cached(checkpoint, f"{stage}_{start // config.verify.chunk:05d}", check))
+        return VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
+
+    stages: list[SimpleNamespace] = []
+    solved_so_far = lambda: SimpleNamespace(**{k: torch.cat([getattr(st, k) for st in stages]) for k in _IK_FIELDS})
+    with GraspVerifier(hand, physics, config.verify) as verifier:
+        if config.habits is None:  # independent tries, uniform spin: the first feasible ones of each cell
+            row_cells = [c for c in range(len(cells)) for _ in range(config.grasps_per_cell * config.attempts_per_grasp)]
+            stages.append(solve_rows(row_cells, None, "ik"))
+            cell_of_row = torch.tensor(row_cells)
+            keep = [torch.nonzero((cell_of_row == c) & stages[0].feasible).flatten()[: config.grasps_per_cell]
+                    for c in range(len(cells))]
+        else:  # an operator: the first approach (spin) that is within tolerance and holds, then its repeats
+            first_cells = [c for c in range(len(cells)) for _ in range(config.habits)]
+            habit_spin = config.ik.spin_noise * (2 * torch.rand(len(first_cells), generator=generator, dtype=torch.float64) - 1)
+            stages.append(solve_rows(first_cells, habit_spin, "habit"))
+            tried = torch.nonzero(stages[0].feasible).flatten().tolist()
+            held = torch.zeros(len(first_cells), dtype=torch.bool)
+            if tried:
+                held[tried] = torch.as_tensor(verify_rows(verifier, tried, torch.tensor(first_cells), "habit_verify").held)
+            ok = held.view(len(cells), config.habits)
+            habit = {c: c * config.habits + int(ok[c].nonzero()[0]) for c in range(len(cells)) if ok[c].any()}
+            repeat_cells = [c for c in habit for _ in range(config.grasps_per_cell - 1)]
+            stages.append(solve_rows(repeat_cells, habit_spin[[habit[c] for c in repeat_cells]], "repeat"))
+            cell_of_row = torch.tensor(first_cells + repeat_cells)
+            repeat_rows = len(first_cells) + torch.arange(len(repeat_cells))
+            keep = [torch.cat([torch.tensor([habit[c]]), repeat_rows[(cell_of_row[repeat_rows] == c) & stages[1].feasible]])
+                    if c in habit else torch.zeros(0, dtype=torch.long) for c in range(len(cells))]
+        chosen, infeasible = [], []
+        for c, cell in enumerate(cells):
+            if len(keep[c]) == 0:
+                infeasible.append((cell.grasp_type, cell.obj.name, cell.side))
+            chosen.extend(keep[c].tolist())
+        if not chosen:
+            raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
+        result = verify_rows(verifier, chosen, cell_of_row, "verify")
+    posture, command, position, quat = stored(chosen)
+    chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
     fk = HandKinematics(hand)
     measured = torch.as_tensor(result.measured_posture)
     object_names = objects.names()

@@ -33,14 +33,14 @@ def start_posture(grasps: TensorDictBase) -> torch.Tensor:
 
 
 def trajectories(variants: Mapping[str, tuple[SynergyModel | None, Mapping[str, float]]], grasps: TensorDictBase,
-                 pairs: np.ndarray, steps: int) -> dict[str, np.ndarray]:
+                 pairs: np.ndarray, steps: int, anchor: str = "start") -> dict[str, np.ndarray]:
     """[P, steps, n_joints] trajectory per variant: name -> (model or None for joint interpolation,
-    condition offset applied while decoding)."""
+    condition offset applied while decoding); ``anchor`` as in :class:`RegraspTrajectory`."""
     pair_td = TensorDict({"start": grasps[torch.as_tensor(pairs[:, 0])], "goal": grasps[torch.as_tensor(pairs[:, 1])]},
                          batch_size=[len(pairs)])
     out = {}
     for name, (model, offset) in variants.items():
-        module = RegraspTrajectory(model, steps=steps, condition_offset=offset or None)
+        module = RegraspTrajectory(model, steps=steps, condition_offset=offset or None, anchor=anchor)
         out[name] = module(pair_td.clone(False))[TRAJECTORY].double().numpy()
     return out
 

@@ -3,6 +3,7 @@ large side, all 120 pairs in both directions)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -12,21 +13,36 @@ from tensordict import TensorDictBase
 from tensorsyn.data import DatasetError, schema
 
 
-def select_grasps(td: TensorDictBase, manifest: dict, obj: str, side: str, n: int) -> torch.Tensor:
-    """Indices of ``n`` verified grasps of ``obj`` on ``side``, taken round-robin over grasp types
-    (dataset order within a type), so every type present contributes."""
+SELECTIONS = ("round_robin", "dataset_order")
+
+
+def select_grasps(td: TensorDictBase, manifest: dict, obj: str, side: str, n: int,
+                  grasp_types: Sequence[str] | None = None, selection: str = "round_robin") -> torch.Tensor:
+    """Indices of ``n`` verified grasps of ``obj`` on ``side`` (of ``grasp_types`` only, if given),
+    taken round-robin over grasp types (dataset order within a type), so every type present
+    contributes, or the first ``n`` in dataset order (``selection="dataset_order"``)."""
     names = [o["name"] for o in manifest["objects"]]
     if obj not in names:
-        raise DatasetError(f"regrasp.object={obj!r} is not in the dataset's objects {names}")
+        raise DatasetError(f"grasp_set.object={obj!r} is not in the dataset's objects {names}")
     sides = manifest["objects"][names.index(obj)]["sides"]
     if side not in sides:
-        raise DatasetError(f"regrasp.side={side!r}: object {obj!r} has sides {sides}")
+        raise DatasetError(f"grasp_set.side={side!r}: object {obj!r} has sides {sides}")
+    if selection not in SELECTIONS:
+        raise ValueError(f"grasp_set.selection={selection!r}: expected one of {list(SELECTIONS)}")
     mask = (td[schema.OBJECT_ID] == names.index(obj)) & (td[schema.SIDE_ID] == sides.index(side))
     if schema.VERIFIED in td.keys():
         mask &= td[schema.VERIFIED]
+    if grasp_types is not None:
+        vocabulary = list(manifest["grasp_types"])
+        schema.check_labels(list(grasp_types), vocabulary, "grasp_set.grasp_types")
+        mask &= torch.isin(td[schema.GRASP_TYPE].argmax(-1), torch.tensor([vocabulary.index(t) for t in grasp_types]))
     rows = torch.nonzero(mask).squeeze(-1)
     if len(rows) < n:
-        raise DatasetError(f"regrasp.n_grasps={n}: the dataset has only {len(rows)} verified grasps of {obj!r} side {side!r}")
+        which = f" of types {list(grasp_types)}" if grasp_types is not None else ""
+        raise DatasetError(f"grasp_set.n_grasps={n}: the dataset has only {len(rows)} verified grasps{which} "
+                           f"of {obj!r} side {side!r}")
+    if selection == "dataset_order":
+        return rows[:n].clone()
     types = td[schema.GRASP_TYPE][rows].argmax(-1)
     queues = [rows[types == t].tolist() for t in types.unique().tolist()]
     chosen: list[int] = []
@@ -35,6 +51,30 @@ def select_grasps(td: TensorDictBase, manifest: dict, obj: str, side: str, n: in
             if q and len(chosen) < n:
                 chosen.append(q.pop(0))
     return torch.tensor(sorted(chosen))
+
+
+@dataclass
+class GraspSet:
+    """The grasps a regrasp experiment pairs up (``conf/grasp_set/*.yaml``): ``n_grasps`` verified
+    grasps of ``object`` on ``side``, of ``grasp_types`` (None: every type the dataset has there),
+    chosen by ``selection`` (:func:`select_grasps`)."""
+
+    object: str = "box_large"
+    side: str = "x"
+    grasp_types: list[str] | None = None
+    n_grasps: int = 16
+    selection: str = "round_robin"
+
+    def __post_init__(self) -> None:
+        self.grasp_types = list(self.grasp_types) if self.grasp_types is not None else None
+        if self.selection not in SELECTIONS:
+            raise ValueError(f"grasp_set.selection={self.selection!r}: expected one of {list(SELECTIONS)}")
+        if self.n_grasps < 2:
+            raise ValueError(f"grasp_set.n_grasps={self.n_grasps}: a regrasp needs at least 2 grasps")
+
+    def select(self, td: TensorDictBase, manifest: dict) -> torch.Tensor:
+        """Row indices into ``td`` of the set's grasps (sorted)."""
+        return select_grasps(td, manifest, self.object, self.side, self.n_grasps, self.grasp_types, self.selection)
 
 
 def ordered_pairs(n: int, pairs: int | Sequence[Sequence[int]] | None = None) -> np.ndarray:

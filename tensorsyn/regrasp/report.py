@@ -133,18 +133,23 @@ def trajectory_rates(results: dict[str, np.ndarray]) -> np.ndarray:
         return hits / n
 
 
-def trajectory_predictors(results: dict[str, np.ndarray]) -> str:
+def trajectory_predictors(results: dict[str, np.ndarray], model_metrics: dict[str, dict] | None = None,
+                          grids=(5, 15, 25)) -> str:
     """Spearman correlation of each trajectory feature with the trajectory's success rate, pooled
-    over variants (with and without the joint baseline, whose start jump is 0) and within each."""
+    over variants (with and without the joint baseline, whose start jump is 0) and within each, next
+    to each model's grid smoothness (thesis 3.1.1: the mean decoded step between latent grid
+    neighbours), the quantity the largest executed step is meant to follow."""
     if "trajectories" not in results:
         return "(results without trajectories: rerun the experiment for this table)"
     feats, rate = trajectory_features(results), trajectory_rates(results)
     names = results["variants"].tolist()
+    model_metrics = model_metrics or {}
     groups = {"all variants": list(range(len(names))),
               "synergy models": [v for v, n in enumerate(names) if n != "joint"]}
     groups.update({n: [v] for v, n in enumerate(names)})
-    lines = ["| trajectories of | n | " + " | ".join(f"{f} (deg): median, rho (p)" for f in feats) + " |",
-             "|" + "---|" * (2 + len(feats))]
+    lines = ["| trajectories of | grid smoothness N=" + "/".join(map(str, grids)) + " (deg) | n | "
+             + " | ".join(f"{f} (deg): median, rho (p)" for f in feats) + " |",
+             "|" + "---|" * (3 + len(feats))]
     for group, vs in groups.items():
         if not vs:
             continue
@@ -155,7 +160,10 @@ def trajectory_predictors(results: dict[str, np.ndarray]) -> str:
             x = f[vs].ravel()[keep]
             rho, p = stats.spearmanr(x, y[keep]) if np.ptp(x) > 0 and np.ptp(y[keep]) > 0 else (np.nan, np.nan)
             cells.append(f"{np.median(x):.1f}, {rho:+.2f} ({p:.2g})")
-        lines.append(f"| {group} | {int(keep.sum())} | " + " | ".join(cells) + " |")
+        m = model_metrics.get(group.split("@")[0], {})
+        grid = " / ".join(f"{m[f'smoothness_mean_n{n}']:.1f}" for n in grids) if all(
+            f"smoothness_mean_n{n}" in m for n in grids) else "-"
+        lines.append(f"| {group} | {grid} | {int(keep.sum())} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -265,8 +273,9 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid
                 f"(start grasp x run); their executions are excluded.\n\n{success_table(rows, smoothness_grids)}\n\n"
                 f"## Smoothness vs reconstruction error as predictors of success\n\n{correlation_table(corr)}\n\n"
                 f"Thesis claim: {claim_verdict(corr, correlation_grid)}\n\n"
-                f"## Trajectory-level predictors (success rate of each trajectory over its runs)\n\n"
-                f"{trajectory_predictors(results)}\n")
+                f"## Grid smoothness next to the executed trajectories (success rate of each trajectory over "
+                f"its runs against its largest waypoint step, start jump and goal error)\n\n"
+                f"{trajectory_predictors(results, metrics, smoothness_grids)}\n")
         if "thumb_opposed" in results:
             text += f"\n## Success by pair class (95% Wilson intervals; exact McNemar test against joint)\n\n" \
                     f"{pair_class_table(results)}\n"

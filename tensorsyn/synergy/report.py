@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from tensorsyn.runs import finished_runs  # noqa: E402
 
@@ -33,57 +34,90 @@ def collect_metrics(sweep_dir: Path) -> list[dict]:
     return rows
 
 
+def _by_point(rows: list[dict], key: str) -> dict[tuple[str, int], list[float]]:
+    """(model, latent dim) -> ``key`` of every seed's run (runs without a ``seed`` field count as seed 0)."""
+    out: dict[tuple[str, int], list[float]] = defaultdict(list)
+    for r in sorted(rows, key=lambda r: r.get("seed", 0)):
+        out[r["model"], r["latent_dim"]].append(float(r[key]))
+    return out
+
+
+def _mean_sd(values: list[float], fmt: str = ".1f") -> str:
+    """``mean`` for one seed, ``mean ± sd (n seeds)`` for several (sd over seeds, ddof 1)."""
+    if len(values) == 1:
+        return format(values[0], fmt)
+    return f"{format(float(np.mean(values)), fmt)} ± {format(float(np.std(values, ddof=1)), fmt)}"
+
+
 def smoothness_table(rows: list[dict], grids=(5, 15, 25)) -> str:
-    """Markdown table of (mean, std) smoothness per model and grid size, 2-D latent runs only."""
-    head = "| model | " + " | ".join(f"smoothness N={n} (mean, std; deg)" for n in grids) + f" | {MSE_HEADER} |"
-    lines = [head, "|" + "---|" * (len(grids) + 2)]
-    for r in sorted((r for r in rows if r.get("latent_dim") == 2), key=lambda r: r["model"]):
-        cells = [f"({r[f'smoothness_mean_n{n}']:.1f}, {r[f'smoothness_std_n{n}']:.1f})" for n in grids]
-        lines.append(f"| {r['model']} | " + " | ".join(cells) + f" | {r['reconstruction_mse_deg2']:.1f} |")
+    """Markdown table of (mean, std) smoothness per model and grid size, 2-D latent runs only. With
+    several seeds per model: each number is the mean over the seeds, and the seed-to-seed sd of the
+    mean smoothness and of the reconstruction error follows it."""
+    rows = [r for r in rows if r.get("latent_dim") == 2]
+    seeds = max((len(v) for v in _by_point(rows, "reconstruction_mse_deg2").values()), default=1)
+    head = ("| model | " + " | ".join(f"smoothness N={n} (mean, std; deg)" for n in grids) + f" | {MSE_HEADER} |"
+            + (" seeds |" if seeds > 1 else ""))
+    lines = [head, "|" + "---|" * (len(grids) + 2 + (seeds > 1))]
+    means = {n: _by_point(rows, f"smoothness_mean_n{n}") for n in grids}
+    stds = {n: _by_point(rows, f"smoothness_std_n{n}") for n in grids}
+    mse = _by_point(rows, "reconstruction_mse_deg2")
+    for point in sorted(mse):
+        cells = []
+        for n in grids:
+            m, sd = means[n][point], stds[n][point]
+            spread = f" ± {np.std(m, ddof=1):.1f}" if len(m) > 1 else ""
+            cells.append(f"({np.mean(m):.1f}{spread}, {np.mean(sd):.1f})")
+        lines.append(f"| {point[0]} | " + " | ".join(cells) + f" | {_mean_sd(mse[point])} |"
+                     + (f" {len(mse[point])} |" if seeds > 1 else ""))
     return "\n".join(lines)
 
 
 def reconstruction_table(rows: list[dict]) -> str:
     """Markdown table of reconstruction MSE (deg^2: the squared joint errors summed over the joints,
-    averaged over grasps), one row per latent dim, one column per model; the lowest error of each
-    row in bold (the numbers behind Figure 3.5)."""
+    averaged over grasps), one row per latent dim, one column per model, mean ± sd over seeds where a
+    point has several; the lowest mean of each row in bold (the numbers behind Figure 3.5)."""
     models = sorted({r["model"] for r in rows})
-    cell = {(r["model"], r["latent_dim"]): r["reconstruction_mse_deg2"] for r in rows}
+    cell = _by_point(rows, "reconstruction_mse_deg2")
     lines = [f"{MSE_HEADER}:", "", "| latent dim | " + " | ".join(models) + " |", "|" + "---|" * (len(models) + 1)]
     for d in sorted({r["latent_dim"] for r in rows}):
         values = {m: cell[(m, d)] for m in models if (m, d) in cell}
-        best = min(values.values())
-        fmt = lambda m: "-" if m not in values else (f"**{values[m]:.1f}**" if values[m] == best else f"{values[m]:.1f}")
+        best = min(np.mean(v) for v in values.values())
+        fmt = lambda m: "-" if m not in values else (f"**{_mean_sd(values[m])}**" if np.mean(values[m]) == best
+                                                       else _mean_sd(values[m]))
         lines.append(f"| {d} | " + " | ".join(fmt(m) for m in models) + " |")
     return "\n".join(lines)
 
 
 def reconstruction_plot(rows: list[dict], path: Path) -> Path:
-    """Reconstruction error against latent dimension, one line per model (Figure 3.5); with a single
-    latent dimension, one bar per model. Distinct markers and line styles keep overlapping models
-    visible; the legend sits outside the axes."""
-    by_model = defaultdict(list)
-    for r in rows:
-        by_model[r["model"]].append((r["latent_dim"], r["reconstruction_mse_deg2"]))
-    dims = sorted({d for pts in by_model.values() for d, _ in pts})
+    """Reconstruction error against latent dimension, one line per model (Figure 3.5), the mean over
+    seeds with error bars of +-1 sd over seeds where a point has several; with a single latent
+    dimension, one bar per model. Distinct markers and line styles keep overlapping models visible;
+    the legend sits outside the axes."""
+    cell = _by_point(rows, "reconstruction_mse_deg2")
+    models = sorted({m for m, _ in cell})
+    dims = sorted({d for _, d in cell})
+    seeds = max(len(v) for v in cell.values())
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     if len(dims) == 1:
-        names = sorted(by_model)
-        values = [by_model[m][0][1] for m in names]
-        bars = ax.barh(names, values, color="tab:blue")
+        values = [float(np.mean(cell[m, dims[0]])) for m in models]
+        errors = [float(np.std(cell[m, dims[0]], ddof=1)) if len(cell[m, dims[0]]) > 1 else 0.0 for m in models]
+        bars = ax.barh(models, values, xerr=errors if seeds > 1 else None, color="tab:blue")
         ax.bar_label(bars, fmt="%.1f", padding=3, fontsize=8)
         ax.set(xlabel=MSE_HEADER, xlim=(0, max(values) * 1.2))
         ax.invert_yaxis()
         title = f"Reconstruction error, {dims[0]}-D latent space"
     else:
-        for k, (name, pts) in enumerate(sorted(by_model.items())):
-            pts.sort()
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="osD^vP*X"[k % 8], ms=4,
-                    linestyle=("-", "--", ":", "-.")[k % 4], label=name)
+        for k, name in enumerate(models):
+            pts = sorted(d for m, d in cell if m == name)
+            mean = [float(np.mean(cell[name, d])) for d in pts]
+            sd = [float(np.std(cell[name, d], ddof=1)) if len(cell[name, d]) > 1 else 0.0 for d in pts]
+            ax.errorbar(pts, mean, yerr=sd if seeds > 1 else None, marker="osD^vP*X"[k % 8], ms=4, capsize=2,
+                        linestyle=("-", "--", ":", "-.")[k % 4], label=name)
         ax.set(xlabel="latent dimensions", ylabel="reconstruction MSE (deg$^2$)", yscale="log", xticks=dims)
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         title = "Reconstruction error against latent dimensions (thesis Figure 3.5)"
-    ax.set_title(f"{title}\n(squared joint errors summed over the joints, averaged over grasps)", fontsize=9)
+    bars_note = f"; mean of {seeds} seeds, error bars +-1 sd over seeds" if seeds > 1 else ""
+    ax.set_title(f"{title}\n(squared joint errors summed over the joints, averaged over grasps{bars_note})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -101,3 +135,87 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Pat
     outputs["reconstruction table"].write_text(reconstruction_table(rows) + "\n")
     outputs["reconstruction plot"] = reconstruction_plot(rows, sweep_dir / "reconstruction_error.png")
     return outputs
+
+
+# Table 3.1 (thesis, Shadow hand, 438 teleoperated grasps): PCA's (mean, std) smoothness, degrees.
+THESIS_PCA_SMOOTHNESS = {5: (14.0, 2.8), 15: (4.0, 0.8), 25: (2.3, 0.5)}
+
+
+def idle_joints(hand, grasp_type: str) -> list[int]:
+    """Indices of the joints of the digits that do not touch the object in ``grasp_type`` (no contact
+    point of the type on any of the digit's bodies, ``digits`` / ``points`` in the hand config)."""
+    import mujoco
+
+    from tensorsyn.hands.mjcf import hand_model
+
+    model = hand_model(hand)
+    touching = {hand.contact_points[p].body for p in hand.grasp_type_specs[grasp_type].contacts}
+    idle_bodies = {b for bodies in hand.digits.values() if not touching & set(bodies) for b in bodies}
+    body_of = lambda j: mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY,
+                                          model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)])
+    return [i for i, j in enumerate(hand.joints) if body_of(j) in idle_bodies]
+
+
+def dataset_spread(td, hand, grasp_types: list[str], grids=(5, 15, 25)) -> tuple[dict, str]:
+    """How much the grasps spread, next to Table 3.1's PCA row: per grasp type the per-joint standard
+    deviation (degrees; mean and max over the joints that move), of the idle fingers' joints
+    (:func:`idle_joints`: median and max) and within an object x side cell (an operator's repeats),
+    the share of the posture variance between the types' mean postures, and a 2-D PCA's smoothness
+    on the whole set (for PCA a direct function of the spread along its first two components)."""
+    import torch
+
+    from tensorsyn.data import schema
+    from tensorsyn.synergy.metrics import smoothness
+    from tensorsyn.synergy.pca import PCA
+
+    q = torch.rad2deg(td[schema.POSTURE].double())
+    moving = q.std(0, correction=0) > 1e-6 if len(q) > 1 else torch.zeros(q.shape[1], dtype=torch.bool)
+    if int(moving.sum()) < 2:
+        return {"grasps": len(q)}, f"Spread of {len(q)} grasps: too few distinct postures to report."
+    types = schema.decode(td[schema.GRASP_TYPE], grasp_types)
+    cell = td[schema.OBJECT_ID] * 100 + td[schema.SIDE_ID]
+    rows, between = [], torch.zeros(q.shape[1], dtype=torch.float64)
+    for t in sorted(set(types)):
+        mask = torch.tensor([x == t for x in types])
+        std = q[mask].std(0, correction=0)
+        idle = [i for i in idle_joints(hand, t) if moving[i]]
+        within = [q[mask & (cell == c)].std(0, correction=0)[moving].mean() for c in cell[mask].unique()
+                  if int((mask & (cell == c)).sum()) > 1]
+        between += mask.sum() * (q[mask].mean(0) - q.mean(0)) ** 2
+        rows.append({"grasp_type": t, "grasps": int(mask.sum()), "joint_std_mean": float(std[moving].mean()),
+                     "joint_std_max": float(std[moving].max()),
+                     "idle_joint_std_median": float(std[idle].median()) if idle else float("nan"),
+                     "idle_joint_std_max": float(std[idle].max()) if idle else float("nan"),
+                     "within_cell_std_mean": float(torch.stack(within).mean()) if within else float("nan")})
+    total = q.var(0, correction=0).sum() * len(q)
+    pca = PCA(hand, latent_dim=2).fit(td, seed=0)
+    smooth = {n: smoothness(pca, td, n) for n in grids}
+    overall = q.std(0, correction=0)[moving]
+    out = {"grasps": len(q), "joint_std_median": float(overall.median()), "joint_std_max": float(overall.max()),
+           "between_type_variance_share": float(between.sum() / total), "per_type": rows,
+           "pca_smoothness": {n: [s.mean, s.std] for n, s in smooth.items()}}
+    lines = [f"Spread of {len(q)} grasps (commanded postures, degrees; joints that move): per-joint std median "
+             f"{out['joint_std_median']:.1f}, max {out['joint_std_max']:.1f}; "
+             f"{100 * out['between_type_variance_share']:.0f}% of the posture variance is between the types' mean postures.",
+             "", "| grasp type | grasps | joint std mean / max | idle-finger joint std median / max | within object x side cell (mean joint std) |",
+             "|---|---:|---|---|---|"]
+    lines += [f"| {r['grasp_type']} | {r['grasps']} | {r['joint_std_mean']:.1f} / {r['joint_std_max']:.1f} | "
+              f"{r['idle_joint_std_median']:.1f} / {r['idle_joint_std_max']:.1f} | {r['within_cell_std_mean']:.1f} |" for r in rows]
+    lines += ["", "| 2-D PCA smoothness (mean, std; deg) | " + " | ".join(f"N={n}" for n in grids) + " |",
+              "|---|" + "---|" * len(grids),
+              "| this dataset | " + " | ".join(f"({smooth[n].mean:.1f}, {smooth[n].std:.1f})" for n in grids) + " |",
+              "| thesis Table 3.1 (438 teleoperated Shadow grasps) | "
+              + " | ".join(str(THESIS_PCA_SMOOTHNESS.get(n, "-")) for n in grids) + " |"]
+    return out, "\n".join(lines)
+
+
+def write_dataset_spread(td, hand, run_dir: Path) -> str:
+    """:func:`dataset_spread` of the verified grasps, written to ``dataset_spread.md`` / ``.json`` in ``run_dir``."""
+    from tensorsyn.data import schema
+    from tensorsyn.runs import atomic_write_text
+
+    stats, text = dataset_spread(td[td[schema.VERIFIED]] if schema.VERIFIED in td.keys() else td, hand,
+                                 hand.grasp_type_names)
+    atomic_write_text(Path(run_dir) / "dataset_spread.json", json.dumps(stats, indent=2))
+    atomic_write_text(Path(run_dir) / "dataset_spread.md", text + "\n")
+    return text

@@ -17,6 +17,7 @@ from tensorsyn.synergy.conditioner import condition_tensor
 from tensorsyn.synergy.keys import POSTURE, TRAJECTORY
 
 STEPS = 10  # thesis 3.2.3
+ANCHORS = ("start", "both", "none")
 
 
 def _lerp(start: torch.Tensor, goal: torch.Tensor, steps: int) -> torch.Tensor:
@@ -41,6 +42,7 @@ def interpolate(
     *,
     steps: int = STEPS,
     condition: torch.Tensor | None = None,
+    anchor: str = "start",
 ) -> torch.Tensor:
     """Regrasp trajectory [..., steps, n_joints] from posture ``start`` to ``goal`` (radians).
 
@@ -48,13 +50,30 @@ def interpolate(
     sampled at ``steps`` points including both ends, and every point is decoded with
     ``condition`` (default ``start_condition``; e.g. the start's with a smaller object size).
     Conditions are ignored by unconditioned models.
+
+    ``anchor`` says where the decoded path is pinned to the given postures. ``"none"``: the decoded
+    points (thesis 3.1.4 literally; the first waypoint D(E(start)) is a jump of the start's
+    reconstruction error away from the grasp the hand holds). ``"start"``: waypoint k gets
+    (1 - k/(steps-1)) r_start added, r = q - D(E(q)) the start's reconstruction residual (decoded with
+    its own condition): the trajectory starts at ``start`` and blends into the decoded path, which it
+    follows to the model's own decoding of the goal. ``"both"``: the goal's residual is blended in
+    too (k/(steps-1) r_goal), so it also ends at ``goal``; for a linear model (PCA) this is exactly
+    joint interpolation, and a model differs from it only by the curvature of its decoded path.
+    Each step is the decoded path's step plus the same share of the residuals.
     """
+    if anchor not in ANCHORS:
+        raise ValueError(f"regrasp.anchor={anchor!r}: expected one of {list(ANCHORS)}")
     pair_condition = None
     if model.conditioned and start_condition is not None and goal_condition is not None:
         pair_condition = torch.stack((start_condition, goal_condition))
-    z = model.encode(torch.stack((start, goal)), pair_condition)[0]
+    ends = torch.stack((start, goal))
+    z = model.encode(ends, pair_condition)[0]
     condition = start_condition if condition is None else condition
-    return model.decode(_lerp(z[0], z[1], steps), None if condition is None else condition.unsqueeze(-2))
+    path = model.decode(_lerp(z[0], z[1], steps), None if condition is None else condition.unsqueeze(-2))
+    if anchor == "none":
+        return path
+    residual = ends - model.decode(z, pair_condition)  # [2, ..., n_joints]
+    return path + _lerp(residual[0], residual[1] if anchor == "both" else torch.zeros_like(residual[1]), steps)
 
 
 class RegraspTrajectory(TensorDictModuleBase):
@@ -63,14 +82,18 @@ class RegraspTrajectory(TensorDictModuleBase):
     ``start`` and ``goal`` are dataset rows (batch [B]); ``trajectory`` is [B, steps, n_joints].
     The decode condition is the start grasp's, with ``condition_offset`` added per condition key
     (``{"object_size": -0.5}`` reproduces the firmer regrasps of thesis 3.2.3). ``model=None``
-    gives the joint-space interpolation baseline.
+    gives the joint-space interpolation baseline. ``anchor``: see :func:`interpolate`.
     """
 
     def __init__(
-        self, model: SynergyModel | None, steps: int = STEPS, condition_offset: Mapping[str, float] | None = None
+        self, model: SynergyModel | None, steps: int = STEPS, condition_offset: Mapping[str, float] | None = None,
+        anchor: str = "start",
     ):
         super().__init__()
+        if anchor not in ANCHORS:
+            raise ValueError(f"regrasp.anchor={anchor!r}: expected one of {list(ANCHORS)}")
         self.model = model
+        self.anchor = anchor
         self.steps = int(steps)
         self.condition_offset = dict(condition_offset or {})
         keys = [POSTURE] + (model.condition_keys if model is not None else [])
@@ -87,7 +110,8 @@ class RegraspTrajectory(TensorDictModuleBase):
         if self.model is None:
             trajectory = joint_interpolation(start.get(POSTURE), goal.get(POSTURE), self.steps)
         elif not self.model.conditioned:
-            trajectory = interpolate(self.model, start.get(POSTURE), goal.get(POSTURE), steps=self.steps)
+            trajectory = interpolate(self.model, start.get(POSTURE), goal.get(POSTURE), steps=self.steps,
+                                     anchor=self.anchor)
         else:
             keys = self.model.condition_keys
             trajectory = interpolate(
@@ -98,5 +122,6 @@ class RegraspTrajectory(TensorDictModuleBase):
                 condition_tensor(goal, keys),
                 steps=self.steps,
                 condition=condition_tensor(start, keys, self.condition_offset),
+                anchor=self.anchor,
             )
         return tensordict.set(TRAJECTORY, trajectory)
