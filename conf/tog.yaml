@@ -1,6 +1,7 @@
 # Chapter 6: task-oriented grasping with PPO in the synergy action space.
 #   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
-#   python launchers/tog.py robot=jaco env=composer           # the Kinova Jaco (6 DoF; the thesis: a Kinova Gen3, 7 DoF)
+#   python launchers/tog.py robot=jaco env=composer train.n_envs=8 eval.n_envs=10   # the Kinova Jaco (6 DoF;
+#                                                             the thesis: a Kinova Gen3, 7 DoF)
 #   python launchers/tog.py action=joint                      # baseline: full joint action space
 # The chapter's tables, equal frames per run (no wall-clock cap), two jobs at a time on 2 cores:
 #   python launchers/tog.py --multirun hydra/launcher=local_pool train.max_minutes=null eval.variants=true \
