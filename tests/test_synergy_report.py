@@ -26,3 +26,5 @@ def test_seeds_are_averaged_with_their_spread(tmp_path):
     single = reconstruction_table(_rows([0]))
     assert "| 2 | 50.0 | **25.0** |" in single and "±" not in single + smoothness_table(_rows([0]))
     assert reconstruction_plot(_rows([0, 1, 2]), tmp_path / "fig.png").stat().st_size > 0
+    partial = [r for r in _rows([0, 1, 2]) if not (r["model"] == "vae" and r["seed"] == 2)]
+    assert f"| 2 | 51.0 ± {sd:.1f} | **25.5 ± 0.7 (n=2)** |" in reconstruction_table(partial)

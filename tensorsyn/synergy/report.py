@@ -42,11 +42,13 @@ def _by_point(rows: list[dict], key: str) -> dict[tuple[str, int], list[float]]:
     return out
 
 
-def _mean_sd(values: list[float], fmt: str = ".1f") -> str:
-    """``mean`` for one seed, ``mean ± sd (n seeds)`` for several (sd over seeds, ddof 1)."""
+def _mean_sd(values: list[float], fmt: str = ".1f", seeds: int = 1) -> str:
+    """``mean`` for one seed, ``mean ± sd`` for several (sd over seeds, ddof 1); `` (n=k)`` where a
+    point has fewer than the table's ``seeds``."""
+    n = f" (n={len(values)})" if len(values) < seeds else ""
     if len(values) == 1:
-        return format(values[0], fmt)
-    return f"{format(float(np.mean(values)), fmt)} ± {format(float(np.std(values, ddof=1)), fmt)}"
+        return format(values[0], fmt) + n
+    return f"{format(float(np.mean(values)), fmt)} ± {format(float(np.std(values, ddof=1)), fmt)}{n}"
 
 
 def smoothness_table(rows: list[dict], grids=(5, 15, 25)) -> str:
@@ -78,12 +80,13 @@ def reconstruction_table(rows: list[dict]) -> str:
     point has several; the lowest mean of each row in bold (the numbers behind Figure 3.5)."""
     models = sorted({r["model"] for r in rows})
     cell = _by_point(rows, "reconstruction_mse_deg2")
+    seeds = max(len(v) for v in cell.values())
     lines = [f"{MSE_HEADER}:", "", "| latent dim | " + " | ".join(models) + " |", "|" + "---|" * (len(models) + 1)]
     for d in sorted({r["latent_dim"] for r in rows}):
         values = {m: cell[(m, d)] for m in models if (m, d) in cell}
         best = min(np.mean(v) for v in values.values())
-        fmt = lambda m: "-" if m not in values else (f"**{_mean_sd(values[m])}**" if np.mean(values[m]) == best
-                                                       else _mean_sd(values[m]))
+        fmt = lambda m: "-" if m not in values else (f"**{_mean_sd(values[m], seeds=seeds)}**"
+                                                       if np.mean(values[m]) == best else _mean_sd(values[m], seeds=seeds))
         lines.append(f"| {d} | " + " | ".join(fmt(m) for m in models) + " |")
     return "\n".join(lines)
 
