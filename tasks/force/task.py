@@ -66,7 +66,8 @@ class ForceExperiment:
     lift_height: float = 0.08
     press_depth: float = 0.015           # the recorded descent ends this far below first contact
     retreat_height: float = 0.08
-    backoff: float = 0.02                # m the hand backs away from fingertips still touching the released prop, before the retreat
+    backoff: float = 0.02                # m the hand backs away from fingertips still touching the released prop, before the retreat,
+    backoff_force: float = 0.05          # N: ... when they still push with more than this (net); otherwise straight up
     coins: int = 0                       # start=person: coins poured into the object, one per ``coin`` seconds
     coin_mass: float = 0.02              # kg per coin
     squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
@@ -405,7 +406,8 @@ class ForceTask(composer.Task):
 
     def retreat(self, physics) -> None:
         """The object is released: replace the rest of the trajectory by a move straight up from here,
-        after backing off by ``backoff`` along the force with which the prop still pushes the fingertips."""
+        after backing off by ``backoff`` along the force with which the prop still pushes the fingertips
+        (where it exceeds ``backoff_force``)."""
         d = self.experiment.durations
         if self.robot is None:
             pos, quat = physics.data.mocap_pos[self.scene.mocap_id].copy(), physics.data.mocap_quat[self.scene.mocap_id].copy()
@@ -413,7 +415,8 @@ class ForceTask(composer.Task):
             pos, quat = (np.array(v, dtype=float) for v in self._wrist)
         traj = WristTrajectory().add(0.0, pos, quat, "retreat")
         push = self.sensors.world_forces(physics.data.ptr).sum(0)  # the prop pushes the fingertips still touching it this way
-        if np.linalg.norm(push) > 1e-3:  # back off along it first: lifting straight up dragged the prop along (thrown)
+        if np.linalg.norm(push) > self.experiment.backoff_force:  # back off along it first: lifting straight up dragged
+            # the prop along (thrown); a weaker push has no reliable direction (backing off swept the fingers into the can)
             pos = pos + self.experiment.backoff * push / np.linalg.norm(push)
             traj.add(d["backoff"], pos, quat, "retreat")
         traj.add(d["retreat"], pos + [0.0, 0.0, self.experiment.retreat_height], quat, "retreat")

@@ -342,7 +342,7 @@ class ForceExperimentRunner:
             if releasing and not released:
                 quiet = quiet + 1 if float(td.get(F_NORMAL)[0]) < self.released_force else 0
                 if quiet >= self.released_steps or task.time - switch_t > self.release_timeout:
-                    released = True  # the hand opens fully and backs off: eq 4.3 alone stalls as f_n -> 0
+                    released = True  # the hand opens fully: eq 4.3 alone stalls as f_n -> 0 (a thumb left at 0.09 N)
                     td.set(GRASP_SIZE, torch.full_like(td.get(GRASP_SIZE), policy.controller.g_max))
                     task.retreat(physics)
                 else:
