@@ -165,7 +165,7 @@ def test_synthetic_hand_datagen_store_and_synergy_fit(tri, thesis_objects, grasp
     from tensorsyn.data.synthesizer import SynthesisConfig, dataset_manifest, synthesize
     from tensorsyn.synergy import CVAE, PCA
 
-    cfg = SynthesisConfig(grasps_per_cell=3, attempts_per_grasp=3, objects=["ball_small", "ball_medium"])
+    cfg = SynthesisConfig(grasps_per_cell=3, habits=8, objects=["ball_small", "ball_medium"])
     td, report = synthesize(tri, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
     assert report.n_verified >= 2, report
     assert td[schema.GRASP_TYPE].shape[1] == 2 and td[schema.POSTURE].shape[1] == 9
@@ -190,7 +190,7 @@ def test_shipped_hand_datagen_and_synergy_smoke(name, grasp_type, obj, thesis_ob
     from tensorsyn.synergy import PCA
 
     hand = instantiate(OmegaConf.load(CONF / "hand" / f"{name}.yaml"))
-    cfg = SynthesisConfig(grasps_per_cell=2, attempts_per_grasp=4, grasp_types=[grasp_type], objects=[obj])
+    cfg = SynthesisConfig(grasps_per_cell=2, habits=8, grasp_types=[grasp_type], objects=[obj])
     td, report = synthesize(hand, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
     assert report.n_verified >= 1, report
     assert td[schema.GRASP_TYPE].shape[1] == len(hand.grasp_type_names)

@@ -16,7 +16,7 @@ def _run(script, *overrides, tmp_path):
 
 
 def test_datagen_with_overrides_writes_dataset_and_run_record(tmp_path):
-    stdout = _run("datagen.py", "dataset.grasps_per_cell=1", "dataset.attempts_per_grasp=2", "seed=3",
+    stdout = _run("datagen.py", "dataset.grasps_per_cell=1", "dataset.habits=2", "seed=3",
                   "dataset.grasp_types=[tip_pinch]", "dataset.objects=[box_small]", tmp_path=tmp_path)
     assert "physics verification:" in stdout and "tip_pinch" in stdout
     record = json.loads((tmp_path / "run.json").read_text())
