@@ -6,6 +6,7 @@
 #   python launchers/sampler.py -m sampler=model1,model2,model3,variant2,variant3,variant4,variant5,variant6,variant7 hydra.sweep.dir=$S
 #   python launchers/sampler.py -m sampler=model3 sampler.rotation_head=nn hydra.sweep.dir=$S
 #   python launchers/report.py report=sampler sweep_dir=$S
+#   python launchers/sampler.py trained=$S/model3_vmf sampler.test_offsets.grasp_size=0.006   # re-evaluate, other offsets
 # The data come from launchers/graspgen.py's folder for the same generation config (same rule:
 # <shards_root>/n<per_cell>_seed<data_seed>_<hash>); if it has no merged dataset yet, the sampler says
 # so and runs the generation first (resumable shards, shared by every job of a sweep).
@@ -26,6 +27,7 @@ seed: 0
 data_seed: 0             # the generation's seed (shared by all sampler runs)
 data_dir: null           # generated data folder; null = the one graspgen uses for this generation config
 eval_per_cell: ${sizes.${scale}.eval_per_cell}   # sampled grasps per object and grasp type
+trained: null            # a sampler run dir: evaluate its sampler.pt (with this config's sampler.test_offsets) instead of training
 figure_object: box_medium
 progress: true
 

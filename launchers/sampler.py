@@ -15,6 +15,7 @@ from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.runs import start_run
 from tensorsyn.sampling.evaluation import evaluate_sampler, heuristic_baseline, trained_sides
 from tensorsyn.sampling.execution import GraspExecutor
+from tensorsyn.sampling import load_sampler
 from tensorsyn.sampling.figures import object_pose_figure
 from tensorsyn.sampling.generation import generated_dataset
 
@@ -29,12 +30,17 @@ def main(cfg: DictConfig) -> None:
                                             root=cfg.shards_root, data_dir=cfg.data_dir, progress=cfg.progress)
         train = td[td[schema.VERIFIED]]
         types = [t for t, n in zip(manifest["grasp_types"], train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]
-        sampler = instantiate(cfg.sampler, hand=hand)
         start = time.perf_counter()
-        sampler.fit(train, manifest["objects"], types, seed=run.seed, logger=run.logger, progress=cfg.progress)
+        if cfg.trained:  # evaluate a trained sampler again, with this config's test-time offsets
+            sampler = load_sampler(cfg.trained, hand)
+            sampler.test_offsets = {k: float(v) for k, v in cfg.sampler.test_offsets.items()}
+        else:
+            sampler = instantiate(cfg.sampler, hand=hand)
+            sampler.fit(train, manifest["objects"], types, seed=run.seed, logger=run.logger, progress=cfg.progress)
         metrics = {"sampler": HydraConfig.get().runtime.choices.sampler, "rotation_head": sampler.rotation_head,
                    "train_seconds": time.perf_counter() - start, "n_train": len(train), "n_generated": len(td),
-                   "per_cell": generation.per_cell, "eval_per_cell": cfg.eval_per_cell}
+                   "per_cell": generation.per_cell, "eval_per_cell": cfg.eval_per_cell,
+                   "test_offsets": sampler.test_offsets, "trained": cfg.trained}
         sampler.save(run.dir)
         with GraspExecutor(hand, physics, generation.execution) as executor:
             start = time.perf_counter()

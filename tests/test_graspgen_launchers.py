@@ -42,3 +42,10 @@ def test_graspgen_sampler_and_report(tmp_path):
         assert (run / name).exists(), name
     stdout = _run("report.py", "report=sampler", f"sweep_dir={tmp_path / 'sweep'}")
     assert "Table 5.2" in stdout and (tmp_path / "sweep" / "sampler_tables.md").exists()
+    # trained=<run dir>: the same sampler evaluated again with other test-time offsets, not retrained
+    again = tmp_path / "offsets" / "model3_vmf"
+    _run("sampler.py", *TINY, roots, "eval_per_cell=1", "figure_object=box_small", f"trained={run}",
+         "sampler.test_offsets.grasp_size=0.006", f"hydra.run.dir={again}")
+    m2 = json.loads((again / "metrics.json").read_text())
+    assert m2["trained"] == str(run) and m2["test_offsets"]["grasp_size"] == 0.006 and m["test_offsets"]["grasp_size"] == -0.005
+    assert m2["success"]["n"] == m["success"]["n"]
