@@ -12,7 +12,7 @@ task:
   hand: ${hand}
   objects: ${objects}
   physics: ${physics}
-  obj: box_large                      # the experiment's grasps (conf/regrasp.yaml)
+  obj: box_large                      # round-robin over every type there: conf/grasp_set/thesis_round_robin.yaml
   side: x
   n_grasps: 16
   grasp_index: 0                      # which of them the episode starts in

@@ -117,10 +117,13 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
             ax.errorbar(pts, mean, yerr=sd if seeds > 1 else None, marker="osD^vP*X"[k % 8], ms=4, capsize=2,
                         linestyle=("-", "--", ":", "-.")[k % 4], label=name)
         ax.set(xlabel="latent dimensions", ylabel="reconstruction MSE (deg$^2$)", yscale="log", xticks=dims)
+        resolved = [float(np.mean(v)) for v in cell.values() if np.mean(v) > 1e-3]  # below: numerically zero
+        if resolved:
+            ax.set_ylim(bottom=0.3 * min(resolved))  # an exact fit (PCA at full rank) runs off the bottom
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         title = "Reconstruction error against latent dimensions (thesis Figure 3.5)"
-    bars_note = f"; mean of {seeds} seeds, error bars +-1 sd over seeds" if seeds > 1 else ""
-    ax.set_title(f"{title}\n(squared joint errors summed over the joints, averaged over grasps{bars_note})", fontsize=9)
+    bars_note = f"\nmean of {seeds} seeds, error bars +-1 sd over seeds" if seeds > 1 else ""
+    ax.set_title(f"{title}\n(squared joint errors summed over the joints, averaged over grasps){bars_note}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
