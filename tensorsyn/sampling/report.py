@@ -198,9 +198,10 @@ def _size_plot(groups: dict[int, dict[str, dict]], path: Path) -> Path:
     for name, points in series:
         x = [max(s, 1) for s, _ in points]
         ax.errorbar(x, [t["average"] for _, t in points], yerr=[ci95(t) for _, t in points], marker="o",
-                    capsize=3, label=name, color="grey" if name == "heuristic" else None,
+                    capsize=3, label=name, color="black" if name == "heuristic" else None,
                     linestyle="--" if name == "heuristic" else "-")
     ax.set_xscale("log")
+    ax.minorticks_off()
     ax.set_xticks([max(s, 1) for s in groups], [str(s) for s in groups])
     ax.set_xlabel("generated grasps per object x grasp type")
     ax.set_ylabel("successful sampled grasps (%)")
