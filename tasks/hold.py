@@ -12,7 +12,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import torch
 from tasks.grasp_task import GraspSceneTask
-from tensorsyn.sim.scene import IDENTITY, PALM_DOWN
+from tensorsyn.sim.scene import PALM_DOWN
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
@@ -23,15 +23,16 @@ class HoldTask(GraspSceneTask):
 
     The episode terminates (discount 0) once the object is ``fall_distance`` below its start
     height in the world. ``posture`` maps joint names to angles (others 0, couplings applied);
-    ``object_pos`` defaults to midway between the ``grasp_size_tips`` at that posture. Each
-    episode shifts the start position by up to ``position_noise`` (m) per axis.
+    ``object_pos`` defaults to midway between the ``grasp_size_tips`` at that posture;
+    ``object_quat`` belongs to the grasp, so it has no default. Each episode shifts the start
+    position by up to ``position_noise`` (m) per axis.
     """
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec | str, physics: PhysicsOptions, *,
                  objects: ObjectSet | None = None, mount: str = "fixed",
                  hand_quat: Sequence[float] = PALM_DOWN, posture: Mapping[str, float] | None = None,
-                 object_pos: Sequence[float] | None = None, object_quat: Sequence[float] = IDENTITY,
-                 position_noise: float = 0.0, n_substeps: int = 10, fall_distance: float = 0.05,
+                 object_pos: Sequence[float] | None = None, object_quat: Sequence[float],
+                 position_noise: float = 0.001, n_substeps: int = 10, fall_distance: float = 0.05,
                  condim: int = 4):
         super().__init__(hand, obj, physics, objects=objects, mount=mount, hand_quat=hand_quat, condim=condim,
                          n_substeps=n_substeps, fall_distance=fall_distance)

@@ -193,11 +193,7 @@ def _instantiable(node: dict, target) -> bool:
 
 
 # Contradictions known and left to their owner; the test fails once one is fixed, so the entry goes.
-KNOWN = {
-    "task/hold.yaml:task.position_noise": "tasks/hold.py HoldTask(position_noise=0.0) vs 0.001 (owner: layers)",
-    "task/hold.yaml:task.object_quat": "tasks/hold.py HoldTask(object_quat=IDENTITY) vs the shipped grasp's "
-                                       "(owner: layers; a grasp-specific value wants no default)",
-}
+KNOWN: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("path", YAMLS, ids=lambda p: str(p.relative_to(CONF)))
