@@ -145,3 +145,37 @@ def test_hand_pose_in_world_keeps_the_relative_transform():
     torch.testing.assert_close(quat_rotate(inv, op - hp), p)
     rel = quat_mul(inv, ow)
     assert torch.allclose((rel * q).sum(-1).abs(), torch.ones(5, dtype=torch.float64))
+
+
+class _FixedPrior:
+    """Stands in for the posture prior: every draw decodes the same postures (one batch of n)."""
+
+    latent_dim = 1
+
+    def __init__(self, postures):
+        self.postures = postures
+
+    def decode(self, z, condition):
+        return self.postures[: len(z)]
+
+
+def test_placements_starting_inside_the_object_are_redrawn(shadow, thesis_objects, grasp_physics):
+    """Palmar pinch opposes the thumb tip to the index middle segment, so on box_medium the thumb's
+    distal segment of a placement whose side fits can still start inside the box; the generation's
+    placement check (in the physics scene) redraws those, and every candidate it keeps starts clear."""
+    from tensorsyn.sampling.execution import ExecutionConfig, GraspExecutor
+    from tensorsyn.sampling.generation import heuristic_candidates
+
+    posture = _bundled_postures(shadow, "palmar_pinch", 16)
+    box = thesis_objects["box_medium"]
+    h = OppositionHeuristic(shadow, open_fraction=0.3)
+    with GraspExecutor(shadow, grasp_physics, ExecutionConfig(timestep=0.004, nthread=1)) as ex:
+        place = h.place(posture, ["palmar_pinch"] * 16, [box] * 16, torch.Generator().manual_seed(0))
+        overlap = ex.start_overlap([box] * 16, place.posture.numpy(), place.position.numpy(), place.rotation.numpy())
+        assert place.fits.all() and (overlap > h.cfg.max_overlap).sum() >= 4, overlap
+        kept, drawn, fitting = heuristic_candidates(_FixedPrior(posture), h, "palmar_pinch", 16,
+                                                    torch.Generator().manual_seed(0), box, ex)
+        overlap = ex.start_overlap([box] * 16, kept.posture.numpy(), kept.position.numpy(), kept.rotation.numpy())
+    assert drawn > 16 and kept.fits.sum() == min(fitting, 16)
+    assert (overlap[kept.fits.numpy()] <= h.cfg.max_overlap).all(), overlap
+    assert (overlap[~kept.fits.numpy()] > h.cfg.max_overlap).all(), overlap

@@ -19,6 +19,7 @@ heuristic:               # the object's faces at the opposition points on the po
   max_draws: 10          # prior batches per shard to find postures that fit the object (then: closest side)
   path: [0.3, 1.6]       # closing path = joint angles scaled by lam in this range
   path_points: 66
+  max_overlap: 0.002     # m, placements whose open start lies deeper inside the object are redrawn (collision check)
 execution:
   close_time: 0.5        # s, gravity off, finger targets ramp closed
   shake_time: 1.0        # s, gravity off: forward-back, then left-right
@@ -27,7 +28,7 @@ execution:
   hold_time: 5.0         # s, gravity on (thesis: held 5 s)
   open_fraction: 0.3     # the fingers start 30% opened
   max_drift: 0.03        # m of object motion relative to the hand = dropped
-  timestep: 0.004        # s; agreement with dt 0.002 is measured by tests/benchmarks/test_graspgen_bench.py
+  timestep: 0.006        # s; 99.3% agreement with dt 0.002, full length (docs/simulation.md; tests/benchmarks/test_graspgen_bench.py)
   segment_time: 0.5      # s between early-termination checks (dropped objects leave the batch)
   early_stop: true
   nthread: 2

@@ -11,10 +11,14 @@ grasp posture. Phases, all open-loop so they run in ``mujoco.rollout``:
 
 Throughput: the hold runs in segments; after each segment grasps whose object already drifted past
 ``max_drift`` are failures whatever happens next, so they leave the batch (exact early termination:
-the criterion is the maximum drift over the checkpoints). Stopping objects that look settled early
-was measured too and dropped: some slip out late, and agreement with the full hold fell. Gravity is a model option, so the first
-two phases use a weightless copy of each model (docs/simulation.md). State buffers are
-preallocated once per chunk and segment length.
+the criterion is the maximum drift over the checkpoints). Held grasps always run the full hold:
+stopping objects that look settled early was measured twice and dropped, because grasps that drop
+late creep beforehand exactly like held ones (docs/simulation.md: a settled-window rule agreed with
+the full hold on at most 93%). The cost is the physics (97% of the CPU time is in
+``mujoco.rollout``), so the throughput knob is the timestep (``timestep``, agreement with dt 0.002
+measured by tests/benchmarks/test_graspgen_bench.py). Gravity is a model option, so the first two
+phases use a weightless copy of each model (docs/simulation.md). State buffers are preallocated
+once per chunk and segment length.
 """
 
 from __future__ import annotations
@@ -96,6 +100,28 @@ class GraspExecutor(BatchedPhysics):
                  if g in (c.geom1, c.geom2) and (c.geom2 if c.geom1 == g else c.geom1) in hand]
         return max([0.0, *depth])
 
+    def _start(self, scene, data, target: np.ndarray, position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+        """Put ``data`` in the start state of one grasp (fingers at the open start of the coupled
+        ``target``, object at its pose, contacts computed); returns the open start posture."""
+        start = (1.0 - self.cfg.open_fraction) * target
+        scene.set_state(data, start, position, quaternion)
+        mujoco.mj_forward(scene.model, data)
+        return start
+
+    def start_overlap(self, objects: list[ObjectSpec], posture: np.ndarray, position: np.ndarray,
+                      quaternion: np.ndarray) -> np.ndarray:
+        """[B] deepest hand-object overlap (m) in the state :meth:`execute` starts these grasps from:
+        the placement check of the generation (a finger inside the object at the start is pushed out
+        by the contact solver, not closed on)."""
+        targets = self.hand.apply_coupling(torch.as_tensor(np.asarray(posture, dtype=float))).numpy()
+        out = np.zeros(len(objects))
+        for i, (obj, target) in enumerate(zip(objects, targets)):
+            scene = self.scene_for(obj)[0]
+            data = self.probe(scene.model)
+            self._start(scene, data, target, np.asarray(position[i], float), np.asarray(quaternion[i], float))
+            out[i] = self._penetration(scene, data)
+        return out
+
     def _steps(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.dt)))
 
@@ -136,9 +162,7 @@ class GraspExecutor(BatchedPhysics):
         data = self.probe(models[0])
         targets = self.hand.apply_coupling(torch.as_tensor(posture[idx])).numpy()
         for s, i, target in zip(scenes, idx, targets):
-            start = (1.0 - self.cfg.open_fraction) * target
-            s.set_state(data, start, position[i], quaternion[i])
-            mujoco.mj_forward(s.model, data)
+            start = self._start(s, data, target, position[i], quaternion[i])
             out.start_penetration[i] = self._penetration(s, data)
             states.append(self.state_of(s.model, data))
             ctrl = s.posture_to_ctrl(target)

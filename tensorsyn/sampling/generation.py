@@ -5,7 +5,8 @@
 2. :class:`~tensorsyn.sampling.heuristic.OppositionHeuristic` places each object between the
    posture's opposition segments, one canonical axis along the opposition axis, its faces where the
    segments meet it on the posture's closing path; the commanded posture closes on past contact
-   (postures no side of the object fits are redrawn).
+   (postures no side of the object fits, or whose open start overlaps the object in the physics
+   scene, are redrawn).
 3. :class:`~tensorsyn.sampling.execution.GraspExecutor` closes, shakes and holds; every evaluation
    is recorded with its outcome (``verified``), so the heuristic's success rate is the baseline.
 
@@ -147,17 +148,24 @@ def sample_prior(prior: CVAE, grasp_types: list[str], grasp_type: str, n: int, g
 
 
 def heuristic_candidates(prior: CVAE, heuristic: OppositionHeuristic, grasp_type: str, n: int,
-                         generator: torch.Generator, obj: ObjectSpec) -> tuple[Placement, int, int]:
+                         generator: torch.Generator, obj: ObjectSpec,
+                         executor: GraspExecutor) -> tuple[Placement, int, int]:
     """n candidate grasps of one type on ``obj``, how many prior postures were drawn for them and how
     many of those fit the object.
 
-    Postures whose closing path no side of ``obj`` fits (:meth:`OppositionHeuristic.place`) are
-    redrawn, in batches of n, at most ``heuristic.cfg.max_draws`` batches; if still short, the rest
-    are filled with non-fitting ones at their closest side (``fits`` False), so every shard has n."""
+    A placement fits when the object's side fits the posture's closing path
+    (:meth:`OppositionHeuristic.place`) and, checked in ``executor``'s scene, the hand overlaps the
+    object by at most ``heuristic.cfg.max_overlap`` at the open start
+    (:meth:`GraspExecutor.start_overlap`). Postures that do not fit are redrawn, in batches of n, at
+    most ``heuristic.cfg.max_draws`` batches; if still short, the rest are filled with non-fitting
+    ones (``fits`` False), so every shard has n."""
     kept, drawn, left = [], 0, []
     for _ in range(heuristic.cfg.max_draws):
         posture = sample_prior(prior, heuristic.hand.grasp_type_names, grasp_type, n, generator)
         place = heuristic.place(posture, [grasp_type] * n, [obj] * n, generator)
+        clear = executor.start_overlap([obj] * n, place.posture.numpy(), place.position.numpy(),
+                                       place.rotation.numpy()) <= heuristic.cfg.max_overlap
+        place.fits &= torch.as_tensor(clear)
         drawn += n
         kept.append(_rows(place, place.fits))
         left.append(_rows(place, ~place.fits))
@@ -251,7 +259,8 @@ def generate(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config
             for shard in tqdm(todo, desc="graspgen shards", disable=not progress):
                 gen = torch.Generator().manual_seed(shard.seed(seed))
                 obj = objects[shard.obj]
-                place, drawn, fitting = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen, obj)
+                place, drawn, fitting = heuristic_candidates(prior, heuristic, shard.grasp_type, shard.size, gen, obj,
+                                                             executor)
                 posture = place.posture
                 stats["postures_drawn"] += drawn
                 stats["postures_fitting"] += fitting

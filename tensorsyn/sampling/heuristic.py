@@ -18,6 +18,14 @@ grasp the object" (thesis 5.1; ``squeeze`` = 0.5 cm, the thesis' test-time g_s =
 fits when its width lies on the path's first closing stretch (until the opposition points pass
 each other) with the open start at least ``clearance`` wider; the aligned axis is drawn among the
 sides that fit.
+
+The opening is measured between two points only, so the rest of a digit can still lie inside the
+object at the open start (palmar pinch opposes the thumb *tip* to the index *middle* segment, an
+axis not normal to the thumb's pad: 39% of its placements started more than 2 mm inside the object
+with the thumb's distal or middle segment). The generation therefore also checks each placement for
+collision in the physics scene (:meth:`~tensorsyn.sampling.execution.GraspExecutor.start_overlap`)
+and redraws those overlapping by more than ``max_overlap``
+(:func:`~tensorsyn.sampling.generation.heuristic_candidates`).
 """
 
 from __future__ import annotations
@@ -50,13 +58,14 @@ class HeuristicConfig:
     max_draws: int = 10            # prior batches drawn per shard to find postures that fit the object
     path: tuple[float, float] = (0.3, 1.6)  # range of the closing-path scale lam searched
     path_points: int = 66
+    max_overlap: float = 0.002     # m, deepest hand-object overlap allowed at the open start (placement check)
 
     def __post_init__(self) -> None:
         self.path = tuple(float(x) for x in self.path)
         if not (self.squeeze >= 0 and self.clearance >= 0 and self.max_draws >= 1
-                and 0 < self.path[0] < self.path[1] and self.path_points >= 3):
+                and 0 < self.path[0] < self.path[1] and self.path_points >= 3 and self.max_overlap >= 0):
             raise ValueError(f"heuristic: need squeeze >= 0, clearance >= 0, max_draws >= 1, "
-                             f"0 < path[0] < path[1], path_points >= 3; got {self}")
+                             f"0 < path[0] < path[1], path_points >= 3, max_overlap >= 0; got {self}")
 
 
 @dataclass

@@ -33,10 +33,11 @@ prior, types = train_prior(hand, load_dataset(bundled_dataset_path(hand.name), h
                            config.prior, seed=0)
 heuristic = OppositionHeuristic(hand, config.heuristic, open_fraction=config.execution.open_fraction)
 rows, drawn = [], 0  # (type, object, posture, placement)
+ex = GraspExecutor(hand, physics, config.execution)
 for obj in objects.dataset_objects():
     for t in types:
         g = torch.Generator().manual_seed(zlib.crc32(f"{obj.name}/{t}".encode()))
-        place, n, _ = heuristic_candidates(prior, heuristic, t, per_cell, g, obj)
+        place, n, _ = heuristic_candidates(prior, heuristic, t, per_cell, g, obj, ex)
         rows.append((t, obj, place.posture, place))
         drawn += n
 objs = [o for t, o, q, p in rows for _ in range(len(q))]
@@ -50,7 +51,7 @@ opp = heuristic.opposition_points(posture, list(gtype))
 aperture = (opp[:, 1] - opp[:, 0]).norm(dim=-1).numpy()
 opp_start = heuristic.opposition_points((1 - config.execution.open_fraction) * posture, list(gtype))
 aperture_start = (opp_start[:, 1] - opp_start[:, 0]).norm(dim=-1).numpy()
-with GraspExecutor(hand, physics, config.execution) as ex:
+with ex:
     r = ex.execute(objs, posture.numpy(), position.numpy(), rotation.numpy())
 digits = list(hand.digits) + ["palm"]
 cm = lambda x: f"{100 * np.median(x):5.1f}"
