@@ -19,12 +19,15 @@ defaults:
   - force_experiment@experiments.rotate_handover: rotate_handover
   - force_experiment@experiments.pinch_handover: pinch_handover
   - force_experiment@experiments.coins: coins
+  - force_experiment@experiments.mass_growth: mass_growth
   - logger: csv
   - override hydra/output: tensorsyn
   - _self_
 
 model:
   condition_keys: [grasp_type, grasp_size]   # the controller's decoder (thesis 4.3.1)
+  standardize_condition: true   # grasp_size (m, sd ~1 cm) enters the networks z-scored: in raw metres the decoder
+                                # moved the pads 0.09-0.2 mm per mm of condition (the data: 0.95), README chapter 4
 seed: 0
 robot_base_offset: [-0.44, 0.27, 0.0]   # robot=jaco: the base this far along the fingers' horizontal direction, to their left,
                           # and height, from the start wrist pose (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos

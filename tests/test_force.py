@@ -179,7 +179,7 @@ def test_release_speed_is_the_fastest_object_speed_just_after_the_last_contact()
 
 
 def test_coins_grow_the_mass_smoothly_without_divergence(shadow, one_thread):
-    """The coins experiment pours coin after coin into the cup held by the hand (the recorded grasp,
+    """The mass-growth experiment pours coin after coin into the cup held by the hand (the recorded grasp,
     after the person lets go): the mass grows by at most coin_mass x control step / pour per step,
     reaches cup + coins x coin_mass, and no step diverges (the old 70-90 g steps hit mjWARN_BADQACC)."""
     from dataclasses import replace
@@ -192,7 +192,7 @@ def test_coins_grow_the_mass_smoothly_without_divergence(shadow, one_thread):
 
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("force")
-    exp = replace(instantiate(cfg.experiments.coins), coins=4)
+    exp = replace(instantiate(cfg.experiments.mass_growth), coins=4)
     obj = instantiate(cfg.props)["plastic_cup"]
     task = instantiate(cfg.task)(obj=obj, experiment=exp)
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
@@ -329,3 +329,40 @@ def test_wrist_trajectory_moves_the_tool_point_on_a_straight_line_while_turning(
     plain = WristTrajectory().add(0.0, start - quat_rotate(q0, tool), q0, "hold").add(1.5, end - quat_rotate(q1, tool), q1, "transport")
     pos, quat, _ = plain.pose(0.75)
     assert np.linalg.norm(pos + quat_rotate(quat, tool) - (start + end) / 2) > 0.09
+
+
+def test_release_backs_off_along_the_props_push_then_retreats_straight_up(shadow, one_thread):
+    """Once the prop is let go the wrist backs off ``backoff`` along the net force the prop still
+    pushes the fingertips with (above ``backoff_force``), then rises ``retreat_height``; a weaker
+    push has no reliable direction: straight up (hand-written sensor forces)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tensorsyn.control.calibration import recorded_grasp
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force")
+    exp = instantiate(cfg.experiments.pick_place)
+    obj = instantiate(cfg.props)["bottle"]
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    env = task.environment(0)
+    d = exp.durations
+    for push, backs_off in (([0.3, -0.4, 0.0], True), ([0.02, 0.0, 0.01], False)):
+        env.reset()
+        start = env.physics.data.mocap_pos[task.scene.mocap_id].copy()
+        forces = np.zeros((task.sensors.n_tips, 3))
+        forces[0], forces[1] = np.asarray(push) / 2, np.asarray(push) / 2   # two tips; their sum is the push
+        task.sensors.world_forces = lambda data, f=forces: f
+        task.retreat(env.physics)
+        up = np.array([0.0, 0.0, exp.retreat_height])
+        if backs_off:
+            away = start + exp.backoff * np.asarray(push) / np.linalg.norm(push)
+            np.testing.assert_allclose(task.trajectory.pose(d["backoff"])[0], away, atol=1e-9)
+            np.testing.assert_allclose(task.trajectory.pose(d["backoff"] + d["retreat"])[0], away + up, atol=1e-9)
+        else:
+            np.testing.assert_allclose(task.trajectory.pose(d["retreat"])[0], start + up, atol=1e-9)
+        assert task.phase == "retreat" and not task.done()

@@ -10,7 +10,7 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from tensordict.nn import InteractionType, TensorDictSequential, set_interaction_type
 
-from tensorsyn.synergy import AE, BCGPLVM, CVAE, PCA, VAE, Conditioner, reconstruction_error
+from tensorsyn.synergy import AE, BCGPLVM, CVAE, PCA, VAE, Conditioner, load, reconstruction_error
 from tensorsyn.synergy.nets import MIN_SCALE
 from tensorsyn.synergy.gplvm import GaussianNLL
 from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
@@ -294,3 +294,23 @@ def test_conditioned_model_needs_a_condition(data):
     model = tiny("cvae").fit(data, seed=0, progress=False)
     with pytest.raises(ValueError, match=r"cvae is conditioned on \['object_shape', 'object_size'\]"):
         model.decode(torch.zeros(2))
+
+
+def test_standardized_grasp_size_condition_is_followed_in_metres(tmp_path):
+    """A grasp size in metres (sd ~2 cm) is a tiny network input next to one-hots and N(0, I)
+    latents: ``standardize_condition`` z-scores it inside the model, so the decoder follows it as
+    the data do (here 5 rad of posture offset per metre along ``s``), and a checkpoint keeps it."""
+    td = synthetic_grasps(HAND, 300, size_effect=0.3, seed=0)
+    no_size = synthetic_grasps(HAND, 300, size_effect=0.0, seed=0)
+    large_row = int(torch.nonzero(td["object_size"] == 1)[0])
+    per_metre = (td["posture"] - no_size["posture"])[large_row] / 0.06  # side = 0.02 + 0.06 * object_size
+    model = CVAE(HAND, 2, condition_keys=["grasp_size"], epochs=150, standardize_condition=True).fit(td, seed=0, progress=False)
+    g = td["grasp_size"]
+    assert torch.allclose(model.condition_shift, g.mean().reshape(1)) and torch.allclose(model.condition_scale, g.std(unbiased=False).reshape(1))
+    z = torch.zeros(2)
+    change = (model.decode(z, torch.tensor([0.075])) - model.decode(z, torch.tensor([0.025]))) / 0.05
+    assert torch.nn.functional.cosine_similarity(change, per_metre, dim=0) > 0.9
+    assert 0.5 < change.norm() / per_metre.norm() < 1.5
+    model.save(tmp_path)
+    loaded = load(tmp_path)
+    assert loaded.standardize_condition and torch.equal(loaded.decode(z, g[:1]), model.decode(z, g[:1]))

@@ -1,12 +1,13 @@
-# Thesis 4.3.3 (5): a person hands the robot a plastic cup, coins make it heavier, then the robot
-# hands it back. 25 coins of 20 g, each poured in smoothly over 0.5 s (durations.pour): the cup
-# grows from 8 g to 508 g (the thesis' heaviest prop is 380 g).
+# Thesis 4.3.3 (5), Figure 4.9: a person hands the robot a plastic cup and throws coins into it in
+# three additions (the figure's pink, green and red stages), then the robot hands it back; success
+# as in the other experiments. A handful of ten 7.5 g coins (a 1-euro coin) per addition, poured in
+# over 0.5 s, then 2 s still: the cup grows from 8 g to 233 g (the thesis' heaviest prop: 380 g).
 _target_: tasks.force.ForceExperiment
 name: coins
 props: [plastic_cup]
 grasp_type: tripod
 start: person
 ending: handover
-coins: 25
-coin_mass: 0.02
-squeeze: 0.015          # m: the latent's pads must close 15 mm below the cup (runner.squeeze: 5 mm); held 0.19-0.21 kg vs 0.17 (seeds 0-1)
+coins: 3
+coin_mass: 0.075
+durations: {coin: 2.0}

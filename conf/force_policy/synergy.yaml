@@ -4,5 +4,6 @@ _target_: tensorsyn.control.SynergyForcePolicy
 _partial_: true
 on_fault: error           # error | hold (keep the last posture on a NaN reading)
 aperture: true            # grasp size = decoded fingertip aperture (m), not the raw condition value
-condition_range: [0.0, 0.15]   # m: grasp-size condition values tabulated for the aperture map
+condition_range: null     # m: [lo, hi] grasp-size conditions tabulated for the aperture map (the controller's range);
+                          # null: the grasp type's training grasp sizes (the decoder is not asked to extrapolate)
 condition_points: 76

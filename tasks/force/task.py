@@ -7,8 +7,9 @@ Experiments (``conf/force_experiment/*.yaml``): pick and place (tripod, every ho
 chips can, rotate 90 degrees about the grasp axis and place it on a box, the same then hand it to
 a simulated person (:class:`tasks.force.person.Person`: an external wrench from below, pushing up),
 pinch a foam brick, turn it 180 degrees about the vertical and hand it over, and a cup held in the
-air whose mass grows coin by coin (``coin_mass`` each, poured in smoothly over ``pour`` seconds)
-to over half a kilogram before it is handed back.
+air whose mass grows addition by addition (``coin_mass`` each, poured in smoothly over ``pour``
+seconds) before it is handed back: three handfuls of coins (``coins``, the thesis' Figure 4.9) or
+25 coins to over half a kilogram (``mass_growth``).
 
 Props start where the hand can close on them: on a support (a box wider than the prop, at
 ``pick_height``) or in the person's hand; the place support is as wide. Each episode perturbs the
@@ -48,6 +49,11 @@ STARTS = ("table", "person")
 ROTATIONS = ("none", "grasp_axis", "vertical")
 
 
+# s per phase; coin: one addition of coins (poured in over `pour`, then still)
+DURATIONS = dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0, handover=2.5, open=0.5, retreat=0.8, backoff=0.5,
+                 let_go=1.0, coin=0.8, pour=0.5)
+
+
 @dataclass
 class ForceExperiment:
     """One experiment of 4.3.3; durations in seconds, lengths in metres, masses in kg."""
@@ -68,17 +74,15 @@ class ForceExperiment:
     retreat_height: float = 0.08
     backoff: float = 0.02                # m the hand backs away from fingertips still touching the released prop, before the retreat,
     backoff_force: float = 0.05          # N: ... when they still push with more than this (net); otherwise straight up
-    coins: int = 0                       # start=person: coins poured into the object, one per ``coin`` seconds
-    coin_mass: float = 0.02              # kg per coin
+    coins: int = 0                       # start=person: additions of coins poured into the object, one per ``coin`` seconds
+    coin_mass: float = 0.02              # kg per addition
     squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
                                          # a heavier load needs more (the coins: the grip is ~6 mm of aperture per newton)
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
     # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
     # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
-    durations: dict = field(default_factory=lambda: dict(close=5.0, lift=6.0, transport=1.5, hold=0.5, place=2.0,
-                                                         handover=2.5, open=0.5, retreat=0.8, backoff=0.5, let_go=1.0, coin=0.8,
-                                                         pour=0.5))
+    durations: dict = field(default_factory=lambda: dict(DURATIONS))  # an experiment's entries replace these defaults
 
     def __post_init__(self) -> None:
         for value, allowed, key in ((self.start, STARTS, "start"), (self.ending, ENDINGS, "ending"),
@@ -91,8 +95,11 @@ class ForceExperiment:
             raise ValueError(f"experiment {self.name!r}: squeeze={self.squeeze} must be >= 0 (or null)")
         if self.coins < 0 or self.coin_mass <= 0:
             raise ValueError(f"experiment {self.name!r}: coins={self.coins} must be >= 0 and coin_mass={self.coin_mass} positive")
+        unknown = sorted(set(self.durations) - set(DURATIONS))
+        if unknown:
+            raise ValueError(f"experiment {self.name!r}: durations {unknown} are not phases of {sorted(DURATIONS)}")
         self.props = list(self.props)
-        self.durations = dict(self.durations)
+        self.durations = {**DURATIONS, **self.durations}
 
 
 def _rot(axis: np.ndarray, deg: float) -> np.ndarray:

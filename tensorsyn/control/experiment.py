@@ -274,9 +274,9 @@ class ForceExperimentRunner:
             g_contact = aperture_at(width)
             g_fixed = g_contact - (recorded.tip_distance - recorded.grasp_size)  # the recorded grasp's squeeze
         else:
-            sizes = torch.linspace(0.0, 0.15, 76)
+            sizes = policy.conditions
             g_contact = contact_grasp_size(task.hand, policy.postures(td, sizes[None])[0], sizes, recorded.tip_distance)
-            g_fixed, lo, hi = g_contact - (recorded.tip_distance - recorded.grasp_size), 0.0, 0.15
+            g_fixed, lo, hi = g_contact - (recorded.tip_distance - recorded.grasp_size), float(sizes[0]), float(sizes[-1])
 
             def aperture_at(gap: float) -> float:
                 return g_contact + gap - width

@@ -48,6 +48,19 @@ def interp(x: torch.Tensor, xp: torch.Tensor, fp: torch.Tensor) -> torch.Tensor:
     return torch.where(x <= xp[..., 0], fp[0], torch.where(x >= xp[..., -1], fp[-1], out))
 
 
+def trained_grasp_sizes(model, grasp_type: torch.Tensor) -> tuple[float, float]:
+    """(smallest, largest) grasp-size condition among the model's training conditions of the grasp
+    type ``grasp_type`` (a one-hot): the range its decoder was fitted on."""
+    slices = model.condition_slices
+    values = model.condition_values
+    rows = (values[:, slices[GRASP_TYPE]] == grasp_type).all(-1)
+    if not bool(rows.any()):
+        raise ValueError(f"the synergy model saw no training grasp of this grasp type (one-hot {grasp_type.tolist()}): "
+                         f"give force_policy.condition_range")
+    sizes = values[rows, slices[GRASP_SIZE]].flatten()
+    return float(sizes.min()), float(sizes.max())
+
+
 class SynergyForcePolicy(TensorDictModuleBase):
     """(fingertip_force, fingertip_rotation, controller state) [B] -> grasp_size, grasp_state, posture [B].
 
@@ -57,7 +70,7 @@ class SynergyForcePolicy(TensorDictModuleBase):
     """
 
     def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types: Sequence[str], *,
-                 hand: HandSpec | None = None, on_fault: str = "error", aperture: bool = True, condition_range: Sequence[float] = (0.0, 0.15),
+                 hand: HandSpec | None = None, on_fault: str = "error", aperture: bool = True, condition_range: Sequence[float] | None = None,
                  condition_points: int = 76):
         super().__init__()
         missing = [k for k in REQUIRED_CONDITION if k not in model.condition_keys]
@@ -73,9 +86,11 @@ class SynergyForcePolicy(TensorDictModuleBase):
         if aperture and hand is None:
             raise ValueError("SynergyForcePolicy(aperture=True) needs the hand (HandSpec) for its fingertip kinematics")
         self._kinematics = HandKinematics(hand) if aperture else None
-        self.conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.grasp_type_name = grasp_type
         self.grasp_type = torch.nn.functional.one_hot(torch.tensor(grasp_types.index(grasp_type)), len(grasp_types)).float()
+        if condition_range is None:
+            condition_range = trained_grasp_sizes(model, self.grasp_type)
+        self.conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.conditioner = model.conditioner
         self.decoder = model.decoder
         self.in_keys = list(controller.in_keys) if controller is not None else [GRASP_SIZE]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+MASS_GROWTH = "mass_growth"   # the experiment whose rows the mass-growth table and plot count
 COLUMNS = ("valid", "success", "dropped", "slip_mm", "peak_normal_n", "release_time_s", "post_release_speed",
            "false_release", "drop_mass_kg", "physics_error")
 
@@ -70,9 +71,9 @@ def held_mass(row: dict) -> float:
 
 
 def mass_table(rows: list[dict]) -> str:
-    """Markdown, mass growth (coins): per method the mass held (at the drop, or all of it), drops,
+    """Markdown, mass growth: per method the mass held (at the drop, or all of it), drops,
     peak normal force and slip, mean [min, max] over seeds."""
-    coins = [r for r in rows if r["experiment"] == "coins"]
+    coins = [r for r in rows if r["experiment"] == MASS_GROWTH]
     lines = ["| method | seeds | mass held (kg) | dropped | peak normal (N) | slip (mm) | physics errors |", "|" + "---|" * 7]
     for m in dict.fromkeys(r["method"] for r in coins):
         group = [r for r in coins if r["method"] == m]
@@ -83,7 +84,7 @@ def mass_table(rows: list[dict]) -> str:
 
 
 def mass_plot(rows: list[dict], path) -> "Path | None":
-    """Mass held per method (one dot per seed, bar = mean), the coins experiment; None without coins rows."""
+    """Mass held per method (one dot per seed, bar = mean), the mass-growth experiment; None without its rows."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -91,7 +92,7 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
 
     from tensorsyn.control.plots import save_figure
 
-    coins = [r for r in rows if r["experiment"] == "coins"]
+    coins = [r for r in rows if r["experiment"] == MASS_GROWTH]
     if not coins:
         return None
     methods = list(dict.fromkeys(r["method"] for r in coins))
@@ -103,7 +104,7 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
     ax.axhline(1000 * max(r["final_mass_kg"] for r in coins), color="k", ls=":", lw=1)
     ax.set_xticks(range(len(methods)), methods)
     ax.set_ylabel("mass held (g)")
-    ax.set_title("Coins: mass the hand held before the cup slipped (dots: seeds; dotted: all coins in)")
+    ax.set_title("Mass growth: mass the hand held before the cup slipped (dots: seeds; dotted: all coins in)")
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -116,8 +117,8 @@ def write_report(rows: list[dict], out_dir) -> str:
 
     out_dir = Path(out_dir)
     text = "# Force experiments\n\n" + method_table(rows)
-    if any(r["experiment"] == "coins" for r in rows):
-        text += "\n## Mass growth (coins)\n\n" + mass_table(rows)
+    if any(r["experiment"] == MASS_GROWTH for r in rows):
+        text += "\n## Mass growth\n\n" + mass_table(rows)
         text += f"\n![mass growth]({mass_plot(rows, out_dir / 'mass_growth.png').name})\n"
     atomic_write_text(out_dir / "report.md", text)
     return text

@@ -31,8 +31,9 @@ class AE(SynergyModel):
         epochs: int = 300,
         batch_size: int = 64,
         lr: float = 1e-3,
+        standardize_condition: bool = False,
     ):
-        super().__init__(hand, latent_dim, condition_keys)
+        super().__init__(hand, latent_dim, condition_keys, standardize_condition)
         self.hidden = [int(h) for h in hidden]
         self.epochs = int(epochs)
         self.batch_size = int(batch_size)

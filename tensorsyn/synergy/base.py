@@ -51,7 +51,7 @@ class SynergyModel(nn.Module):
 
     name = "synergy"
 
-    def __init__(self, hand, latent_dim: int, condition_keys: Sequence[str] = ()):
+    def __init__(self, hand, latent_dim: int, condition_keys: Sequence[str] = (), standardize_condition: bool = False):
         super().__init__()
         self.hand = JointLayout.of(hand)
         n_joints = self.hand.n_joints
@@ -67,6 +67,12 @@ class SynergyModel(nn.Module):
         self.register_buffer("latent_low", torch.zeros(self.latent_dim))  # bounding box of the
         self.register_buffer("latent_high", torch.zeros(self.latent_dim))  # encoded training set
         self.register_buffer("condition_values", torch.zeros(0, 0))  # distinct training conditions
+        # standardize_condition: the scalar condition keys (e.g. grasp_size in metres) enter the networks
+        # as (value - training mean) / training sd; one-hot keys as they are. Inputs stay in dataset units.
+        self.standardize_condition = bool(standardize_condition)
+        if self.standardize_condition:
+            self.register_buffer("condition_shift", torch.zeros(0))
+            self.register_buffer("condition_scale", torch.ones(0))
 
     # ---- hooks for subclasses, all on normalised postures y = (posture - mean) / std ----------
     def _build(self, n_train: int, condition_dim: int) -> None:
@@ -125,9 +131,12 @@ class SynergyModel(nn.Module):
             self.posture_mean.copy_(mean)
             self.posture_std.fill_(scale)
             self.condition_values.copy_(conditions)
+            if self.standardize_condition:
+                self._fit_condition_standardization(condition)
             self.train()
             try:
-                self._fit((posture - mean) / scale, condition if self.conditioned else None, logger=logger, progress=progress)
+                self._fit((posture - mean) / scale, self._standardized(condition) if self.conditioned else None,
+                          logger=logger, progress=progress)
             except BaseException:
                 self.dims = None  # a half-trained model must not pass for a trained one
                 raise
@@ -170,7 +179,25 @@ class SynergyModel(nn.Module):
                      "n_conditions": int(dims["n_conditions"])}
         condition_dim = sum(self.dims["condition_sizes"].values())
         self.condition_values = torch.zeros(self.dims["n_conditions"], condition_dim)
+        if self.standardize_condition:
+            self.condition_shift, self.condition_scale = torch.zeros(condition_dim), torch.ones(condition_dim)
         self._build(self.dims["n_train"], condition_dim)
+
+    def _fit_condition_standardization(self, condition: torch.Tensor) -> None:
+        """Training mean and sd of every scalar (width-1) condition key; one-hot keys keep (0, 1)."""
+        start = 0
+        for width in self.dims["condition_sizes"].values():
+            if width == 1:
+                column = condition[:, start]
+                self.condition_shift[start] = column.mean()
+                self.condition_scale[start] = column.std(unbiased=False).clamp_min(1e-6)
+            start += width
+
+    def _standardized(self, condition: torch.Tensor) -> torch.Tensor:
+        """What the networks see of a condition in dataset units (itself unless ``standardize_condition``)."""
+        if not self.standardize_condition:
+            return condition
+        return (condition - self.condition_shift) / self.condition_scale
 
     def _require_fitted(self) -> None:
         if not self.fitted:
@@ -207,7 +234,7 @@ class SynergyModel(nn.Module):
             parts = " + ".join(f"{k} ({n})" for k, n in self.dims["condition_sizes"].items())
             raise ValueError(f"{self.name}: the condition has width {condition.shape[-1]}, but the model was trained "
                              f"on width {width} = {parts}; build it with model.conditioner or model.condition_of(td)")
-        return condition.expand(*batch_shape, condition.shape[-1])
+        return self._standardized(condition.expand(*batch_shape, condition.shape[-1]))
 
     # ---- TensorDict interface ------------------------------------------------------------------
     @property
