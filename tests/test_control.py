@@ -265,8 +265,11 @@ def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
     with pytest.raises(ValueError, match="ignores"):
         weak.reset(weak.sample_prior(1, gen), torch.tensor([0.05]))
     data, _ = load_dataset(bundled_dataset_path(shadow.name), shadow)
-    model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=150).fit(data, seed=0, progress=False)
+    model = CVAE(shadow, latent_dim=2, condition_keys=["grasp_type", "grasp_size"], epochs=150,
+                 standardize_condition=True).fit(data, seed=0, progress=False)
     policy = SynergyForcePolicy(model, None, "tripod", shadow.grasp_type_names, hand=shadow)
+    tripod = data[(data["grasp_type"] == policy.grasp_type).all(-1)]["grasp_size"]
+    assert torch.allclose(policy.conditions[[0, -1]], torch.stack([tripod.min(), tripod.max()]))  # its training range
     td = policy.reset(policy.sample_prior(3, gen), torch.full((3,), 0.05))
     lo, hi = policy.aperture_range(td).unbind(-1)
     assert bool((lo < hi).all())

@@ -73,7 +73,7 @@ def test_wrist_trajectory_interpolates_and_names_phases():
 
 
 def test_force_launcher_smoke(tmp_path):
-    """launchers/force.py smoke=true: trains the cVAE (a 40-epoch one ignores its grasp-size condition, and no prior sample can grasp the bottle), runs feedback + open loop on one prop."""
+    """launchers/force.py smoke=true: trains the cVAE, runs feedback + open loop on one prop."""
     out = tmp_path / "run"
     cmd = [sys.executable, str(ROOT / "launchers" / "force.py"), "smoke=true",
            f"hydra.run.dir={out}"]

@@ -11,11 +11,13 @@ synergy-consistent family of postures.
 the TensorDict (e.g. a fixed dataset value), and no force is read.
 
 ``aperture=True``: the grasp size the controller commands is the decoded posture's fingertip
-aperture (``HandKinematics.grasp_size``, metres), not the raw condition value. A cVAE uses its
-grasp-size condition only loosely (here a condition sweep of 0-15 cm moved the decoded fingertips
-by about 3 cm), so eqs 4.2-4.3's metres would otherwise not be metres at the fingertips. At
-``reset`` each row's decoded family is tabulated over condition values (the row's running maximum,
-so the map is monotone) and ``decode`` inverts that table per row.
+aperture (``HandKinematics.grasp_size``, metres), not the raw condition value, so eqs 4.2-4.3's
+metres are metres at the fingertips whatever the decoder's own scale (a cVAE fed the grasp size in
+raw metres moved the pads 0.1-0.2 mm per mm of condition; z-scored, ``standardize_condition``,
+0.95 as the data do). At ``reset`` each row's decoded family is tabulated over condition values
+(``condition_range``; None: the grasp type's training grasp sizes, so the decoder is not asked to
+extrapolate) as the row's running maximum, so the map is monotone, and ``decode`` inverts that
+table per row.
 
 A posture that is not finite is never returned: with ``on_fault="hold"`` the row's last good
 posture is repeated (and ``controller.fault`` set), otherwise a ``ValueError`` is raised.
