@@ -25,7 +25,7 @@ from dm_control.entities.manipulators.kinova import JacoArm
 from tensorsyn.sim.hand import HandEntity
 from tensorsyn.hands import HandSpec, hand_model
 from tensorsyn.rotations import axis_angle_quat, quat_conj, quat_mul, quat_rotate
-from tensorsyn.sim.osc import OperationalSpaceController, solve_ik
+from tensorsyn.sim.osc import OperationalSpaceController, UnreachablePose, solve_ik
 
 
 def palm_in_mount(hand: HandSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -184,7 +184,7 @@ class JacoRobot(_Robot):
                 if err <= 0.01 and self._clears_world(m, d):
                     break
             else:
-                raise RuntimeError(f"jaco: no start pose for the palm at {np.round(palm_pos, 3).tolist()} from "
+                raise UnreachablePose(f"jaco: no start pose for the palm at {np.round(palm_pos, 3).tolist()} from "
                                    f"robot.ik_seeds: out of reach or inside the table (last IK error {err:.3f} m)")
             self._q_home = (key, d.qpos[self._qpos_ids].copy())
         d.qpos[self._qpos_ids] = self._q_home[1]

@@ -366,3 +366,30 @@ def test_release_backs_off_along_the_props_push_then_retreats_straight_up(shadow
         else:
             np.testing.assert_allclose(task.trajectory.pose(d["retreat"])[0], start + up, atol=1e-9)
         assert task.phase == "retreat" and not task.done()
+
+
+def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
+    """The arm that cannot reach an episode's start pose (``UnreachablePose``, e.g. the Jaco's IK)
+    fails that episode's set-up: a ``valid: false`` row with the reason, and the run goes on."""
+    from types import SimpleNamespace
+
+    import tensorsyn.control.experiment as ex
+    from tensorsyn.sim.osc import UnreachablePose
+
+    task = SimpleNamespace(sensors=SimpleNamespace(n_tips=5), grasp_tips=[0, 1, 2], robot=object(), hand=None)
+    runner = ex.ForceExperimentRunner(
+        task=lambda obj, experiment: task, policy=lambda **kw: None, controller=lambda **kw: None, methods=["feedback"],
+        seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, squeeze_range=0.05,
+        released_force=0.01, released_steps=5, release_timeout=3.0, max_release_speed=0.1, drop_slip=0.02,
+        place_tolerance=0.015, handover_tolerance=0.03, pre_contact_tolerance=0.005, touch_force=0.05, plots=False)
+    monkeypatch.setattr(ex, "recorded_grasp", lambda *args: None)
+
+    def unreachable(*args):
+        raise UnreachablePose("jaco: no start pose for the palm")
+
+    monkeypatch.setattr(runner, "episode", unreachable)
+    exp = SimpleNamespace(name="pick_place", props=["bottle"], grasp_type="tripod")
+    rows = runner.run(None, {"pick_place": exp}, {"bottle": SimpleNamespace(name="bottle")}, None, {"grasp_types": ["tripod"]})
+    assert [(r["seed"], r["valid"], r["success"], r["physics_error"]) for r in rows] == [(0, False, 0.0, False), (1, False, 0.0, False)]
+    assert "no start pose" in rows[0]["invalid_reason"]
+    assert runner.summary(rows)["invalid"] == 2

@@ -49,6 +49,7 @@ from tensorsyn.control.policy import SynergyForcePolicy
 from tensorsyn.control.results import results_table, summary, write_report
 from tensorsyn.hands import HandKinematics
 from tensorsyn.runs import atomic_write_text
+from tensorsyn.sim.osc import UnreachablePose
 from tensorsyn.synergy.keys import SYNERGY_Z
 
 log = logging.getLogger(__name__)
@@ -197,7 +198,7 @@ class ForceExperimentRunner:
                                              grasp_types=manifest["grasp_types"], hand=task.hand)
                         try:
                             signals, metrics = self.episode(task, policy, method, recorded, seed)
-                        except NoAdmissibleLatent as err:
+                        except (NoAdmissibleLatent, UnreachablePose) as err:  # the set-up failed, not the method
                             log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
                             rows.append({"experiment": exp.name, "prop": prop, "method": method, "seed": seed,
                                          "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})

@@ -16,6 +16,11 @@ import numpy as np
 from tensorsyn.rotations import axis_angle_quat, quat_difference, quat_mul, quat_to_matrix
 
 
+class UnreachablePose(RuntimeError):
+    """No arm configuration puts the end effector at a requested pose (out of reach, or only inside
+    the world's fixed geoms): a set-up failure of the episode that asked for it, not a crash."""
+
+
 def orientation_error(target_quat: np.ndarray, quat: np.ndarray) -> np.ndarray:
     """Rotation vector [3] (world frame) that takes ``quat`` to ``target_quat``."""
     return quat_to_matrix(quat) @ quat_difference(target_quat, quat)  # the difference is in the frame of quat
