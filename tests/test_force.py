@@ -283,9 +283,8 @@ def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(
         runner._latent(task, Policy(["open", "shut", "open", "shut"]), None, seed=0)
 
 
-def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):
-    """The hand's joints start at the open pre-grasp posture (not the flat hand sweeping onto it):
-    holding that posture, the 8 g cup on its support does not move in 0.5 s."""
+def _pick_place_task(shadow, prop: str):
+    """The shipped pick-and-place experiment, its ForceTask on ``prop`` and the prop's recorded grasp."""
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
@@ -295,10 +294,16 @@ def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(sha
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("force")
     exp = instantiate(cfg.experiments.pick_place)
-    obj = instantiate(cfg.props)["plastic_cup"]
+    obj = instantiate(cfg.props)[prop]
     task = instantiate(cfg.task)(obj=obj, experiment=exp)
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
-    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    return exp, task, recorded_grasp(td, manifest, exp.grasp_type, obj)
+
+
+def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):
+    """The hand's joints start at the open pre-grasp posture (not the flat hand sweeping onto it):
+    holding that posture, the 8 g cup on its support does not move in 0.5 s."""
+    exp, task, rec = _pick_place_task(shadow, "plastic_cup")
     family = _tripod_family(shadow)
     start = family[0]  # far more open than the contact posture
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), start)
@@ -335,19 +340,7 @@ def test_release_backs_off_along_the_props_push_then_retreats_straight_up(shadow
     """Once the prop is let go the wrist backs off ``backoff`` along the net force the prop still
     pushes the fingertips with (above ``backoff_force``), then rises ``retreat_height``; a weaker
     push has no reliable direction: straight up (hand-written sensor forces)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.utils import instantiate
-
-    from tensorsyn.control.calibration import recorded_grasp
-    from tensorsyn.data import bundled_dataset_path, load_dataset
-
-    with initialize_config_dir(str(CONF), version_base="1.3"):
-        cfg = compose("force")
-    exp = instantiate(cfg.experiments.pick_place)
-    obj = instantiate(cfg.props)["bottle"]
-    task = instantiate(cfg.task)(obj=obj, experiment=exp)
-    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
-    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    exp, task, rec = _pick_place_task(shadow, "bottle")
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
     env = task.environment(0)
     d = exp.durations
