@@ -82,7 +82,7 @@ class ForceExperiment:
     # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
     # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
-    durations: dict = field(default_factory=lambda: dict(DURATIONS))  # an experiment's entries replace these defaults
+    durations: dict = field(default_factory=dict)  # phase -> s; entries given replace those of DURATIONS
 
     def __post_init__(self) -> None:
         for value, allowed, key in ((self.start, STARTS, "start"), (self.ending, ENDINGS, "ending"),
