@@ -1,5 +1,6 @@
 """PPO wiring: the loop runs a few iterations and learns something; the launcher's dry run builds it all."""
 
+import json
 from functools import partial
 
 import pytest
@@ -169,11 +170,12 @@ def test_launcher_dry_run(overrides, tmp_path):
 
 def test_run_keeps_the_best_checkpoint_and_resumes(tmp_path):
     """Periodic evaluations keep the best checkpoint, the tables' policy; a resumed run continues the
-    iteration count from checkpoint_last.pt instead of starting over; a time cap records what it did."""
+    iteration count from checkpoint_last.pt instead of starting over and keeps its random baseline;
+    a time cap records what it did."""
     from tensorsyn.logging import build_logger
 
     small = [*SMALL, "action=joint", "train.n_envs=2", "train.iterations=4", "train.eval_every=2", "train.checkpoint_every=2",
-             "eval.episodes=6", "eval.periodic_episodes=2", "eval.n_envs=2", "eval.random_baseline=false"]
+             "eval.episodes=6", "eval.periodic_episodes=2", "eval.n_envs=2", "eval.random_baseline=true"]
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("tog", overrides=small)
     exp = experiment_from(cfg).setup(tmp_path)
@@ -181,9 +183,13 @@ def test_run_keeps_the_best_checkpoint_and_resumes(tmp_path):
     assert m["iterations"] == 4 and m["frames"] == 4 * 2 * 4 and not m["time_capped"]
     assert m["best_iteration"] in (2, 4) and (tmp_path / "checkpoint_best.pt").is_file()
     assert m["trained"]["episodes"] == 6 and m["last"]["episodes"] == 6 and "oriented_use" in m["trained"]
+    stored = json.loads((tmp_path / "random_baseline.json").read_text())
+    assert stored == json.loads(json.dumps(m["random"])) and stored["episodes"] == 6
+    (tmp_path / "random_baseline.json").write_text(json.dumps({**stored, "success_rate": 0.123}))
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("tog", overrides=[*small, "train.iterations=6", "train.resume=true"])
     m = experiment_from(cfg).setup(tmp_path).run(tmp_path, build_logger(cfg.logger, tmp_path, "tog"))
     assert m["iterations"] == 6 and m["frames"] == 6 * 2 * 4
+    assert m["random"]["success_rate"] == 0.123  # the resumed run reuses its random baseline, not a new one
     curve = (tmp_path / "curve.csv").read_text().splitlines()
     assert [int(float(r.split(",")[0])) for r in curve[1:]] == list(range(6))

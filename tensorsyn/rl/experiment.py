@@ -12,6 +12,7 @@ resumes (``train.resume``); :meth:`dry_run` checks the pieces with one PPO updat
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import time
@@ -29,7 +30,7 @@ from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.rl.policy import count_parameters
 from tensorsyn.rl.ppo import evaluate, summarize as _summarize, train
 from tensorsyn.rl.targets import grasp_targets
-from tensorsyn.runs import atomic_write
+from tensorsyn.runs import atomic_write, atomic_write_text
 from tensorsyn.tools import CATEGORIES, INTENTS, tool, variants
 
 log = logging.getLogger(__name__)
@@ -185,9 +186,13 @@ class TogExperiment:
                          "latent_dim": self.head.latent_dim, "observe_category": self.observe_category, "robot": self.robot,
                          "tools": self.tools, "seed": self.seed, "n_envs": tr.n_envs,
                          "iterations_planned": tr.iterations, "n_postures": self.n_postures}
-        if ev.random_baseline:
+        random_path = run_dir / "random_baseline.json"
+        if ev.random_baseline and tr.resume and random_path.is_file():  # a resumed run keeps its first measurement
+            metrics["random"] = json.loads(random_path.read_text())
+        elif ev.random_baseline:
             rand = evaluate(eval_env, _Random(self.act_dim), ev.episodes, self.episode_steps, deterministic=False)
             metrics["random"] = summarize(rand)
+            atomic_write_text(random_path, json.dumps(metrics["random"], indent=2))
         ppo = self.ppo_factory(self.actor, self.critic)
         rows, state = self._resume(run_dir, ppo) if tr.resume else ([], {"iteration": 0, "frames": 0, "best": None})
         t0 = time.perf_counter() - state.get("seconds", 0.0)
