@@ -49,6 +49,8 @@ runner:                   # tensorsyn/control/experiment.py
   clearance: 0.008        # m: the family's pads must open this far beyond the prop's width; the hand starts there (g_max)
   squeeze: 0.005          # m: ... and close this far below it (grip to build after contact)
   min_facing: 0.5         # cosine: ... and where they span the prop, the pads face each other (60 deg at most)
+  max_misalignment: 10.0  # deg: ... and on the prop seated for it, the thumb's contact normal opposes the fingers' (task.squeeze_misalignment):
+                          # at 24 deg the chips can's tripod squeeze read f_t = 0.5-0.9 of f_n on the support (docs/simulation.md)
   squeeze_range: 0.05     # m: g_min = contact aperture - this (or the family's smallest aperture)
   released_force: 0.01    # N: filtered normal force below which the object counts as released
   released_steps: 5

@@ -274,13 +274,20 @@ def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(
                                                                             conditions.shape[1]).long()] for z in td.get(SYNERGY_Z)])
 
     box = SimpleNamespace(name="box", sides=["x"], side_width=lambda side: width)
-    task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None))
+    misaligned = []  # postures whose squeeze the task reports as not opposed
+    task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None),
+                           squeeze_misalignment=lambda posture, *a: 30.0 if any(torch.equal(posture, p) for p in misaligned) else 0.0)
     runner = ForceExperimentRunner.__new__(ForceExperimentRunner)
     runner.latent, runner.candidates, runner.clearance, runner.squeeze, runner.min_facing = "prior", 4, 0.005, 0.005, 0.0
-    z, rejected = runner._latent(task, Policy(["open", "shut", "ok", "ok"]), None, seed=0)
+    runner.max_misalignment = 10.0
+    recorded = SimpleNamespace(rotation=torch.tensor([1.0, 0.0, 0.0, 0.0]))
+    z, rejected = runner._latent(task, Policy(["open", "shut", "ok", "ok"]), recorded, seed=0)
     assert rejected == 2 and float(z[0, 0]) == 2.0
+    misaligned.extend(family)  # every posture of the admissible family squeezes sideways: none is kept
+    with pytest.raises(NoAdmissibleLatent, match="max_misalignment"):
+        runner._latent(task, Policy(["open", "shut", "ok", "ok"]), recorded, seed=0)
     with pytest.raises(NoAdmissibleLatent, match="box"):
-        runner._latent(task, Policy(["open", "shut", "open", "shut"]), None, seed=0)
+        runner._latent(task, Policy(["open", "shut", "open", "shut"]), recorded, seed=0)
 
 
 def _pick_place_task(shadow, prop: str):
@@ -298,6 +305,28 @@ def _pick_place_task(shadow, prop: str):
     task = instantiate(cfg.task)(obj=obj, experiment=exp)
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
     return exp, task, recorded_grasp(td, manifest, exp.grasp_type, obj)
+
+
+def test_a_cylinder_is_seated_where_the_grasp_fingers_reach_it_together(shadow):
+    """The chips can is seated where the tripod's three distal capsules are equally far from its
+    side (centred between the pad points they were 0-4 mm apart: the middle finger met it first);
+    moving it off that seat makes them unequal again, and the misalignment of the squeeze is the
+    angle between the thumb's and the fingers' contact normals on it."""
+    exp, task, rec = _pick_place_task(shadow, "chips_can")
+    posture = rec.posture.double()
+    centre, rot, _ = task._placement(posture, exp.grasp_type, rec.rotation.numpy())
+    segments = task._capsule_segments(posture)
+    clearance, normal = task._surface(segments, centre, rot)
+    assert np.ptp(clearance) < 2e-4
+    across = np.cross(rot[:, 2], normal[0])  # sideways, across the opposition, in the can's cross-section
+    moved = task._surface(segments, centre + 0.004 * across, rot)[0]
+    assert np.ptp(moved) > 2e-3
+    side = np.array([c[1] for c in task._capsules])
+    thumb, fingers = normal[side < 0].mean(0), normal[side > 0].mean(0)
+    expected = np.degrees(np.arccos(-(thumb @ fingers) / np.linalg.norm(thumb) / np.linalg.norm(fingers)))
+    assert task.squeeze_misalignment(posture, exp.grasp_type, rec.rotation.numpy()) == pytest.approx(expected)
+    _, box_task, box_rec = _pick_place_task(shadow, "juice_box")
+    assert box_task.squeeze_misalignment(box_rec.posture.double(), exp.grasp_type, box_rec.rotation.numpy()) == 0.0
 
 
 def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):
@@ -372,7 +401,8 @@ def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
     task = SimpleNamespace(sensors=SimpleNamespace(n_tips=5), grasp_tips=[0, 1, 2], robot=object(), hand=None)
     runner = ex.ForceExperimentRunner(
         task=lambda obj, experiment: task, policy=lambda **kw: None, controller=lambda **kw: None, methods=["feedback"],
-        seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, squeeze_range=0.05,
+        seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, max_misalignment=10.0,
+        squeeze_range=0.05,
         released_force=0.01, released_steps=5, release_timeout=3.0, max_release_speed=0.1, drop_slip=0.02,
         place_tolerance=0.015, handover_tolerance=0.03, pre_contact_tolerance=0.005, touch_force=0.05, plots=False)
     monkeypatch.setattr(ex, "recorded_grasp", lambda *args: None)

@@ -32,6 +32,7 @@ import torch
 from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 from dm_env import specs
+from scipy.optimize import least_squares
 
 from tasks.force.person import Person
 from tasks.force.sensors import FingertipForceSensors
@@ -47,6 +48,7 @@ from tensorsyn.sim.scene import build_grasp_scene
 ENDINGS = ("place", "handover")
 STARTS = ("table", "person")
 ROTATIONS = ("none", "grasp_axis", "vertical")
+CURVED = ("cylinder", "sphere")   # props whose surface normal depends on where a finger touches
 
 
 # s per phase; coin: one addition of coins (poured in over `pour`, then still)
@@ -194,6 +196,8 @@ class ForceTask(composer.Task):
         self._hand = self.scene.hand_entity
         self.sensors = sensor(self.scene.model, hand, body_prefix=self._hand.mount_body.full_identifier[:-len(hand.root_body)])
         self.grasp_tips = grasp_tips(hand, experiment.grasp_type, self.sensors.tips)
+        self._kinematics = HandKinematics(hand)
+        self._capsules = self._grasp_capsules(hand, experiment.grasp_type)
         self.person = person()
         n_sub = int(round(control_timestep / physics.timestep))
         if n_sub < 1 or abs(n_sub * physics.timestep - control_timestep) > 1e-9:
@@ -238,11 +242,23 @@ class ForceTask(composer.Task):
 
     def set_grasp(self, posture: torch.Tensor, grasp_type: str, obj_quat, start_posture: torch.Tensor) -> None:
         """The grasp of the next episode: ``posture``, where the fingers meet the object, and the
-        object's recorded orientation in the hand frame (dataset). The object is centred between the
-        posture's contact points with its graspable side turned (minimally) onto their axis. The
+        object's recorded orientation in the hand frame (dataset); the object is placed by
+        :meth:`_placement` (its graspable side turned minimally onto the contact points' axis). The
         joints start at ``start_posture`` (the open pre-grasp), at rest: starting from the flat hand,
         the fingers swept through the prop on their way there and knocked light props away."""
         self._start_posture = start_posture.double().numpy()
+        self._grasp = self._placement(posture, grasp_type, obj_quat)
+
+    def _placement(self, posture: torch.Tensor, grasp_type: str, obj_quat) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(object centre, object rotation, opposition axis) in the hand frame for the grasp at ``posture``.
+
+        The graspable side is turned onto the opposition axis of the grasp type's contact points. A
+        box is centred between them: its flat faces oppose whichever part of the pads touches. A
+        curved prop (cylinder, sphere) is seated where the grasp fingertips' distal capsules, the
+        geoms that touch it, are equally far from its surface, so the fingers reach it together: centred
+        between the pad points, the middle finger's tip met the chips can first (at the open
+        posture), pushed it across its support until the others touched, and the three settled where
+        their normals did not balance (docs/simulation.md)."""
         centre, axis = grasp_frame(self.scene.hand, posture, grasp_type)
         rot = quat_to_matrix(obj_quat)
         side = rot @ self.obj.side_axis(self.obj.sides[0]).numpy()
@@ -250,7 +266,68 @@ class ForceTask(composer.Task):
         cross, dot = np.cross(side, axis), float(np.clip(side @ axis, -1.0, 1.0))
         if np.linalg.norm(cross) > 1e-9:
             rot = _rot(cross / np.linalg.norm(cross), np.rad2deg(np.arccos(dot))) @ rot
-        self._grasp = (centre, rot, axis)
+        if self.obj.shape in CURVED:
+            segments = self._capsule_segments(posture)
+
+            def unequal(shift):
+                clearance = self._surface(segments, centre + shift, rot)[0]
+                return np.concatenate([clearance - clearance.mean(), 0.01 * shift])  # no drift along a cylinder's axis
+            centre = centre + least_squares(unequal, np.zeros(3), xtol=1e-10).x
+        return centre, rot, axis
+
+    def _grasp_capsules(self, hand: HandSpec, grasp_type: str) -> list[tuple[int, int, np.ndarray, np.ndarray, float, float]]:
+        """Per grasp fingertip: (kinematics body, side of the grasp (-1 thumb, +1 fingers), capsule
+        centre and axis in the body frame, half-length, radius) of the distal capsule its pad lies on."""
+        sides = {hand.contact_points[p].body: s for p, s in hand.grasp_type_specs[grasp_type].contacts.items()}
+        prefix = self._hand.mount_body.full_identifier[:-len(hand.root_body)]
+        model, out = self.scene.model, []
+        for i in self.grasp_tips:
+            pad = hand.contact_points[hand.pads[self.sensors.tips[i]]]
+            g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, prefix + pad.geom)
+            if g < 0 or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_CAPSULE:
+                raise ValueError(f"fingertip {self.sensors.tips[i]!r}: pad geom {pad.geom!r} is not a capsule of the compiled model")
+            axis = quat_to_matrix(model.geom_quat[g].copy())[:, 2]
+            out.append((self._kinematics.body_id(pad.body), sides[pad.body], model.geom_pos[g].copy(), axis,
+                        float(model.geom_size[g][1]), float(model.geom_size[g][0])))
+        return out
+
+    def _capsule_segments(self, posture: torch.Tensor) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """(end, other end, radius) of each grasp fingertip's distal capsule, hand frame, at ``posture``."""
+        rot, pos = (v.numpy() for v in self._kinematics.body_frames(posture.to(torch.float64)))
+        return [(pos[b] + rot[b] @ (c - half * a), pos[b] + rot[b] @ (c + half * a), radius)
+                for b, _, c, a, half, radius in self._capsules]
+
+    def _surface(self, segments, centre: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(clearance (m), unit outward surface normal [n, 3]) of each capsule from a curved prop with its
+        centre and rotation: the normal at the capsule's closest point, along which it presses."""
+        s = np.linspace(0.0, 1.0, 41)[:, None]
+        clearance, normal = [], []
+        for a, b, radius in segments:
+            rel = a + s * (b - a) - centre
+            if self.obj.shape == "cylinder":  # distance from the axis
+                rel = rel - np.outer(rel @ rot[:, 2], rot[:, 2])
+            dist = np.linalg.norm(rel, axis=-1)
+            k = int(dist.argmin())
+            clearance.append(dist[k] - radius - self.obj.size[0])
+            normal.append(rel[k] / max(dist[k], 1e-12))
+        return np.asarray(clearance), np.asarray(normal)
+
+    def squeeze_misalignment(self, posture: torch.Tensor, grasp_type: str, obj_quat) -> float:
+        """Angle (degrees) by which the thumb's side fails to oppose the fingers' side when the grasp at
+        ``posture`` squeezes the prop seated for it: between the mean outward surface normal under the
+        thumb-side capsules and the opposite of the mean under the finger-side ones. Zero: a squeeze
+        with equal finger forces balances on its normal forces alone. More: the normals' sum points
+        sideways and the fingertips' friction carries it, an internal tangential force the
+        controller's f_t reads as load (the chips can's seed-0 and seed-1 tripods, 24 degrees: 2.1-3.8 N
+        sideways at 4.4-6.2 N mean normal force, on its support). A box's opposed flat faces: zero."""
+        if self.obj.shape not in CURVED:
+            return 0.0
+        centre, rot, _ = self._placement(posture, grasp_type, obj_quat)
+        normal = self._surface(self._capsule_segments(posture), centre, rot)[1]
+        side = np.array([c[1] for c in self._capsules])
+        thumb, fingers = normal[side < 0].mean(0), normal[side > 0].mean(0)
+        cos = -(thumb @ fingers) / max(np.linalg.norm(thumb) * np.linalg.norm(fingers), 1e-12)
+        return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
     def _wrist_for(self, centre_world: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wrist (mount) position and quaternion putting the object centre at ``centre_world`` with hand rotation ``rot``."""

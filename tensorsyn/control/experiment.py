@@ -145,7 +145,8 @@ class ForceExperimentRunner:
     Episode parameters (metres, newtons, seconds): the latent point (``latent: prior``) is the first
     of ``candidates`` prior samples whose family is :func:`admissible` for the prop (pads open to its
     width + ``clearance``, close to its width - ``squeeze``, facing each other with cosine >=
-    ``min_facing``; the rejections are in each row's ``latent_rejections``); the hand opens where
+    ``min_facing``, and their squeeze opposed within ``max_misalignment`` degrees on the seated prop;
+    the rejections are in each row's ``latent_rejections``); the hand opens where
     the family's pads are the width + ``clearance`` apart (g_open), the controller may close to
     g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring) and open
     (releasing) to the family's widest aperture (= g_max); a release is complete after ``released_steps``
@@ -154,7 +155,7 @@ class ForceExperimentRunner:
 
     def __init__(self, *, task: Callable[..., Any], policy: Callable[..., SynergyForcePolicy],
                  controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
-                 latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, squeeze_range: float, released_force: float, released_steps: int,
+                 latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, max_misalignment: float, squeeze_range: float, released_force: float, released_steps: int,
                  release_timeout: float, max_release_speed: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
                  pre_contact_tolerance: float, touch_force: float, plots: bool, logger=None, out_dir: str | Path | None = None):
         bad = [m for m in methods if m not in METHODS]
@@ -168,7 +169,7 @@ class ForceExperimentRunner:
             raise ValueError(f"runner.candidates={candidates} must be >= 1, runner.clearance={clearance} > 0, "
                              f"runner.squeeze={squeeze} >= 0")
         self.candidates, self.clearance, self.squeeze, self.min_facing = int(candidates), float(clearance), float(squeeze), float(min_facing)
-        self.squeeze_range = float(squeeze_range)
+        self.squeeze_range, self.max_misalignment = float(squeeze_range), float(max_misalignment)
         self.released_force, self.released_steps, self.release_timeout = float(released_force), int(released_steps), float(release_timeout)
         self.max_release_speed = float(max_release_speed)
         self.drop_slip, self.place_tolerance, self.handover_tolerance = float(drop_slip), float(place_tolerance), float(handover_tolerance)
@@ -242,22 +243,28 @@ class ForceExperimentRunner:
     def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int]:
         """(latent point [1, latent_dim], prior samples rejected). ``prior``: the first of
         ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible` for the
-        prop (rejection sampling from the prior restricted to families that can grasp it); none
-        admissible raises, naming the prop. ``dataset``: the recorded grasp's posterior mean."""
+        prop and whose squeeze at contact is opposed: the task's ``squeeze_misalignment`` (degrees
+        between the thumb side's and the fingers' contact normals on the seated prop) at most
+        ``max_misalignment`` (rejection sampling from the prior restricted to families that can
+        grasp it); none admissible raises, naming the prop. ``dataset``: the recorded grasp's
+        posterior mean."""
         if self.latent == "dataset":
             return policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size])), 0
         z = policy.sample_prior(self.candidates, torch.Generator().manual_seed(seed))
         families = policy.postures(TensorDict({SYNERGY_Z: z}, [len(z)]), policy.conditions.expand(len(z), -1))
         squeeze = self._squeeze(task)
-        ok = admissible(task.hand, policy.grasp_type_name, families, task.obj.side_width(task.obj.sides[0]),
-                        squeeze, self.clearance, self.min_facing)
-        if not bool(ok.any()):
-            raise NoAdmissibleLatent(f"none of runner.candidates={self.candidates} prior samples decodes a "
-                             f"{policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
-                             f"{task.obj.side_width(task.obj.sides[0]):.3f} m + runner.clearance={self.clearance} and closes to "
-                             f"it - squeeze={squeeze} with facing pads (runner.min_facing={self.min_facing})")
-        first = int(torch.nonzero(ok)[0])
-        return z[first:first + 1], first
+        width = task.obj.side_width(task.obj.sides[0])
+        ok = admissible(task.hand, policy.grasp_type_name, families, width, squeeze, self.clearance, self.min_facing)
+        at_contact = (pad_gap(task.hand, policy.grasp_type_name, families)[0] - width).abs().argmin(-1)
+        for i in torch.nonzero(ok)[:, 0].tolist():
+            if task.squeeze_misalignment(families[i, at_contact[i]], policy.grasp_type_name,
+                                         recorded.rotation.numpy()) <= self.max_misalignment:
+                return z[i:i + 1], i
+        raise NoAdmissibleLatent(f"none of runner.candidates={self.candidates} prior samples decodes a "
+                                 f"{policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
+                                 f"{width:.3f} m + runner.clearance={self.clearance} and closes to it - squeeze={squeeze} "
+                                 f"with facing pads (runner.min_facing={self.min_facing}) whose squeeze is opposed "
+                                 f"(runner.max_misalignment={self.max_misalignment} deg)")
 
     def _start(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
         """Latent point, grasp-size limits and the reset environment. The hand opens where the
