@@ -290,8 +290,8 @@ def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(
         runner._latent(task, Policy(["open", "shut", "open", "shut"]), recorded, seed=0)
 
 
-def _pick_place_task(shadow, prop: str):
-    """The shipped pick-and-place experiment, its ForceTask on ``prop`` and the prop's recorded grasp."""
+def _pick_place_task(shadow, prop: str, experiment: str = "pick_place"):
+    """A shipped experiment (pick and place by default), its ForceTask on ``prop`` and the prop's recorded grasp."""
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
@@ -300,7 +300,7 @@ def _pick_place_task(shadow, prop: str):
 
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("force")
-    exp = instantiate(cfg.experiments.pick_place)
+    exp = instantiate(cfg.experiments[experiment])
     obj = instantiate(cfg.props)[prop]
     task = instantiate(cfg.task)(obj=obj, experiment=exp)
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
@@ -327,6 +327,23 @@ def test_a_cylinder_is_seated_where_the_grasp_fingers_reach_it_together(shadow):
     assert task.squeeze_misalignment(posture, exp.grasp_type, rec.rotation.numpy()) == pytest.approx(expected)
     _, box_task, box_rec = _pick_place_task(shadow, "juice_box")
     assert box_task.squeeze_misalignment(box_rec.posture.double(), exp.grasp_type, box_rec.rotation.numpy()) == 0.0
+
+
+def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(shadow):
+    """rotate_place turns the chips can 90 degrees about the grasp axis in the sense that leaves the
+    wrist highest: the other sense put the Shadow mount 3.5 cm above the table at the hold and the
+    place descent drove it into the floor (the tilted hand lifted the can instead of setting it down)."""
+    from tensorsyn.rotations import quat_to_matrix
+
+    exp, task, rec = _pick_place_task(shadow, "chips_can", "rotate_place")
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    task._build_trajectory()
+    traj = task.trajectory
+    start, hold = (traj.pose(traj.phase_start(p))[:2] for p in ("close", "place"))
+    turn = quat_to_matrix(hold[1]) @ quat_to_matrix(start[1]).T
+    assert np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))) == pytest.approx(exp.rotation_deg, abs=1e-6)
+    lowest = min(traj.pose(t)[0][2] for t in np.linspace(0.0, traj.duration, 400))
+    assert lowest > exp.support_height
 
 
 def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):

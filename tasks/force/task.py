@@ -350,6 +350,15 @@ class ForceTask(composer.Task):
                     best = (height, rot_wo, rot_wh)
         return best[1], best[2]
 
+    def _upward_turn(self, axis_world: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """The turn by ``rotation_deg`` about the grasp axis, in the sense that leaves the wrist highest:
+        the Shadow mount sits 30-40 cm behind the grasp centre, and the other sense swung it down to
+        the table (3.5 cm above it for the chips can's 90-degree turn), where the place descent drove
+        the forearm into the floor and the tilted hand lifted the can 5 cm instead of setting it down."""
+        rot0 = self._resting_rotation()[1]
+        turns = [_rot(axis_world, sign * self.experiment.rotation_deg) for sign in (1.0, -1.0)]
+        return max(turns, key=lambda turn: self._wrist_for(centre, turn @ rot0)[0][2])
+
     def _build_trajectory(self) -> tuple[np.ndarray, np.ndarray]:
         """Pre-record the wrist waypoints; returns the object's start position and rotation (world)."""
         exp, d, obj = self.experiment, self.experiment.durations, self.obj
@@ -361,7 +370,7 @@ class ForceTask(composer.Task):
         else:
             centre = np.array([0.0, 0.0, exp.air_height])
         grasp = centre  # the wrist waypoints place the object centre
-        turn = {"none": np.eye(3), "grasp_axis": _rot(axis_world, exp.rotation_deg),
+        turn = {"none": np.eye(3), "grasp_axis": self._upward_turn(axis_world, grasp),
                 "vertical": _rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
         traj = WristTrajectory(tool=np.asarray(self._grasp[0], dtype=float))  # the grasp centre moves on straight lines
         traj.add(0.0, *self._wrist_for(grasp, rot0), "close").add(d["close"], *self._wrist_for(grasp, rot0), "close")
