@@ -57,7 +57,7 @@ runner:                   # tensorsyn/control/experiment.py
   release_timeout: 3.0    # s: give up releasing and retreat
   max_release_speed: 0.1  # m/s: faster just after the last contact = thrown, not a success
   drop_slip: 0.02         # m of slip in the hand that counts as a drop
-  place_tolerance: 0.015  # m from the placing target
+  place_tolerance: 0.015  # m from the placing target where the hand lets go; at the end the prop still rests at its height
   handover_tolerance: 0.03
   pre_contact_tolerance: 0.005  # m the prop may move before the first hand contact; more: the episode is invalid (set-up)
   touch_force: 0.05      # N: a grasp fingertip pressing harder touches the prop (close_tips, lift_tips in results.json)

@@ -346,6 +346,17 @@ def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(s
     assert lowest > exp.support_height
 
 
+def test_a_place_is_judged_where_the_hand_lets_go_and_the_prop_must_still_rest_on_the_support(shadow):
+    """A can let go on the target that then rolls 2 cm along the support is placed; one let go 2 cm
+    off the target, or one that ends below the support's height (rolled off), is not."""
+    _, task, _ = _pick_place_task(shadow, "chips_can")
+    task.place_target = target = np.array([0.0, 0.15, 0.14])
+    rolled = target + [0.02, 0.0, 0.0]
+    assert task.on_target(target + 0.003, rolled, 0.015, 0.03)
+    assert not task.on_target(target + [0.02, 0.0, 0.0], rolled, 0.015, 0.03)
+    assert not task.on_target(target, target - [0.0, 0.0, 0.05], 0.015, 0.03)
+
+
 def test_episode_starts_pre_shaped_and_the_light_cup_stays_put_until_touched(shadow, one_thread):
     """The hand's joints start at the open pre-grasp posture (not the flat hand sweeping onto it):
     holding that posture, the 8 g cup on its support does not move in 0.5 s."""

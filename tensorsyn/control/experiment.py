@@ -395,7 +395,10 @@ class ForceExperimentRunner:
         dropped = slip > self.drop_slip or error is not None
         speed = release_speed(signals["time"], signals["contact"] > 0, signals["speed"], release_start)
         thrown = bool(speed > self.max_release_speed)  # NaN (never let go) is not a throw
-        on_target = error is None and task.on_target(physics, self.place_tolerance, self.handover_tolerance)
+        touching = np.flatnonzero(signals["contact"] > 0)
+        final = np.asarray(positions[-1]) if positions else start_pos
+        let_go = np.asarray(positions[touching[-1]]) if len(touching) else final
+        on_target = error is None and task.on_target(let_go, final, self.place_tolerance, self.handover_tolerance)
         metrics = {
             "valid": pre_contact < self.pre_contact_tolerance,
             "success": float(free and on_target and not dropped and not thrown),
