@@ -211,6 +211,22 @@ def test_coins_grow_the_mass_smoothly_without_divergence(shadow, one_thread):
     assert masses[-1] == pytest.approx(obj.mass + 4 * exp.coin_mass)
 
 
+def test_coins_update_the_constants_mujoco_derives_from_the_mass(shadow):
+    """Adding coins sets what MuJoCo's mj_setConst would derive from the new mass (the inverse weights
+    that scale contact softness, the mass matrix diagonal, the subtree masses): left at the empty
+    cup's values, the 233 g cup crept out of its grip and the handover diverged."""
+    import mujoco
+
+    _, task, _ = _pick_place_task(shadow, "plastic_cup", "coins")
+    model = task.scene.model
+    task._set_mass(model, 0.233)
+    fields = ("body_invweight0", "dof_invweight0", "dof_M0", "body_subtreemass")
+    ours = {f: getattr(model, f).copy() for f in fields}
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    for f in fields:
+        np.testing.assert_allclose(ours[f], getattr(model, f), rtol=1e-9, atol=1e-12, err_msg=f)
+
+
 def _tripod_family(shadow, n: int = 41) -> torch.Tensor:
     """[n, n_joints] a tripod closing family: the dataset's first tripod posture scaled from 0.3x to 1.3x."""
     from tensorsyn.data import bundled_dataset_path, load_dataset, schema

@@ -206,6 +206,9 @@ class ForceTask(composer.Task):
         self._n_sub = n_sub
         b = self.scene.object_body_id
         self.obj_mass0, self._inertia0 = float(self.scene.model.body_mass[b]), self.scene.model.body_inertia[b].copy()
+        model = self.scene.model
+        self._const0 = (model.body_invweight0[b].copy(), model.dof_invweight0[self.scene.object_dof_adr].copy(),
+                        model.dof_M0[self.scene.object_dof_adr].copy(), float(model.body_subtreemass[0]))
         self._random = np.random.RandomState(0)
         self._reading = None
         self._grasp = None
@@ -423,7 +426,7 @@ class ForceTask(composer.Task):
         self._reading = None
         data, model = physics.data.ptr, physics.model.ptr
         b = self.scene.object_body_id
-        model.body_mass[b], model.body_inertia[b] = self.obj_mass0, self._inertia0  # undo the coins
+        self._set_mass(model, self.obj_mass0)  # undo the coins
         g = self.scene.object_geom_id
         model.geom_friction[g, 0] = self.obj.friction[0] * random_state.uniform(1 - self.friction_jitter, 1 + self.friction_jitter)
         centre, obj_rot = self._build_trajectory()
@@ -609,6 +612,19 @@ class ForceTask(composer.Task):
             raise ValueError("ForceTask: the hand action has non-finite entries")
         physics.data.ctrl[self.scene.actuator_ids] = action
 
+    def _set_mass(self, model, mass: float) -> None:
+        """The prop's mass, its inertia scaled alike, and the constants MuJoCo derives from them once, at
+        compile time, scaled alike (what ``mj_setConst`` would give; it cannot run here, the episode's
+        collision bits differ from the compiled ones): the inverse weights that scale each contact's
+        softness, the mass matrix diagonal at qpos0, the subtree masses. Left at the empty cup's 8 g,
+        they made the contacts of the 233 g cup 29 times too soft: it crept out of a grip with 1.5 times
+        the friction it needed."""
+        b, dofs, scale = self.scene.object_body_id, self.scene.object_dof_adr, mass / self.obj_mass0
+        model.body_mass[b], model.body_inertia[b] = mass, self._inertia0 * scale
+        model.body_invweight0[b], model.dof_invweight0[dofs] = self._const0[0] / scale, self._const0[1] / scale
+        model.dof_M0[dofs] = self._const0[2] * scale
+        model.body_subtreemass[b], model.body_subtreemass[0] = mass, self._const0[3] + mass - self.obj_mass0
+
     def before_substep(self, physics, action, random_state):
         data, model, exp = physics.data.ptr, physics.model.ptr, self.experiment
         dt = model.opt.timestep
@@ -623,9 +639,7 @@ class ForceTask(composer.Task):
         if phase.startswith("coin_"):  # coin k poured in over `pour` seconds: the mass grows smoothly
             k = int(phase.split("_")[1])
             share = min(1.0, (self._tau - self.trajectory.phase_start(phase)) / exp.durations["pour"])
-            mass = self.obj_mass0 + (k - 1 + share) * exp.coin_mass
-            model.body_inertia[b] = self._inertia0 * mass / self.obj_mass0
-            model.body_mass[b] = mass
+            self._set_mass(model, self.obj_mass0 + (k - 1 + share) * exp.coin_mass)
         if phase == "handover" and not self.person.engaged and any(True for _ in self._hand_prop_contacts(data)):
             self.person.engage(self._time, data.xpos[b].copy())  # takes it from the hand, not from the floor
         vel = np.zeros(6)
