@@ -104,7 +104,7 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
     ax.axhline(1000 * max(r["final_mass_kg"] for r in coins), color="k", ls=":", lw=1)
     ax.set_xticks(range(len(methods)), methods)
     ax.set_ylabel("mass held (g)")
-    ax.set_title("Mass growth: mass the hand held before the cup slipped (dots: seeds; dotted: all coins in)")
+    ax.set_title("Mass growth: mass held before the cup slipped\n(dots: seeds; dotted: all coins in)", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
 
