@@ -125,9 +125,9 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
         cfg = compose("force", overrides=["robot=jaco"])
     exp = instantiate(cfg.experiments.pick_place)
     exp = replace(exp, lift_height=0.05, durations={**exp.durations, "close": 0.2, "lift": 1.0})
-    # the foam brick: on the regenerated dataset (precision-synth-4) the recorded cylinder grasps' start
-    # wrist poses have no Jaco IK solution that clears the table (an open problem, README chapter 4)
-    obj = load_conf("objects", "household")["foam_brick"]
+    # the bottle: from the default base offset the Jaco reaches the cylinders' start wrist poses, not
+    # the boxes' (README chapter 4)
+    obj = load_conf("objects", "household")["bottle"]
     task = instantiate(cfg.task)(obj=obj, experiment=exp)
     assert task.scene.mount_qpos_adr.size == 0 and task.scene.mocap_id == -1
     td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
