@@ -206,9 +206,9 @@ class ForceTask(composer.Task):
         self._n_sub = n_sub
         b = self.scene.object_body_id
         self.obj_mass0, self._inertia0 = float(self.scene.model.body_mass[b]), self.scene.model.body_inertia[b].copy()
-        model = self.scene.model
-        self._const0 = (model.body_invweight0[b].copy(), model.dof_invweight0[self.scene.object_dof_adr].copy(),
-                        model.dof_M0[self.scene.object_dof_adr].copy(), float(model.body_subtreemass[0]))
+        model, dofs = self.scene.model, self.scene.object_dof_adr
+        self._derived0 = dict(body_invweight0=model.body_invweight0[b].copy(), dof_invweight0=model.dof_invweight0[dofs].copy(),
+                              dof_M0=model.dof_M0[dofs].copy(), world_mass=float(model.body_subtreemass[0]))
         self._random = np.random.RandomState(0)
         self._reading = None
         self._grasp = None
@@ -353,12 +353,11 @@ class ForceTask(composer.Task):
                     best = (height, rot_wo, rot_wh)
         return best[1], best[2]
 
-    def _upward_turn(self, axis_world: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    def _upward_turn(self, axis_world: np.ndarray, centre: np.ndarray, rot0: np.ndarray) -> np.ndarray:
         """The turn by ``rotation_deg`` about the grasp axis, in the sense that leaves the wrist highest:
         the Shadow mount sits 30-40 cm behind the grasp centre, and the other sense swung it down to
         the table (3.5 cm above it for the chips can's 90-degree turn), where the place descent drove
         the forearm into the floor and the tilted hand lifted the can 5 cm instead of setting it down."""
-        rot0 = self._resting_rotation()[1]
         turns = [_rot(axis_world, sign * self.experiment.rotation_deg) for sign in (1.0, -1.0)]
         return max(turns, key=lambda turn: self._wrist_for(centre, turn @ rot0)[0][2])
 
@@ -373,7 +372,7 @@ class ForceTask(composer.Task):
         else:
             centre = np.array([0.0, 0.0, exp.air_height])
         grasp = centre  # the wrist waypoints place the object centre
-        turn = {"none": np.eye(3), "grasp_axis": self._upward_turn(axis_world, grasp),
+        turn = {"none": np.eye(3), "grasp_axis": self._upward_turn(axis_world, grasp, rot0),
                 "vertical": _rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
         traj = WristTrajectory(tool=np.asarray(self._grasp[0], dtype=float))  # the grasp centre moves on straight lines
         traj.add(0.0, *self._wrist_for(grasp, rot0), "close").add(d["close"], *self._wrist_for(grasp, rot0), "close")
@@ -619,11 +618,11 @@ class ForceTask(composer.Task):
         softness, the mass matrix diagonal at qpos0, the subtree masses. Left at the empty cup's 8 g,
         they made the contacts of the 233 g cup 29 times too soft: it crept out of a grip with 1.5 times
         the friction it needed."""
-        b, dofs, scale = self.scene.object_body_id, self.scene.object_dof_adr, mass / self.obj_mass0
+        b, dofs, scale, c = self.scene.object_body_id, self.scene.object_dof_adr, mass / self.obj_mass0, self._derived0
         model.body_mass[b], model.body_inertia[b] = mass, self._inertia0 * scale
-        model.body_invweight0[b], model.dof_invweight0[dofs] = self._const0[0] / scale, self._const0[1] / scale
-        model.dof_M0[dofs] = self._const0[2] * scale
-        model.body_subtreemass[b], model.body_subtreemass[0] = mass, self._const0[3] + mass - self.obj_mass0
+        model.body_invweight0[b], model.dof_invweight0[dofs] = c["body_invweight0"] / scale, c["dof_invweight0"] / scale
+        model.dof_M0[dofs] = c["dof_M0"] * scale
+        model.body_subtreemass[b], model.body_subtreemass[0] = mass, c["world_mass"] + mass - self.obj_mass0
 
     def before_substep(self, physics, action, random_state):
         data, model, exp = physics.data.ptr, physics.model.ptr, self.experiment
