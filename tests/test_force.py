@@ -362,6 +362,24 @@ def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(s
     assert lowest > exp.support_height
 
 
+def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
+    """pick_place grasps the spheres with the lateral tripod (no tripod family opens past the 6 cm
+    balls or squeezes the 4.5 cm one opposed) and every other prop with the tripod; naming a prop the
+    experiment does not have is an error that names it."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tasks.force import ForceExperiment
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        exp = instantiate(compose("force").experiments.pick_place)
+    assert {p: exp.for_prop(p).grasp_type for p in ("tennis_ball", "apple", "paper_ball", "bottle")} == {
+        "tennis_ball": "lateral_tripod", "apple": "lateral_tripod", "paper_ball": "lateral_tripod", "bottle": "tripod"}
+    assert exp.for_prop("bottle").durations == exp.durations
+    with pytest.raises(ValueError, match="'mug'"):
+        ForceExperiment(name="x", props=["bottle"], prop_grasp_types={"mug": "tripod"})
+
+
 def test_a_place_is_judged_where_the_hand_lets_go_and_the_prop_must_still_rest_on_the_support(shadow):
     """A can let go on the target that then rolls 2 cm along the support is placed; one let go 2 cm
     off the target, or one that ends below the support's height (rolled off), is not."""
@@ -456,6 +474,7 @@ def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
 
     monkeypatch.setattr(runner, "episode", unreachable)
     exp = SimpleNamespace(name="pick_place", props=["bottle"], grasp_type="tripod")
+    exp.for_prop = lambda prop: exp
     rows = runner.run(None, {"pick_place": exp}, {"bottle": SimpleNamespace(name="bottle")}, None, {"grasp_types": ["tripod"]})
     assert [(r["seed"], r["valid"], r["success"], r["physics_error"]) for r in rows] == [(0, False, 0.0, False), (1, False, 0.0, False)]
     assert "no start pose" in rows[0]["invalid_reason"]

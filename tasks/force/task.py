@@ -23,7 +23,7 @@ thesis 4.2.3) and :meth:`ForceTask.retreat` once the object is free.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 import mujoco
@@ -63,6 +63,7 @@ class ForceExperiment:
     name: str
     props: Sequence[str]
     grasp_type: str = "tripod"
+    prop_grasp_types: dict = field(default_factory=dict)  # prop -> grasp type where it differs from ``grasp_type``
     start: str = "table"                 # table: pick from the table; person: handed over in the air
     ending: str = "place"                # place on the support | hand over to the person
     rotation: str = "none"               # about the grasp (thumb-finger) axis or the vertical
@@ -100,8 +101,16 @@ class ForceExperiment:
         unknown = sorted(set(self.durations) - set(DURATIONS))
         if unknown:
             raise ValueError(f"experiment {self.name!r}: durations {unknown} are not phases of {sorted(DURATIONS)}")
+        unknown = sorted(set(self.prop_grasp_types) - set(self.props))
+        if unknown:
+            raise ValueError(f"experiment {self.name!r}: prop_grasp_types names {unknown}, which are not among its props {list(self.props)}")
         self.props = list(self.props)
+        self.prop_grasp_types = dict(self.prop_grasp_types)
         self.durations = {**DURATIONS, **self.durations}
+
+    def for_prop(self, prop: str) -> "ForceExperiment":
+        """This experiment as run on ``prop``: with the prop's own grasp type where it has one."""
+        return replace(self, grasp_type=self.prop_grasp_types.get(prop, self.grasp_type))
 
 
 def _rot(axis: np.ndarray, deg: float) -> np.ndarray:

@@ -181,12 +181,13 @@ class ForceExperimentRunner:
     def run(self, model, experiments: Mapping[str, Any], props: Mapping[str, Any], td: TensorDictBase,
             manifest: dict, only_props: Sequence[str] | None = None) -> list[dict]:
         """All episodes; ``experiments`` maps names to ``ForceExperiment``-like objects (``name``,
-        ``props``, ``grasp_type``), ``props`` prop names to ObjectSpecs; ``only_props`` restricts
-        every experiment to those props."""
+        ``props``, ``grasp_type``, ``for_prop(prop)``: the experiment as run on that prop, e.g. with its
+        own grasp type), ``props`` prop names to ObjectSpecs; ``only_props`` restricts every experiment
+        to those props."""
         rows = []
-        for exp in experiments.values():
-            for prop in [p for p in exp.props if only_props is None or p in only_props]:
-                obj = props[prop]
+        for experiment in experiments.values():
+            for prop in [p for p in experiment.props if only_props is None or p in only_props]:
+                obj, exp = props[prop], experiment.for_prop(prop)
                 task = self.task(obj=obj, experiment=exp)
                 recorded = recorded_grasp(td, manifest, exp.grasp_type, obj)
                 for method in self.methods:
@@ -201,10 +202,10 @@ class ForceExperimentRunner:
                             signals, metrics = self.episode(task, policy, method, recorded, seed)
                         except (NoAdmissibleLatent, UnreachablePose) as err:  # the set-up failed, not the method
                             log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
-                            rows.append({"experiment": exp.name, "prop": prop, "method": method, "seed": seed,
+                            rows.append({"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed,
                                          "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
                             continue
-                        row = {"experiment": exp.name, "prop": prop, "method": method, "seed": seed, **metrics}
+                        row = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed, **metrics}
                         if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
                             row.update(task.tracking_error())
                         self._log(row, signals)
