@@ -198,14 +198,14 @@ class ForceExperimentRunner:
                                                          g_max=1.0, release=method == "feedback")
                         policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
                                              grasp_types=manifest["grasp_types"], hand=task.hand)
+                        key = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed}
                         try:
                             signals, metrics = self.episode(task, policy, method, recorded, seed)
                         except (NoAdmissibleLatent, UnreachablePose) as err:  # the set-up failed, not the method
                             log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
-                            rows.append({"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed,
-                                         "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
+                            rows.append({**key, "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
                             continue
-                        row = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed, **metrics}
+                        row = {**key, **metrics}
                         if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
                             row.update(task.tracking_error())
                         self._log(row, signals)
