@@ -345,6 +345,29 @@ def test_a_cylinder_is_seated_where_the_grasp_fingers_reach_it_together(shadow):
     assert box_task.squeeze_misalignment(box_rec.posture.double(), exp.grasp_type, box_rec.rotation.numpy()) == 0.0
 
 
+@pytest.mark.parametrize("prop", ["juice_box", "foam_brick", "chips_can"])
+def test_the_prop_rests_where_the_grasp_fingertips_are_above_its_base(shadow, prop):
+    """The supports collide with the prop only, so a resting pose whose grasp axis stands vertical
+    put the boxes' index and middle 1.3-2.4 cm inside the support, under the box: the retreat after
+    the release lifted it off again. At the start of the episode, every distal capsule of the grasp
+    fingertips (as MuJoCo places it) lies above the prop's base."""
+    import mujoco
+
+    from tasks.force.task import lowest_point
+
+    exp, task, rec = _pick_place_task(shadow, prop)
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    env = task.environment(0)
+    env.reset()
+    model, data = env.physics.model.ptr, env.physics.data.ptr
+    b = task.scene.object_body_id
+    base = data.xpos[b][2] - lowest_point(task.obj, data.xmat[b].reshape(3, 3))
+    bodies = {int(task.sensors.body_ids[i]) for i in task.grasp_tips}
+    lowest = [data.geom_xpos[g][2] - abs(data.geom_xmat[g][8]) * model.geom_size[g][1] - model.geom_size[g][0]
+              for g in range(model.ngeom) if model.geom_bodyid[g] in bodies and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
+    assert len(lowest) >= len(task.grasp_tips) and min(lowest) > base
+
+
 def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(shadow):
     """rotate_place turns the chips can 90 degrees about the grasp axis in the sense that leaves the
     wrist highest: the other sense put the Shadow mount 3.5 cm above the table at the hold and the

@@ -260,6 +260,7 @@ class ForceTask(composer.Task):
         the fingers swept through the prop on their way there and knocked light props away."""
         self._start_posture = start_posture.double().numpy()
         self._grasp = self._placement(posture, grasp_type, obj_quat)
+        self._tip_segments = self._capsule_segments(posture)
 
     def _placement(self, posture: torch.Tensor, grasp_type: str, obj_quat) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(object centre, object rotation, opposition axis) in the hand frame for the grasp at ``posture``.
@@ -347,7 +348,11 @@ class ForceTask(composer.Task):
 
     def _resting_rotation(self) -> tuple[np.ndarray, np.ndarray]:
         """(object world rotation, hand world rotation): the prop rests on a face (a cylinder on an end)
-        and, among those poses and 30-degree turns about the vertical, the wrist is highest above it."""
+        and, among those poses and 30-degree turns about the vertical whose grasp fingertips stay above
+        the prop's base, the wrist is highest above it. The supports collide with the prop only, so a
+        pose with a fingertip below the base puts it inside the support, under the prop: the boxes'
+        wrist-highest pose held them between the thumb on top and the index and middle 1.3-2.4 cm
+        inside the support, and the retreat after the release lifted them off again."""
         c, rot_ho, _ = self._grasp
         faces = [np.eye(3), _rot([1, 0, 0], 180)]
         if self.obj.shape != "cylinder":
@@ -357,9 +362,15 @@ class ForceTask(composer.Task):
             for yaw in range(0, 360, 30):
                 rot_wo = _rot([0, 0, 1], yaw) @ face
                 rot_wh = rot_wo @ rot_ho.T
+                tips = min(min((rot_wh @ (a - c))[2], (rot_wh @ (b - c))[2]) - r for a, b, r in self._tip_segments)
+                if tips < -lowest_point(self.obj, rot_wo):
+                    continue
                 height = float((rot_wh @ -c)[2]) / np.linalg.norm(c)
                 if best is None or height > best[0] + 1e-9:
                     best = (height, rot_wo, rot_wh)
+        if best is None:
+            raise ValueError(f"prop {self.obj.name!r}, grasp type {self.experiment.grasp_type!r}: in no resting pose do the "
+                             "grasp fingertips stay above the prop's base; the hand cannot close on it from its support")
         return best[1], best[2]
 
     def _upward_turn(self, axis_world: np.ndarray, centre: np.ndarray, rot0: np.ndarray) -> np.ndarray:
