@@ -29,10 +29,12 @@ model:
   standardize_condition: true   # grasp_size (m, sd ~1 cm) enters the networks z-scored: in raw metres the decoder
                                 # moved the pads 0.09-0.2 mm per mm of condition (the data: 0.95), README chapter 4
 seed: 0
-robot_base_offset: [-0.2, 0.4, 0.2]   # robot=jaco: the base this far along the fingers' horizontal direction, to their left,
-                          # and height, from the start wrist pose (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos.
-                          # Start poses the IK reaches (pick-place bottle, chips can, cup, rotate-place; seeds 0-1): 8/10 here,
-                          # 0/10 at [-0.44, 0.27, 0.0] and at 4 other offsets 0.44-0.7 m behind; the pinch: none of 7 tried
+robot_base_offsets:       # robot=jaco: where the base may stand, from the start wrist pose: [along the fingers' horizontal
+                          # direction, to their left, height] (m), tried in turn per episode; the first from which the arm
+                          # reaches the start pose and follows the waypoints within its joint speed limits is used, and an
+                          # episode with none is an invalid row (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos
+  - [-0.2, 0.4, 0.2]
+  - [-0.3, 0.4, 0.0]
 synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
 only: null                # a list of experiment names to run; null = all
 only_props: null          # a list of props each experiment is restricted to; null = the experiments' own lists

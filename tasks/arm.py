@@ -15,6 +15,7 @@ task calls it with its arena and the hand); a new robot is a class with these ca
 
 from __future__ import annotations
 
+import collections
 import itertools
 
 import mujoco
@@ -171,8 +172,9 @@ class JacoRobot(_Robot):
         geoms (table, floor) is taken: an elbow-down solution starts the arm 29 cm inside the table,
         and the contact solver throws it across the scene.
         """
-        key = (tuple(np.round(palm_pos, 4)), tuple(np.round(palm_quat, 4)))
         d, m = physics.data.ptr, physics.model.ptr
+        base = m.body_pos[m.body_rootid[self.palm_id]]  # a task may move the base between episodes
+        key = (tuple(np.round(palm_pos, 4)), tuple(np.round(palm_quat, 4)), tuple(np.round(base, 4)))
         if self._q_home is None or self._q_home[0] != key:
             rng = np.random.default_rng(0)
             randoms = (rng.uniform(-np.pi, np.pi, 6) + np.array([0.0, np.pi, np.pi, 0.0, 0.0, 0.0]) * rng.integers(0, 2)
@@ -193,6 +195,24 @@ class JacoRobot(_Robot):
         mujoco.mj_kinematics(physics.model.ptr, d)
         self.osc.reset(d)
         self._mount_quat = d.xquat[self._mount_id].copy()
+
+    def follows(self, physics, palm_poses, dt: float, tol: float = 0.005, window: float = 0.5) -> bool:
+        """Whether the arm, from its current joints, can put the palm at each of ``palm_poses`` (one
+        every ``dt`` seconds) in turn: inverse kinematics from the previous solution reaches each
+        within ``tol`` (m), and over every ``window`` seconds no joint moves further than its
+        velocity limit allows. A turn through the 6-DoF arm's wrist singularity fails: there the
+        operational space controller asked the wrist joints for 10-27 times their limits, and the
+        palm lagged its waypoints by 30 cm. A window, not a step: passing near the singularity on
+        the place descent took joint 5 to 2.6 times its limit for 50 ms, and the arm followed."""
+        d, m = physics.data.ptr, physics.model.ptr
+        path = collections.deque([d.qpos[self._qpos_ids].copy()], maxlen=max(1, int(round(window / dt))) + 1)
+        for pos, quat in palm_poses:
+            if solve_ik(m, d, self.palm_id, self._dof_ids, self._qpos_ids, pos, quat, iters=200) > tol:
+                return False
+            path.append(d.qpos[self._qpos_ids].copy())
+            if np.any(np.abs(path[-1] - path[0]) > self._vmax * dt * (len(path) - 1)):
+                return False
+        return True
 
     def _clears_world(self, m, d) -> bool:
         """No robot geom penetrates a geom fixed to the world by more than 1 mm at the current qpos."""

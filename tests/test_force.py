@@ -148,6 +148,54 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     assert task.tracking_error()["wrist_error_max_mm"] < 25.0
 
 
+def test_the_jaco_base_is_the_first_candidate_from_which_the_arm_follows_the_waypoints(shadow, one_thread):
+    """robot=jaco: each episode tries ``robot_base_offsets`` in turn and keeps the first from which the
+    arm reaches the start pose and follows the waypoints (a base 3 m away reaches nothing); with none
+    left, the reset is an UnreachablePose that names them. ``follows`` fails a path with a step faster
+    than the joints' speed limits, or a pose out of reach."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tensorsyn.control.calibration import recorded_grasp
+    from tensorsyn.data import bundled_dataset_path, load_dataset
+    from tensorsyn.sim.osc import UnreachablePose
+    from tests.conftest import load_conf
+
+    far, near = [-3.0, 0.0, 0.2], [-0.2, 0.4, 0.2]
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force", overrides=["robot=jaco", f"robot_base_offsets=[{far},{near}]"])
+    exp = instantiate(cfg.experiments.pick_place)
+    obj = load_conf("objects", "household")["bottle"]
+    td, manifest = load_dataset(bundled_dataset_path(shadow.name), shadow)
+    rec = recorded_grasp(td, manifest, exp.grasp_type, obj)
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    env = task.environment(0)
+    env.reset()
+    start = task.trajectory.pose(0.0)[0]
+    base = np.asarray(task._robot_frame.pos)
+    assert abs(base[2] - near[2]) < 1e-9 and 0.4 < np.linalg.norm(base[:2] - start[:2]) < 0.5  # the second candidate
+    physics, robot = env.physics, task.robot
+    palm, q0 = robot.palm_pose(physics), physics.data.qpos[robot.state_qpos].copy()
+
+    def follows(shifts, **kw):  # from the start joints, the palm shifted (m, world) once every 50 ms
+        physics.data.qpos[robot.state_qpos] = q0
+        return robot.follows(physics, [(palm[0] + np.asarray(s), palm[1]) for s in shifts], 0.05, **kw)
+
+    assert follows([[0.0, 0.0, 0.002 * k] for k in range(1, 6)])  # 4 cm/s
+    assert not follows([[0.0, 0.0, 0.15]])                         # 15 cm in 50 ms
+    assert not follows([[2.0, 0.0, 0.0]])                          # out of reach
+    spike = [[0.0, 0.0, 0.0]] * 9 + [[0.0, 0.0, 0.03]]             # 3 cm in one step, still before it
+    assert follows(spike) and not follows(spike, window=0.05)      # within the 0.5 s window's limit, over one step's
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force", overrides=["robot=jaco", f"robot_base_offsets=[{far}]"])
+    task = instantiate(cfg.task)(obj=obj, experiment=exp)
+    task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+    with pytest.raises(UnreachablePose, match="robot_base_offsets"):
+        task.environment(0).reset()
+
+
 def test_pre_contact_movement_counts_until_the_first_hand_contact():
     """An episode is valid only if the prop stayed put until the hand first touched it: movement
     after that first contact is the method's, not the set-up's."""

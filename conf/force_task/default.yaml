@@ -11,7 +11,7 @@ _convert_: all
 hand: ${hand}
 physics: ${physics}
 robot: ${oc.select:robot,null}       # null: the welded wrist; robot=jaco: the hand at the Jaco's wrist
-base_offset: ${robot_base_offset}
+base_offsets: ${robot_base_offsets}
 control_timestep: 0.02    # s: the FTS-3 sensors' 50 Hz (physics at physics.timestep)
 condim: 4                 # hand-prop contacts: sliding + torsional friction (a fingertip pad has a contact patch);
                           # condim 3 (no torsion) lets two-finger holds spin about the contact line (cup dropped at let-go)

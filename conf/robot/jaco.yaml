@@ -1,7 +1,7 @@
 # Kinova Jaco (dm_control.entities.manipulators.kinova, 6 DoF) with the hand at its wrist: our
 # stand-in for the thesis' Kinova Gen3 (7 DoF). The palm is under operational space control
 # (tensorsyn/sim/osc.py) through the Jaco's velocity actuators; its orientation target follows the hand's
-# own wrist joints. Chapter 4 uses the same entry (conf/force.yaml robot_base_offset places its base).
+# own wrist joints. Chapter 4 uses the same entry (conf/force.yaml robot_base_offsets places its base).
 _target_: tasks.arm.JacoRobot
 _partial_: true
 base_pos: [0.1, 0.3, 0.3]         # on a pedestal level with the table top, 10 cm before its edge, on the side

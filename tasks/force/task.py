@@ -42,7 +42,7 @@ from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import axis_angle_quat, matrix_to_quat, quat_conj, quat_mul, quat_rotate, quat_to_matrix
 from tensorsyn.sim.arena import GraspArena
-from tensorsyn.sim.osc import orientation_error
+from tensorsyn.sim.osc import UnreachablePose, orientation_error
 from tensorsyn.sim.scene import build_grasp_scene
 
 ENDINGS = ("place", "handover")
@@ -165,13 +165,13 @@ class ForceTask(composer.Task):
     ``person`` a partial :class:`~tasks.force.person.Person`; ``robot``: None welds the free wrist
     to a mocap target on the waypoints; a robot factory (``conf/robot/jaco.yaml``, called with the
     arena and the hand) attaches the hand at the wrist of the Jaco (:class:`tasks.arm.JacoRobot`)
-    whose operational space controller makes the wrist follow them; ``base_offset`` then places
+    whose operational space controller makes the wrist follow them; ``base_offsets`` then places
     its base per episode (None: the robot's base_pos).
     """
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, experiment: ForceExperiment, physics: PhysicsOptions, *,
                  sensor: Callable[..., FingertipForceSensors], person: Callable[[], Person], robot: Callable | None,
-                 base_offset: Sequence[float] | None, control_timestep: float, condim: int, support_margin: float,
+                 base_offsets: Sequence[Sequence[float]] | None, control_timestep: float, condim: int, support_margin: float,
                  friction_jitter: float):
         if support_margin < 0 or not 0 <= friction_jitter < 1:
             raise ValueError(f"support_margin={support_margin} must be >= 0 and friction_jitter={friction_jitter} in [0, 1)")
@@ -190,7 +190,9 @@ class ForceTask(composer.Task):
                                                contype=4, conaffinity=4)
         arena.add_camera("side", (0.45, 0.08, 0.3), (0.0, 0.08, 0.1))
         if robot is not None:
-            self._base_offset = base_offset
+            if base_offsets is not None and (not len(base_offsets) or any(len(o) != 3 for o in base_offsets)):
+                raise ValueError(f"robot_base_offsets={base_offsets}: expected a list of [along, lateral, height] offsets (m)")
+            self._base_offsets = base_offsets
             self.robot = robot(arena, hand)
             self._robot_frame = mjcf.get_attachment_frame(self.robot.entity.mjcf_model)
             self.scene = build_grasp_scene(hand, obj, physics, "fixed", ((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),
@@ -423,20 +425,40 @@ class ForceTask(composer.Task):
         return centre, obj_rot
 
     def initialize_episode_mjcf(self, random_state):
-        """Jaco with ``base_offset`` (along, lateral, height): the base stands that far behind the
-        first waypoint's wrist, in the horizontal frame of the fingers' direction, so every prop's
-        grasp pose (the wrist's yaw follows the prop's resting pose) starts within the arm's reach."""
-        if self.robot is None or self._base_offset is None or self._grasp is None:
+        """Jaco: the base stands at the first of ``base_offsets`` (along, lateral, height) from which the
+        arm reaches the start pose and follows the waypoints (:meth:`_arm_follows`), in the horizontal
+        frame of the fingers' direction at the first waypoint, so that every prop's grasp pose (the
+        wrist's yaw follows the prop's resting pose) starts within the arm's reach. From a single base
+        the 6-DoF arm met its wrist singularity in the turns of some episodes and not of others."""
+        if self.robot is None or self._base_offsets is None or self._grasp is None:
             return
         self._build_trajectory()
         pos, quat, _ = self.trajectory.pose(0.0)
         fingers = quat_rotate(quat, [0.0, 0.0, 1.0])[:2]
         if np.linalg.norm(fingers) < 1e-6:
-            raise ValueError("robot_base_offset: the hand points straight down at the first waypoint; give base_pos instead")
+            raise ValueError("robot_base_offsets: the hand points straight down at the first waypoint; give base_pos instead")
         along = fingers / np.linalg.norm(fingers)
         lateral = np.array([-along[1], along[0]])
-        a, b, height = (float(v) for v in self._base_offset)
-        self._robot_frame.pos = [*(pos[:2] + a * along + b * lateral), height]
+        for a, b, height in self._base_offsets:
+            self._robot_frame.pos = [*(pos[:2] + a * along + b * lateral), height]
+            if self._arm_follows(mjcf.Physics.from_mjcf_model(self.root_entity.mjcf_model)):
+                return
+        raise UnreachablePose(f"jaco: from none of robot_base_offsets={[list(o) for o in self._base_offsets]} does the arm "
+                              "reach the start pose and follow the waypoints within its joint speed limits")
+
+    def _arm_follows(self, physics, dt: float = 0.05) -> bool:
+        """Whether, with the base where the MJCF has it now (``physics`` compiled from it), the arm
+        reaches the start pose clear of the table and follows the waypoints up to the release."""
+        data, model = physics.data.ptr, physics.model.ptr
+        data.qpos[self.scene.hand_qpos_adr] = self._start_posture  # the hand's wrist joints set the palm's place on the mount
+        self.robot.bind(physics)
+        mujoco.mj_kinematics(model, data)
+        try:
+            self.robot.reset(physics, *self._palm_target(data, *self.trajectory.pose(0.0)[:2]))
+        except UnreachablePose:
+            return False
+        poses = (self._palm_target(data, *self.trajectory.pose(t)[:2]) for t in np.arange(dt, self.open_time(), dt))
+        return self.robot.follows(physics, poses, dt)
 
     def initialize_episode(self, physics, random_state):
         if self._grasp is None:
