@@ -33,8 +33,9 @@ robot_base_offsets:       # robot=jaco: where the base may stand, from the start
                           # direction, to their left, height] (m), tried in turn per episode; the first from which the arm
                           # reaches the start pose and follows the waypoints within its joint speed limits is used, and an
                           # episode with none is an invalid row (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos
-  - [-0.2, 0.4, 0.2]
-  - [-0.3, 0.4, 0.0]
+  - [-0.2, 0.4, 0.2]      # the pick-and-place and coins episodes (seeds 0-4)
+  - [-0.1, 0.2, 0.3]      # the rotate experiments' seeds 1-4
+  - [-0.3, 0.4, 0.0]      # their seed 0; no base among 30 tried passes the pinch's 180-degree turn
 synergy_run: null         # run dir of a trained cVAE (launchers/synergy.py); null = train one here
 only: null                # a list of experiment names to run; null = all
 only_props: null          # a list of props each experiment is restricted to; null = the experiments' own lists
