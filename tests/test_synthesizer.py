@@ -97,6 +97,17 @@ def test_verification_rejects_grasp_whose_contact_segments_miss(small_run, shado
     assert not result.contacts_ok[0]
 
 
+def test_verification_prechecks_the_start_penetration(small_run, shadow, thesis_objects, grasp_physics):
+    """A held grasp whose start state penetrates deeper than ``max_penetration`` fails before any
+    simulation; the same grasp under a looser bound holds; the start's deepest contact is recorded.
+    The squeezing commanded posture as the start sinks the pads into the object: a deep penetration."""
+    g = _held_grasp(small_run[0])
+    args = (shadow, thesis_objects, grasp_physics, g, g[schema.POSTURE], g[schema.POSTURE], g[schema.POSITION])
+    loose, strict = _verify(*args, max_penetration=1.0), _verify(*args, max_penetration=0.001)
+    assert 0.001 < loose.penetration[0] == strict.penetration[0] < 1.0
+    assert loose.held[0] and not strict.held[0]
+
+
 def test_same_seed_regenerates_bit_for_bit(small_run, shadow, thesis_objects, grasp_physics, tmp_path):
     td, report = small_run
     again, _ = synthesize(shadow, thesis_objects, grasp_physics, SynthesisConfig(**SMALL), seed=0, progress=False)

@@ -31,4 +31,5 @@ verify:
   # when it holds all six; load null = the object's weight, or newtons
   disturb_time: 2.0
   disturb_load: null
+  max_penetration: 0.01  # m, deepest start-state contact (hand-hand or hand-object); deeper = rejected (DexGraspBench's 1 cm)
   nthread: 2

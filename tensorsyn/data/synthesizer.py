@@ -9,7 +9,8 @@ small per-repeat noise (``ik.repeat_spin_noise``; ``ik.rest_noise`` on the idle 
 A cell's grasps are the habit and its repeats within tolerance, so they differ by a person's
 repeat-to-repeat variation, not across the joint ranges (``habits: null``: independent tries with a
 uniform spin each, the first feasible ``grasps_per_cell`` kept, generator precision-synth-3's scheme). and checks each of them in MuJoCo physics
-(:mod:`tensorsyn.data.verify`). Cells where no attempt meets the tolerances (a type the hand cannot
+(:mod:`tensorsyn.data.verify`); a candidate whose start state penetrates deeper than
+``verify.max_penetration`` is rejected before simulation and not kept. Cells where no attempt meets the tolerances (a type the hand cannot
 form on that object) are reported and skipped, never forced. Same seed -> bit-identical dataset.
 """
 
@@ -34,7 +35,7 @@ from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import canonical, matrix_to_quat
 
-GENERATOR_VERSION = "precision-synth-4"
+GENERATOR_VERSION = "precision-synth-5"
 _IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what synthesis keeps of an IK batch
 
 
@@ -199,6 +200,11 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
         if not chosen:
             raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
         result = verify_rows(verifier, chosen, cell_of_row, "verify")
+    # The start-penetration pre-check (``verify.max_penetration``) rejects a candidate before any
+    # simulation, as the IK tolerances do: such rows are not candidates of the dataset.
+    admitted = result.penetration <= config.verify.max_penetration
+    chosen = [row for row, ok in zip(chosen, admitted) if ok]
+    result = VerifyResult(**{k: v[admitted] for k, v in dataclasses.asdict(result).items() if v is not None})
     posture, command, position, quat = stored(chosen)
     chosen_cells = [cells[int(cell_of_row[i])] for i in chosen]
     fk = HandKinematics(hand)

@@ -1,6 +1,8 @@
 """Physics verification of candidate grasps: close the fingers, switch gravity on, hold, disturb.
 
-A grasp counts as verified only if, after ``close_time`` s of the position actuators pressing the
+A grasp whose start state already penetrates deeper than ``max_penetration`` (any contact: hand-hand
+or hand-object) fails before any simulation, the common grasp-validation pre-check (DexGraspBench:
+penetration > 1 cm fails); otherwise it counts as verified only if, after ``close_time`` s of the position actuators pressing the
 pads into the object (gravity off) and ``hold_time`` s with gravity on, the object has moved less
 than ``max_drift`` relative to the hand and both virtual fingers of its grasp type (the two sides of
 the opposition, GRASP taxonomy) still touch it through at least one of their designated segments,
@@ -43,6 +45,9 @@ class VerifyConfig:
     # is verified when it holds the gravity hold and all six directions.
     disturb_time: float = 2.0
     disturb_load: float | None = None
+    # The start state's deepest contact (m, hand-hand or hand-object) above which a grasp fails the
+    # pre-check; a self-penetrating hand pushes itself apart when simulation starts.
+    max_penetration: float = 0.01
 
 
 @dataclass
@@ -54,6 +59,7 @@ class VerifyResult:
     measured_posture: np.ndarray  # [B, n_joints] joint angles at the end
     directions_held: np.ndarray | None = None  # [B] int: disturbance directions (of 6) held; None when off
     worst_displacement: np.ndarray | None = None  # [B] largest object drift over the six directions (m, capped)
+    penetration: np.ndarray | None = None  # [B] deepest contact of the start state (m): the pre-check
 
 
 class GraspVerifier(BatchedPhysics):
@@ -68,7 +74,7 @@ class GraspVerifier(BatchedPhysics):
         """Verify B grasps; arrays are [B, ...] in the hand frame (quaternions w, x, y, z)."""
         B = len(objects)
         out = VerifyResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros(B, bool),
-                           np.zeros((B, self.hand.n_joints)))
+                           np.zeros((B, self.hand.n_joints)), penetration=np.zeros(B))
         if self.cfg.disturb_time > 0:
             out.directions_held, out.worst_displacement = np.zeros(B, int), np.zeros(B)
         for start in range(0, B, self.cfg.chunk):
@@ -85,6 +91,7 @@ class GraspVerifier(BatchedPhysics):
             data = self.probe(s.model)
             s.set_state(data, posture[i], position[i], quaternion[i])
             mujoco.mj_forward(s.model, data)
+            out.penetration[i] = deepest_penetration(data)
             states.append(self.state_of(s.model, data))
         control = np.stack([s.posture_to_ctrl(command[i]) for s, i in zip(scenes, idx)])[:, None, :]
         seg = self.cfg.segment_steps
@@ -98,7 +105,8 @@ class GraspVerifier(BatchedPhysics):
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(quat_difference(q1, q0))
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
-            out.held[i] = out.contacts_ok[i] and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation
+            out.held[i] = (out.penetration[i] <= self.cfg.max_penetration and out.contacts_ok[i]
+                           and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation)
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
         if self.cfg.disturb_time > 0:
             self._disturb(idx, scenes, [p[1] for p in pairs], state, control, grasp_types, out)
@@ -150,6 +158,12 @@ class GraspVerifier(BatchedPhysics):
             i = idx[k]
             out.directions_held[i], out.worst_displacement[i] = int(ok[mine].sum()), float(displacement[mine].max())
             out.held[i] = bool(out.directions_held[i] == len(DIRECTIONS))
+
+
+def deepest_penetration(data) -> float:
+    """Depth (m, >= 0) of the deepest contact in ``data`` (after collision: ``mj_forward``)."""
+    ncon = data.ncon
+    return float(max(0.0, -data.contact.dist[:ncon].min())) if ncon else 0.0
 
 
 def touching_geoms(scene, data) -> set[int]:
