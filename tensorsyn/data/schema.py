@@ -11,6 +11,8 @@ start_posture      [n_joints] f32  joint angles the physics verification started
                                    posture): replaying it with ``posture`` reproduces ``verified``
 contact_posture    [n_joints] f32  joint angles in contact at the end of verification (after the hold,
                                    where the disturbance test and a regrasp start)
+start_penetration  [] f32          deepest contact (hand-hand or hand-object) of the start state (m); the
+                                   synthesizer keeps none deeper than ``verify.max_penetration``
 directions_held    [] i64          disturbance directions (of 6: +-x, +-y, +-z of the hand) held
 worst_displacement [] f32          largest object displacement over the six directions (m, capped)
 grasp_type         [n_types] f32   one-hot over the manifest's ``grasp_types`` (the hand's vocabulary)
@@ -43,6 +45,7 @@ POSTURE = "posture"
 MEASURED_POSTURE = "measured_posture"
 START_POSTURE = "start_posture"
 CONTACT_POSTURE = "contact_posture"
+START_PENETRATION = "start_penetration"
 DIRECTIONS_HELD = "directions_held"
 WORST_DISPLACEMENT = "worst_displacement"
 GRASP_TYPE = "grasp_type"

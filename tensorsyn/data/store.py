@@ -26,7 +26,7 @@ TENSORS_DIR = "tensors"
 
 UNITS = {
     S.POSTURE: "rad", S.MEASURED_POSTURE: "rad", S.START_POSTURE: "rad", S.CONTACT_POSTURE: "rad",
-    S.DIRECTIONS_HELD: "count of 6", S.WORST_DISPLACEMENT: "m",
+    S.DIRECTIONS_HELD: "count of 6", S.WORST_DISPLACEMENT: "m", S.START_PENETRATION: "m",
     S.GRASP_TYPE: "one-hot over grasp_types", S.OBJECT_SHAPE: "one-hot over object_shapes",
     S.OBJECT_SIZE: "label in [0, 1] (small 0, medium 0.5, large 1)",
     S.SIDE_SIZE: "m", S.GRASP_SIZE: "m", S.OBJECT_GRASP_SIZE: "m", S.POSITION: "m",
@@ -44,6 +44,7 @@ _FIELDS = {
     S.CONTACT_POSTURE: (("joints",), torch.float32),
     S.DIRECTIONS_HELD: ((), torch.int64),
     S.WORST_DISPLACEMENT: ((), torch.float32),
+    S.START_PENETRATION: ((), torch.float32),
     S.GRASP_TYPE: (("types",), torch.float32),
     S.OBJECT_SHAPE: ((len(S.OBJECT_SHAPES),), torch.float32),
     S.OBJECT_SIZE: ((), torch.float32),

@@ -226,6 +226,7 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
         schema.OBJECT_ID: torch.tensor([object_names.index(c.obj.name) for c in chosen_cells]),
         schema.SIDE_ID: torch.tensor([c.obj.sides.index(c.side) for c in chosen_cells]),
         schema.VERIFIED: torch.as_tensor(result.held),
+        schema.START_PENETRATION: torch.as_tensor(result.penetration, dtype=torch.float32),
     }, batch_size=[len(chosen)])
     if result.directions_held is not None:
         td[schema.DIRECTIONS_HELD] = torch.as_tensor(result.directions_held, dtype=torch.int64)
