@@ -1,14 +1,13 @@
 # Chapter 6: task-oriented grasping with PPO in the synergy action space.
-#   python launchers/tog.py                                   # CPU default: floating hand, hammer, VAE d=2
+#   python launchers/tog.py                                   # CPU default: floating hand, 6-DoF palm, three tools, VAE d=2
 #   python launchers/tog.py robot=jaco env=composer train.n_envs=8 eval.n_envs=10   # the Kinova Jaco (6 DoF;
 #                                                             the thesis: a Kinova Gen3, 7 DoF)
-#   python launchers/tog.py action=joint                      # baseline: full joint action space
+#   python launchers/tog.py action=joint                      # baseline: every joint (the wrist held, as pca/vae)
 # The chapter's tables, equal frames per run (no wall-clock cap), two jobs at a time on 2 cores:
 #   python launchers/tog.py --multirun hydra/launcher=local_pool train.max_minutes=null eval.variants=true \
 #       action=joint,pca,vae seed=0,1                                                  # Table 6.1 (+6.4)
 #   python launchers/tog.py --multirun ... 'action.model.latent_dim=range(1,6)'        # Table 6.2
-#   python launchers/tog.py --multirun ... 'task.task.tools=[hammer,flashlight,bulb]' \
-#       task.task.observe_category=true,false                                         # Table 6.3
+#   python launchers/tog.py --multirun ... task.task.observe_category=true,false     # Table 6.3
 #   python launchers/tog.py scale=paper collector=ray         # 2048 envs, 20k epochs, GRU 768
 #   python launchers/tog.py dry_run=true                      # build everything, one update, exit
 #   python launchers/report.py report=tog sweep_dir=outputs/multirun/tog/<date>
@@ -22,7 +21,7 @@ defaults:
   - ppo: clip
   - task: tog
   - env: batched                # how the worlds are stepped (conf/env/; robot=jaco: env=composer)
-  - collector: direct
+  - collector: process           # every core in one run (one worker per core); direct: one process
   - logger: csv
   - _self_
   - scale: default              # last: scale=paper overrides this file's sizes

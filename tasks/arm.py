@@ -25,7 +25,7 @@ from dm_control.entities.manipulators.kinova import JacoArm
 
 from tensorsyn.sim.hand import HandEntity
 from tensorsyn.hands import HandSpec, hand_model
-from tensorsyn.rotations import axis_angle_quat, quat_conj, quat_mul, quat_rotate
+from tensorsyn.rotations import axis_angle_quat, quat_conj, quat_difference, quat_mul, quat_rotate
 from tensorsyn.sim.osc import OperationalSpaceController, UnreachablePose, solve_ik
 
 
@@ -84,12 +84,19 @@ class _Robot:
         return physics.data.ptr.qpos[self.state_qpos].copy()
 
 
+def rotvec_quat(rotvec: np.ndarray) -> np.ndarray:
+    """Unit quaternions [B, 4] of rotation vectors [B, 3] (0 -> identity)."""
+    angle = np.linalg.norm(rotvec, axis=-1, keepdims=True)
+    return np.concatenate([np.cos(angle / 2), 0.5 * np.sinc(angle / (2 * np.pi)) * rotvec], axis=-1)
+
+
 class FloatingRobot(_Robot):
     """The hand on a free joint welded to a mocap body; displacements move the mocap body."""
 
     name = "floating"
 
-    def __init__(self, arena: composer.Arena, hand: HandSpec, *, weld_solref=(0.02, 1.0), max_lead: float = 0.05):
+    def __init__(self, arena: composer.Arena, hand: HandSpec, *, weld_solref=(0.02, 1.0), max_lead: float = 0.05,
+                 max_lead_rot: float = 0.5):
         self.hand = HandEntity(hand, mount="fixed")
         self.spec = hand
         self._frame = arena.add_free_entity(self.hand)
@@ -97,7 +104,7 @@ class FloatingRobot(_Robot):
         arena.mjcf_model.equality.add("weld", name="hand_base_weld", body1=self._mocap,
                                       body2=self.hand.mount_body, solref=list(weld_solref))
         self._palm_pos, self._palm_quat = palm_in_mount(hand)
-        self.max_lead = max_lead
+        self.max_lead, self.max_lead_rot = max_lead, max_lead_rot
 
     def bind(self, physics) -> None:
         super().bind(physics)
@@ -117,22 +124,29 @@ class FloatingRobot(_Robot):
 
     def displace(self, physics, dpos, drot) -> None:
         d = physics.data.ptr
-        pos, quat = self.moved_target(d.qpos[None, self.state_qpos[:3]], d.mocap_pos[None, self.mocap_id],
+        pos, quat = self.moved_target(d.qpos[None, self.state_qpos], d.mocap_pos[None, self.mocap_id],
                                       d.mocap_quat[None, self.mocap_id], np.asarray(dpos, float)[None],
                                       None if drot is None else np.asarray(drot, float)[None])
         d.mocap_pos[self.mocap_id], d.mocap_quat[self.mocap_id] = pos[0], quat[0]
 
-    def moved_target(self, base_pos, target_pos, target_quat, dpos, drot):
-        """The base target (pos [B, 3], quat [B, 4]) after displacements ``dpos`` [B, 3] and rotations
-        ``drot`` [B, 3] (rotation vectors, or None) from the target (``target_pos``, ``target_quat``),
-        never more than ``max_lead`` from the base (``base_pos`` [B, 3]). One world or a batch of them."""
-        pos = base_pos + np.clip(target_pos + dpos - base_pos, -self.max_lead, self.max_lead)
+    def moved_target(self, base, target_pos, target_quat, dpos, drot):
+        """The base target (pos [B, 3], quat [B, 4]) after the palm's displacements ``dpos`` [B, 3]
+        and rotations ``drot`` [B, 3] (world-frame rotation vectors about the palm, or None) from the
+        target (``target_pos``, ``target_quat``); ``base`` [B, 7] is the base's pose (the free joint's
+        qpos). The target never runs more than ``max_lead`` (m) ahead of the base, nor turns more than
+        ``max_lead_rot`` (rad) from it (a rotation that would is not taken, as in the OSC's ``displace``):
+        a target turned on while the hand is blocked would wrench it through the table. The turn is
+        about the palm, not the base (29 cm behind it on the Shadow), so a rotation does not also
+        sweep the palm across the table. One world or a batch of them."""
+        base = np.asarray(base, dtype=float)
         quat = np.array(target_quat, dtype=float)
+        palm = target_pos + quat_rotate(quat, np.broadcast_to(self._palm_pos, dpos.shape))
         if drot is not None:
-            angle = np.linalg.norm(drot, axis=-1)
-            for i in np.flatnonzero(angle > 0):
-                quat[i] = quat_mul(axis_angle_quat(drot[i] / angle[i], float(angle[i])), quat[i])
-        return pos, quat
+            turned = quat_mul(rotvec_quat(drot), quat)
+            lead = np.linalg.norm(quat_difference(turned, base[:, 3:]), axis=-1)
+            quat = np.where((lead <= self.max_lead_rot)[:, None], turned, quat)
+        pos = palm + dpos - quat_rotate(quat, np.broadcast_to(self._palm_pos, dpos.shape))
+        return base[:, :3] + np.clip(pos - base[:, :3], -self.max_lead, self.max_lead), quat
 
 
 class JacoRobot(_Robot):
@@ -224,7 +238,8 @@ class JacoRobot(_Robot):
         return not bool((d.contact.dist[:n][against_world] < -1e-3).any())
 
     def displace(self, physics, dpos, drot) -> None:
-        """New target, and the joint velocities towards it (held by the actuators over the control step).
+        """New target (``drot``: a world-frame rotation vector about the palm), and the joint velocities
+        towards it (held by the actuators over the control step).
 
         The palm's orientation target follows the hand's own wrist joints (the arm holds the mount's
         orientation): otherwise the arm fights every wrist motion of the hand action, the OSC's

@@ -2,8 +2,12 @@
 
 A robot (Jaco arm + hand, or the hand on a floating base: :mod:`tasks.arm`) stands before a table
 with one tool (:mod:`tasks.tools`) whose position and yaw get Gaussian noise each episode; the
-intent (use / handoff) is drawn each episode. Action = [end-effector displacement (3, or 6 with
-``rotation``), hand action (:mod:`tensorsyn.rl.action_space`)], all in [-1, 1].
+intent (use / handoff) is drawn each episode. Action = [end-effector displacement, hand action
+(:mod:`tensorsyn.rl.action_space`)], all in [-1, 1]. The displacement is the thesis' 6-DoF one
+(6.1.2, "a 6-DoF pose for the end-effector"): 3 translations of up to ``ee_scale`` m and a rotation
+vector of up to ``rot_scale`` rad per axis per step, world frame, about the palm; ``rotation=False``
+keeps the palm's orientation (3 translations only). The arm owns the palm's orientation for every
+hand action head (the heads hold the hand's wrist joints, its ``fixed_joints``).
 
 Reward r = w1 (r_tips + r_palm) + w2 p (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
 ``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance (the first three
@@ -76,11 +80,11 @@ class TogTask(composer.Task):
     """
 
     def __init__(self, hand, physics: PhysicsOptions, hand_action: HandActionHead,
-                 targets: Mapping[str, torch.Tensor], *, robot: Callable, tools: Sequence[str] = ("hammer",),
+                 targets: Mapping[str, torch.Tensor], *, robot: Callable, tools: Sequence[str] = CATEGORIES,
                  n_substeps: int = 8, table_height: float = 0.3, table_size=(0.35, 0.45, 0.02),
                  table_pos=(0.55, 0.0), tool_pos=(0.55, 0.0), position_noise: float = 0.02, yaw_noise: float = 0.2,
                  start_height: float = 0.12, start_noise: float = 0.02, hand_yaw: float = -1.5708,
-                 ee_scale: float = 0.015, rotation: bool = False, rot_scale: float = 0.05,
+                 ee_scale: float = 0.015, rotation: bool = True, rot_scale: float = 0.05,
                  observe_category: bool = True, weights=(1.0, 2.0, 0.2), dist_scale: float = 0.1,
                  lift_height: float = 0.05, lift_bonus: float = 1.0, lift_at_target: bool = True, fall_margin: float = 0.05,
                  workspace_height: float = 0.3,

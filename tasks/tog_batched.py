@@ -129,7 +129,7 @@ class BatchedTogEnv(EnvBase):
         action = tensordict["action"].detach().numpy().astype(float)
         palm = np.stack([d.xpos[self.robot.palm_id] for d in datas])
         dpos, drot, ctrl = self.task.command(palm, action)
-        base = np.stack([d.qpos[self.robot.state_qpos[:3]] for d in datas])
+        base = np.stack([d.qpos[self.robot.state_qpos] for d in datas])
         pos, quat = self.robot.moved_target(base, np.stack([d.mocap_pos[mocap] for d in datas]),
                                             np.stack([d.mocap_quat[mocap] for d in datas]), dpos, drot)
         warnings = []

@@ -105,7 +105,7 @@ def test_env_specs_and_episode(shadow, targets):
     check_env_specs(env)
     r = env.rollout(6, break_when_any_done=False)
     assert r["next", "done"][-1].item() and not r["next", "done"][:-1].any()
-    assert r["action"].shape[-1] == 3 + 20
+    assert r["action"].shape[-1] == 6 + 18  # 6-DoF palm, the 18 joints neither coupled nor held (the wrist)
     assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2 + 3
     assert torch.isfinite(r["next", "reward"]).all()
     assert (r["next", "success"] == 0).all()  # six random steps do not lift a tool
@@ -149,9 +149,9 @@ def test_category_ablation_and_synergy_action(shadow, targets):
     with pytest.raises(RuntimeError, match="call fit"):
         head(torch.zeros(2))
     head.fit(postures, seed=0)
-    env = tog_env(shadow, head, targets, 3, observe_category=False, rotation=True)
+    env = tog_env(shadow, head, targets, 3, observe_category=False, rotation=False)
     r = env.rollout(3)
-    assert r["action"].shape[-1] == 6 + 2
+    assert r["action"].shape[-1] == 3 + 2                          # the translation-only variant
     assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2   # no category one-hot
     q = head(torch.tensor([[-1.0, -1.0], [1.0, 1.0]]))
     assert (q >= head.limits[:, 0] - 1e-6).all() and (q <= head.limits[:, 1] + 1e-6).all()
@@ -164,54 +164,17 @@ def test_unknown_tool_or_intent_is_an_error(shadow, targets):
         TogTask(shadow, PHYSICS, JointActionHead(shadow), targets, robot=FLOATING, intent="throw")
 
 
-def scripted_handle_grasp(hand, targets, intent: str) -> tuple[float, dict]:
-    """A scripted power grasp of the hammer's handle (the use target) in 40 steps: palm above the
-    handle with the fingers across it, down, fingers and thumb closed, up. Returns (return, last metrics)."""
-    head = JointActionHead(hand)
-    lo, hi = head.limits[head.free, 0].numpy(), head.limits[head.free, 1].numpy()
-    free = [hand.joints[i] for i in head.free.tolist()]
-
-    def hand_action(flex: float) -> np.ndarray:
-        posture = np.zeros(len(free))
-        closed = {f"{d}J{j}": flex for d in ("FF", "MF", "RF", "LF") for j in (2, 1)}
-        closed.update({"THJ4": 1.0, "THJ3": 1.1, "THJ1": 0.3, "THJ0": -0.6} if flex else {})
-        for joint, q in closed.items():
-            posture[free.index(f"robot0:{joint}")] = q
-        return 2 * (posture - lo) / (hi - lo) - 1
-
-    task = TogTask(hand, PHYSICS, head, targets, robot=FLOATING, intent=intent, position_noise=0.0, yaw_noise=0.0,
-                   start_noise=0.0)
-    env = composer.Environment(task, time_limit=40 * task.control_timestep - 1e-9, random_state=0,
-                               strip_singleton_obs_buffer_dim=True)
-    env.reset()
-    d, body = env.physics.data, task._prop_bodies[0]
-    handle = d.xpos[body] + d.xmat[body].reshape(3, 3) @ task._targets["hammer"][0]
-    # The palm body's origin is at the wrist: 11 cm back along the fingers (+y here) puts the
-    # fingers' middle over the handle, 3 cm up the palm on top of it.
-    total = 0.0
-    for t in range(40):
-        offset, flex = ([0.0, 0.11, 0.06], 0.0) if t < 12 else ([0.0, 0.11, 0.03], 0.0 if t < 22 else 1.5 * min(1, (t - 21) / 5))
-        if t >= 30:
-            offset = [0.0, 0.11, 0.15]
-        move = np.clip((handle + offset - task.robot.palm_pose(env.physics)[0]) / 0.015, -1, 1)
-        total += float(env.step(np.concatenate([move, hand_action(flex)])).reward)
-    return total, dict(task._metrics)
-
-
 @pytest.mark.slow
 def test_scripted_handle_grasp_lifts_the_hammer_and_pays_for_the_use_intent(shadow):
     """The use intent is learnable here: a grasp of the 1.4 cm handle at the use target (from the
-    demonstrations conf/tog.yaml trains with) lifts the hammer, and the same grasp earns clearly more
-    under the use intent (its target) than under handoff (the head's)."""
-    from omegaconf import OmegaConf
-    from tests.conftest import CONF
+    demonstrations conf/tog.yaml trains with; tests/test_tog_tools.py) lifts the hammer, and the same
+    grasp earns clearly more under the use intent (its target) than under handoff (the head's)."""
+    from tests.test_tog_tools import GRASPS, demonstration_targets, scripted_grasp
 
-    demo = OmegaConf.load(CONF / "tog.yaml").grasps.demonstrations
-    grasps, names = generate_demonstrations(CATEGORIES, demo.n_participants, demo.grasps_per_session, demo.consistency, seed=0)
-    targets = grasp_targets(grasps, names, seed=0)
-    use, m = scripted_handle_grasp(shadow, targets, "use")
+    demo_targets = demonstration_targets()
+    [(use, m)] = scripted_grasp(shadow, demo_targets, "hammer", "use", GRASPS["hammer", "use"])
     assert m["success"] == 1.0 and m["oriented"] == 1.0
-    handoff, m = scripted_handle_grasp(shadow, targets, "handoff")
+    [(handoff, m)] = scripted_grasp(shadow, demo_targets, "hammer", "handoff", GRASPS["hammer", "use"], at="use")
     assert m["success"] == 1.0 and m["oriented"] == 0.0  # the same lift, nearer the other intent's target
     assert use > 1.5 * handoff, (use, handoff)
 
@@ -219,8 +182,8 @@ def test_scripted_handle_grasp_lifts_the_hammer_and_pays_for_the_use_intent(shad
 @pytest.mark.slow
 def test_jaco_starts_over_the_table_and_holds_the_palm(shadow, targets):
     """robot=jaco: the start pose's links clear the table (the first IK seed's solution is 29 cm inside
-    it, which threw the arm across the scene), the palm holds its pose while the hand moves its own
-    wrist, and random actions neither diverge nor leave the workspace over the table."""
+    it, which threw the arm across the scene), the palm holds its pose while the hand moves, and random
+    actions neither diverge nor leave the workspace over the table."""
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
     from tests.conftest import CONF
@@ -233,7 +196,7 @@ def test_jaco_starts_over_the_table_and_holds_the_palm(shadow, targets):
     assert task.robot._clears_world(physics.model.ptr, physics.data.ptr)
     start = td["palm_position"].clone()
     hold = torch.zeros(env.action_spec.shape)
-    hold[3:] = -1  # the hand's wrist joints to their limits, no arm command
+    hold[6:] = -1  # the hand's joints to their limits, no arm command
     for _ in range(20):
         td["action"] = hold
         out, td = env.step_and_maybe_reset(td)

@@ -1,6 +1,7 @@
 """PPO wiring: the loop runs a few iterations and learns something; the launcher's dry run builds it all."""
 
 import json
+import math
 from functools import partial
 
 import pytest
@@ -10,7 +11,7 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.collectors import Collector
-from torchrl.envs import SerialEnv
+from torchrl.envs import ExplorationType, SerialEnv, set_exploration_type
 from torchrl.modules import GRUModule
 
 from tasks.arm import FloatingRobot
@@ -20,7 +21,8 @@ from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rl.action_space import JointActionHead
 from tensorsyn.rl.experiment import Evaluation, TogExperiment, Training
 from tensorsyn.rl.policy import ActorCritic
-from tensorsyn.rl.ppo import PPO, episode_stats, evaluate, ray_collector, summarize, train
+from tensorsyn.rl.collectors import WorkerDied, process_collector, ray_collector
+from tensorsyn.rl.ppo import PPO, EntropyCollapse, episode_stats, evaluate, summarize, train
 from tensorsyn.rl.targets import grasp_targets
 from tests.conftest import CONF
 
@@ -37,18 +39,25 @@ def experiment_from(cfg) -> TogExperiment:
                          train=Training(**cfg.train), eval=Evaluation(**cfg.eval), seed=cfg.seed, progress=False)
 
 
+def _dims(env_fn) -> tuple[int, int]:
+    """(observation, action) widths from the env's specs (the action's grows with the palm and the head)."""
+    env = env_fn()
+    dims = env.observation_spec["observation"].shape[-1], env.action_spec.shape[-1]
+    env.close()
+    return dims
+
+
 def test_ppo_loop_runs_and_updates(shadow):
     torch.manual_seed(0)
     grasps, names = generate_demonstrations(("hammer",), n_participants=3, grasps_per_session=2)
     targets, head = grasp_targets(grasps, names), JointActionHead(shadow)
-    policy = ActorCritic(46, 23, recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
+    env_fn = partial(make_tog_env, partial(TogTask, robot=FloatingRobot), hand=shadow, physics=PhysicsOptions(timestep=0.005),
+                     hand_action=head, targets=targets, episode_steps=5, seed=0, tools=["hammer"])
+    policy = ActorCritic(*_dims(env_fn), recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
     actor, critic = policy.actor, policy.critic
 
     def make_env():
-        env = SerialEnv(2, lambda: make_tog_env(partial(TogTask, robot=FloatingRobot), hand=shadow,
-                                                physics=PhysicsOptions(timestep=0.005), hand_action=head,
-                                                targets=targets, episode_steps=5, seed=0))
-        return env.append_transform(policy.primer())
+        return SerialEnv(2, env_fn).append_transform(policy.primer())
 
     before = [p.detach().clone() for p in actor.parameters()]
     log = []
@@ -61,6 +70,11 @@ def test_ppo_loop_runs_and_updates(shadow):
     assert any(not torch.equal(a, b) for a, b in zip(before, actor.parameters()))
     out = summarize(evaluate(make_env(), actor, n_episodes=3, episode_steps=5), ("use", "handoff"), ("hammer",))
     assert out["episodes"] == 3 and 0.0 <= out["success_rate"] <= 1.0 and list(out["by_category"]) == ["hammer"]
+    assert all({"entropy", "kl_approx", "clip_fraction"} <= set(s) for *_, s in log)
+    with pytest.raises(EntropyCollapse) as err:  # the guard stops train() and says where
+        train(make_env, PPO(actor, critic, epochs=1, min_entropy=100.0), frames_per_batch=10, iterations=2,
+              collector=partial(Collector, backend="direct"), progress=False)
+    assert "at iteration 0 (10 frames)" in " ".join(err.value.__notes__)
 
 
 def test_episode_stats_read_the_ends_of_episodes():
@@ -93,19 +107,147 @@ def test_summary_counts_orientation_among_successes_per_intent_and_category():
     assert lo == 0.0 and 0.002 < hi < 0.005 and s["success_ci95"][0] < 4 / 6 < s["success_ci95"][1]
 
 
+def _rollout(policy, obs_dim: int = 6, n: int = 4, steps: int = 5, seed: int = 0) -> TensorDict:
+    """A [n, steps] batch with the actor's sampled actions and log-probabilities, as a collector stores it."""
+    g = torch.Generator().manual_seed(seed)
+    td = TensorDict({"observation": torch.randn(n, steps, obs_dim, generator=g),
+                     "next": {"observation": torch.randn(n, steps, obs_dim, generator=g),
+                              "reward": torch.randn(n, steps, 1, generator=g),
+                              "done": torch.zeros(n, steps, 1, dtype=torch.bool),
+                              "terminated": torch.zeros(n, steps, 1, dtype=torch.bool)}}, [n, steps])
+    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+        policy.actor(td)
+    return td
+
+
+def _output_layer(policy) -> torch.nn.Linear:
+    """The actor's last linear layer: outputs [loc (act_dim), pre-scale (act_dim)]."""
+    return [m for m in policy.actor.modules() if isinstance(m, torch.nn.Linear)][-1]
+
+
+def test_policy_std_cannot_fall_below_min_scale():
+    """The bound makes a collapsed Gaussian impossible: however far the head drives the scale down, the
+    std is policy.min_scale and the Gaussian's entropy at least its value there (TorchRL's default
+    mapping would reach 0.01); the initial std is policy.init_scale."""
+    policy = ActorCritic(6, 3, recurrent=None, mlp=[16], critic_mlp=[16], init_scale=0.6, min_scale=0.1)
+    out = _output_layer(policy)
+    with torch.no_grad():
+        out.weight.zero_()
+        out.bias.zero_()
+        assert torch.allclose(_rollout(policy)["scale"], torch.tensor(0.6))
+        out.bias[3:] = -1e4
+    td = _rollout(policy)
+    assert torch.equal(td["scale"], torch.full_like(td["scale"], 0.1))
+    gaussian = torch.distributions.Normal(td["loc"], td["scale"]).entropy().sum(-1)
+    assert torch.allclose(gaussian, torch.tensor(3 * (0.5 * math.log(2 * math.pi * math.e) + math.log(0.1))))
+    with pytest.raises(ValueError, match="policy.min_scale"):
+        ActorCritic(6, 3, recurrent=None, mlp=[16], critic_mlp=[16], init_scale=0.6, min_scale=0.6)
+
+
+def test_entropy_term_enters_the_loss_and_raises_the_entropy():
+    """loss_entropy = -entropy_coeff * entropy is in the minimised total: a gradient step on it alone
+    raises the policy's entropy (same noise before and after); update() logs entropy, KL, clip fraction."""
+    torch.manual_seed(0)
+    policy = ActorCritic(6, 3, recurrent=None, mlp=[16], critic_mlp=[16], init_scale=0.6)
+    ppo = PPO(policy.actor, policy.critic, entropy_coeff=0.5, epochs=1, minibatches=1)
+    data = _rollout(policy)
+    ppo.advantage(data)
+
+    def terms():
+        torch.manual_seed(1)  # the Monte-Carlo entropy estimate's sample
+        return ppo.loss(data.clone())
+
+    before = terms()
+    torch.testing.assert_close(before["loss_entropy"], -0.5 * before["entropy"])
+    ppo.optim.zero_grad()
+    before["loss_entropy"].backward()
+    with torch.no_grad():
+        for p in policy.actor.parameters():
+            p -= 0.05 * p.grad
+    assert terms()["entropy"] > before["entropy"] + 1e-3
+    stats = PPO(policy.actor, policy.critic, epochs=2, minibatches=2).update(_rollout(policy))
+    assert {"entropy", "entropy_per_dim", "kl_approx", "clip_fraction", "loss_entropy"} <= set(stats)
+    assert 0.0 <= stats["clip_fraction"] <= 1.0 and math.isfinite(stats["kl_approx"])
+    assert stats["entropy_per_dim"] == pytest.approx(stats["entropy"] / 3)
+    with pytest.raises(ValueError, match="ppo.entropy_coeff"):
+        PPO(policy.actor, policy.critic, entropy_coeff=-1e-3)
+
+
+def test_a_collapsed_policy_stops_the_run():
+    """What the std floor cannot prevent (means deep in the tanh's saturation) the guard catches: the
+    update raises EntropyCollapse naming ppo.min_entropy instead of training on; unsaturated, it trains."""
+    policy = ActorCritic(6, 3, recurrent=None, mlp=[16], critic_mlp=[16], init_scale=0.6)
+    PPO(policy.actor, policy.critic, epochs=1).update(_rollout(policy))  # the default bound: a fresh policy trains
+    with torch.no_grad():
+        _output_layer(policy).bias[:3] = 40.0
+    with pytest.raises(EntropyCollapse, match=r"ppo.min_entropy=-3.0"):
+        PPO(policy.actor, policy.critic, epochs=1).update(_rollout(policy))
+
+
 def test_collector_entries_build_torchrl_collectors():
-    """Every conf/collector entry is a partial of TorchRL's Collector with a backend it accepts."""
+    """Every conf/collector entry is a partial of TorchRL's Collector with a backend it accepts, or of
+    one of tensorsyn.rl.collectors' factories with arguments it takes."""
     import inspect
     from typing import get_args, get_type_hints
 
     allowed = get_args(get_args(get_type_hints(Collector.__init__)["backend"])[0])
     for path in sorted((CONF / "collector").glob("*.yaml")):
         factory = instantiate(OmegaConf.load(path))
-        if factory.func is ray_collector:
-            inspect.signature(ray_collector).bind_partial(None, None, frames_per_batch=1, total_frames=1, **factory.keywords)
+        if factory.func in (ray_collector, process_collector):
+            inspect.signature(factory.func).bind(None, None, frames_per_batch=1, total_frames=1, **factory.keywords)
             continue
         assert factory.func is Collector and factory.keywords["backend"] in allowed, path.name
         inspect.signature(Collector.__init__).bind_partial(None, **factory.keywords)
+    with pytest.raises(ValueError, match="collector.num_collectors=0"):
+        process_collector(None, None, frames_per_batch=1, total_frames=1, num_collectors=0)
+
+
+@pytest.mark.slow
+def test_process_collection_trains_on_every_core(shadow):
+    """collector=process: one worker process per core, each stepping its own batched env; every batch is
+    one worker's whole [n_envs, T] rollout, the actor trains, and the learner's torch thread count is
+    what it was before (TorchRL's shutdown raises it; more threads made PPO updates 10-40x slower here)."""
+    from tasks.tog_batched import make_batched_tog_env
+    from tensorsyn.rl.collectors import cores
+
+    torch.manual_seed(0)
+    grasps, names = generate_demonstrations(("hammer",), n_participants=3, grasps_per_session=2)
+    env_fn = partial(make_batched_tog_env, partial(TogTask, robot=FloatingRobot), hand=shadow,
+                     physics=PhysicsOptions(timestep=0.005), hand_action=JointActionHead(shadow),
+                     targets=grasp_targets(grasps, names), episode_steps=5, n_envs=2, seed=0, tools=["hammer"])
+    policy = ActorCritic(*_dims(env_fn), recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
+
+    def make_env():  # nested: the spawned workers get it by value
+        return env_fn().append_transform(policy.primer())
+
+    ppo = PPO(policy.actor, policy.critic, epochs=2, minibatches=1)
+    batches, update = [], ppo.update
+    ppo.update = lambda data: (batches.append(data.batch_size), update(data))[1]
+    before = [p.detach().clone() for p in policy.actor.parameters()]
+    threads = torch.get_num_threads()
+    frames, done = train(make_env, ppo, frames_per_batch=10, iterations=2 * cores(), progress=False,
+                         collector=partial(process_collector, num_collectors=None))
+    assert done == 2 * cores() and frames == 20 * cores() and batches == [torch.Size([2, 5])] * done
+    assert any(not torch.equal(a, b) for a, b in zip(before, policy.actor.parameters()))
+    assert torch.get_num_threads() == threads
+
+
+def _ray_parts(shadow):
+    """A small policy and an env factory of 2 composer envs (5-step episodes) for each Ray worker."""
+    torch.manual_seed(0)
+    grasps, names = generate_demonstrations(("hammer",), n_participants=3, grasps_per_session=2)
+    targets, head = grasp_targets(grasps, names), JointActionHead(shadow)
+    env_fn = partial(make_tog_env, partial(TogTask, robot=FloatingRobot), hand=shadow, physics=PhysicsOptions(timestep=0.005),
+                     hand_action=head, targets=targets, episode_steps=5, seed=0, tools=["hammer"])
+    policy = ActorCritic(*_dims(env_fn), recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
+    # a local cluster on this machine's 2 cores; no fixed timeout anywhere in its weight sync
+    collector = partial(ray_collector, address=None, num_collectors=2, cpus_per_collector=0.5, memory_per_collector=5e8,
+                        sync=True, local_cpus=2)
+
+    def make_env():  # nested: Ray pickles it by value (the workers cannot import this test module)
+        return SerialEnv(2, env_fn).append_transform(policy.primer())
+
+    return policy, make_env, collector
 
 
 @pytest.mark.slow
@@ -115,22 +257,11 @@ def test_ray_collection_trains(shadow):
     pytest.importorskip("ray")
     import ray
 
-    torch.manual_seed(0)
-    grasps, names = generate_demonstrations(("hammer",), n_participants=3, grasps_per_session=2)
-    targets, head = grasp_targets(grasps, names), JointActionHead(shadow)
-    policy = ActorCritic(46, 23, recurrent=partial(GRUModule, hidden_size=16), mlp=[16], critic_mlp=[16], init_scale=0.6)
-    env_fn = partial(make_tog_env, partial(TogTask, robot=FloatingRobot), hand=shadow, physics=PhysicsOptions(timestep=0.005),
-                     hand_action=head, targets=targets, episode_steps=5, seed=0)
-
-    def make_env():
-        return SerialEnv(2, env_fn).append_transform(policy.primer())
-
+    policy, make_env, collector = _ray_parts(shadow)
     ppo = PPO(policy.actor, policy.critic, epochs=4, minibatches=1, lr=3e-3)
     initial = {k: v.clone() for k, v in policy.critic.state_dict().items()}
     batches, update = [], ppo.update
     ppo.update = lambda data: (batches.append(data.clone()), update(data))[1]
-    collector = partial(ray_collector, address=None, num_collectors=2, cpus_per_collector=0.5, memory_per_collector=5e8,
-                        sync=True, local_cpus=2)
     try:
         frames, done = train(make_env, ppo, frames_per_batch=20, iterations=4, collector=collector, progress=False)
     finally:
@@ -154,15 +285,48 @@ def test_ray_collection_trains(shadow):
     assert critic_error(trained) < 0.75 * critic_error(initial)
 
 
+@pytest.mark.slow
+def test_ray_weights_reach_every_worker_and_a_dead_worker_is_named(shadow):
+    """The learner's weights reach both workers before their next rollout (zeroed weights: every action
+    location of the next batch is 0); a worker killed mid-run stops the iteration with WorkerDied
+    naming it (index, pid), not with a store timeout."""
+    pytest.importorskip("ray")
+    import os
+    import signal
+
+    import ray
+
+    policy, make_env, collector = _ray_parts(shadow)
+    coll = collector(make_env, policy.actor, frames_per_batch=20, total_frames=200)
+    try:
+        batches = iter(coll)
+        assert next(batches)["loc"].abs().sum() > 0
+        with torch.no_grad():
+            for p in policy.actor.parameters():
+                p.zero_()
+        coll.update_policy_weights_()
+        after = next(batches)
+        assert after.batch_size[:2] == torch.Size([2, 2]) and torch.equal(after["loc"], torch.zeros_like(after["loc"]))
+        pid, node = coll.worker_processes[1]
+        os.kill(pid, signal.SIGKILL)
+        with pytest.raises(WorkerDied, match=rf"worker 1 of 2 \(actor [0-9a-f]+, pid {pid}, node {node}\) died"):
+            next(batches)
+    finally:
+        coll.shutdown()
+        ray.shutdown()
+
+
 @pytest.mark.parametrize("overrides", [["action=vae", "action.model.epochs=2"], ["action=joint", "robot=jaco", "env=composer"],
                                        ["scale=paper", "collector=submitit", "action=pca", "action.model.latent_dim=4"]])
 def test_launcher_dry_run(overrides, tmp_path):
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("tog", overrides=[*SMALL, "dry_run=true", *overrides])
-    report = experiment_from(cfg).setup(tmp_path).dry_run()
+    exp = experiment_from(cfg).setup(tmp_path)
+    report = exp.dry_run()
     space = overrides[0].split("=")[1] if overrides[0].startswith("action=") else overrides[2].split("=")[1]
     assert report["action_space"] == space and report["robot"] == ("jaco" if "robot=jaco" in overrides else "floating")
-    assert report["action_dim"] == 3 + {"vae": 2, "pca": 4, "joint": 20}[space]
+    palm = 6 if cfg.task.task.rotation else 3
+    assert report["action_dim"] == palm + {"vae": 2, "pca": 4}.get(space, exp.head.dim)
     assert all(torch.isfinite(torch.tensor(v)) for v in report["losses"].values())
     if "scale=paper" in overrides:
         assert report["n_envs"] == 2048 and report["iterations"] == 20000 and report["actor_parameters"] > 2_000_000
@@ -174,7 +338,7 @@ def test_run_keeps_the_best_checkpoint_and_resumes(tmp_path):
     a time cap records what it did."""
     from tensorsyn.logging import build_logger
 
-    small = [*SMALL, "action=joint", "train.n_envs=2", "train.iterations=4", "train.eval_every=2", "train.checkpoint_every=2",
+    small = [*SMALL, "action=joint", "collector=direct", "train.n_envs=2", "train.iterations=4", "train.eval_every=2", "train.checkpoint_every=2",
              "eval.episodes=6", "eval.periodic_episodes=2", "eval.n_envs=2", "eval.random_baseline=true"]
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("tog", overrides=small)

@@ -7,7 +7,8 @@ import numpy as np
 from tensorsyn.rl.report import write_report
 
 
-def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer",), robot="floating", frames=3200):
+def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer",), robot="floating", frames=3200,
+             entropy=None):
     d.mkdir(parents=True)
     def summary(rate, use=0.25, handoff=0.75):
         return {"success_rate": rate, "success_ci95": [max(0, rate - 0.1), min(1, rate + 0.1)], "mean_return": 30.0,
@@ -18,6 +19,8 @@ def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer"
          "observe_category": cat, "robot": robot, "tools": list(tools), "seed": seed, "n_envs": 8, "iterations": 10,
          "frames": frames, "best_iteration": 5, "success_rate": success, "oriented_share": 0.5, "mean_return": 30.0,
          "trained": summary(success), "last": summary(success / 2), "random": summary(0.0, float("nan"), float("nan"))}
+    if entropy is not None:
+        m["entropy_per_dim_min"], m["entropy_per_dim_last"] = entropy
     if variants:
         m["variants"] = {k: summary(v) for k, v in variants.items()}
     (d / "metrics.json").write_text(json.dumps(m))
@@ -33,7 +36,7 @@ def fake_run(d, space, dim, cat, success, seed=0, variants=None, tools=("hammer"
 def test_tables_and_figures(tmp_path):
     fake_run(tmp_path / "0_joint", "joint", None, True, 0.2)
     fake_run(tmp_path / "1_vae", "vae", 2, True, 0.4, variants={"hammer_1": 0.3, "hammer_2": 0.1})
-    fake_run(tmp_path / "2_vae", "vae", 2, True, 0.6, seed=1)
+    fake_run(tmp_path / "2_vae", "vae", 2, True, 0.6, seed=1, entropy=(-0.734, -0.5))
     fake_run(tmp_path / "3_vae_d1", "vae", 1, True, 0.1)
     fake_run(tmp_path / "4_vae_nocat", "vae", 2, False, 0.5)
     fake_run(tmp_path / "5_pca_d1", "pca", 1, True, 0.9, variants={"hammer_1": 0.9})
@@ -41,6 +44,9 @@ def test_tables_and_figures(tmp_path):
     text = out["tables"].read_text()
     assert "| vae | floating, hammer, 3k frames | 2 | 50% ± 10 | 25% ± 5 | 25% ± 0 | 75% ± 0 | 0% ± 0 |" in text
     assert "| joint | floating, hammer, 3k frames | 1 | 20% |" in text
+    runs = text.split("### Runs")[1]
+    assert "| -0.73, -0.50 |" in runs.split("2_vae")[1].splitlines()[0]  # the training entropy: a collapse shows
+    assert runs.split("0_joint")[1].splitlines()[0].endswith("| – |")  # a run from before it was logged
     assert "| pca |" not in text.split("Table 6.2")[0]  # a PCA run at latent dim 1 is not a Table 6.1 row
     assert "Table 6.2" in text and "| 1 | floating, hammer, 3k frames | 1 | 10% |" in text
     assert "| without category | floating, hammer, 3k frames | 1 | 50% |" in text

@@ -10,3 +10,4 @@ recurrent:
 mlp: [64, 64]
 critic_mlp: [64, 64]
 init_scale: 0.6                 # initial action std (before tanh)
+min_scale: 0.1                  # its lower bound: softplus + min_scale, so the std cannot collapse

@@ -5,3 +5,4 @@ _target_: tasks.arm.FloatingRobot
 _partial_: true
 weld_solref: [0.02, 1.0]
 max_lead: 0.05                  # m the base target may run ahead of the hand
+max_lead_rot: 0.5               # rad the base target may turn ahead of the hand (a further turn is not taken)

@@ -1,6 +1,7 @@
 # Kinova Jaco (dm_control.entities.manipulators.kinova, 6 DoF) with the hand at its wrist: our
 # stand-in for the thesis' Kinova Gen3 (7 DoF). The palm is under operational space control
-# (tensorsyn/sim/osc.py) through the Jaco's velocity actuators; its orientation target follows the hand's
+# (tensorsyn/sim/osc.py) through the Jaco's velocity actuators; the 6-DoF palm action turns its orientation
+# target (task.task.rotation; the action heads hold the hand's wrist), which also follows the hand's
 # own wrist joints. Chapter 4 uses the same entry (conf/force.yaml robot_base_offsets places its base).
 _target_: tasks.arm.JacoRobot
 _partial_: true

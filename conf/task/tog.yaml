@@ -9,7 +9,7 @@ task:
   _target_: tasks.tog.TogTask
   _partial_: true
   robot: ${robot}
-  tools: [hammer]               # training tools (scale=paper: all three)
+  tools: [hammer, flashlight, bulb]   # training tools, as the thesis (6.2); each one drawn per episode
   n_substeps: 8                 # frame skip
   table_height: 0.3
   table_size: [0.35, 0.45, 0.02]
@@ -21,8 +21,14 @@ task:
   start_noise: 0.02
   hand_yaw: -1.5708             # palm down, fingers across the tool
   ee_scale: 0.015               # m per step at action 1
-  rotation: false               # true: 6-DoF end-effector displacement (+ rot_scale rad per step)
-  rot_scale: 0.05
+  # The palm action (thesis 6.1.2: "a 6-DoF pose for the end-effector"): 3 translations (ee_scale) and
+  # a world-frame rotation vector about the palm (rot_scale per axis), per step. false: translation only.
+  # The arm owns the wrist for every action head: joint, pca and vae all hold the hand's fixed_joints
+  # (the Shadow's WRJ1, WRJ0) at 0. The retargeted human grasps leave the wrist unset, so a synergy
+  # head cannot command it; the joint head driving it gave that baseline two orientation DoFs the
+  # synergy spaces lacked, and with a 6-DoF palm they duplicate what the arm already commands.
+  rotation: true
+  rot_scale: 0.05               # rad per step at action 1 (40 steps: up to 2 rad)
   observe_category: true        # false: the Table 6.3 ablation
   weights: [1.0, 2.0, 0.2]      # w1, w2, w3
   dist_scale: 0.1               # m, in 1 - tanh(d / dist_scale)

@@ -8,6 +8,10 @@
   decoder, so every action space gets the same policy network and PPO.
 
 A head is built with the hand (Hydra partial), then :meth:`HandActionHead.fit` on the postures.
+
+Every head holds the hand's ``fixed_joints`` (the Shadow's two wrist joints) at 0: the arm's 6-DoF
+palm pose owns the wrist's orientation, so no head gets orientation DoFs the others lack (the
+retargeted human grasps leave the wrist unset, so a synergy head could not command it anyway).
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ class HandActionHead(nn.Module):
         self.register_buffer("coupled", torch.tensor(list(coupled), dtype=torch.long))
         self.register_buffer("driver", torch.tensor([d for d, _ in coupled.values()], dtype=torch.long))
         self.register_buffer("ratio", torch.tensor([r for _, r in coupled.values()]))
+        self.register_buffer("held", torch.tensor([hand.joint_index(j) for j in hand.fixed_joints], dtype=torch.long),
+                             persistent=False)  # from the hand spec: not part of what a checkpoint holds
 
     def fit(self, postures: TensorDict, seed: int) -> "HandActionHead":
         """Learn from the retargeted human postures (nothing to learn for the joint head)."""
@@ -47,9 +53,11 @@ class HandActionHead(nn.Module):
         """Write what :meth:`fit` learnt (nothing for the joint head)."""
 
     def couple(self, posture: torch.Tensor) -> torch.Tensor:
-        """``hand.apply_coupling`` with precomputed indices (it runs every env step)."""
+        """``hand.apply_coupling`` with precomputed indices (it runs every env step), the held
+        (``fixed_joints``) joints at 0."""
         posture = posture.clone()
         posture[..., self.coupled] = self.ratio * posture[..., self.driver]
+        posture[..., self.held] = 0.0
         return posture
 
     def clip(self, posture: torch.Tensor) -> torch.Tensor:
@@ -57,14 +65,14 @@ class HandActionHead(nn.Module):
 
 
 class JointActionHead(HandActionHead):
-    """Every joint that is not coupled to another gets its own action."""
+    """Every joint that is neither coupled to another nor held (``fixed_joints``) gets its own action."""
 
     name = "joint"
 
     def __init__(self, hand: HandSpec):
         super().__init__(hand)
-        coupled = set(self.coupled.tolist())
-        self.register_buffer("free", torch.tensor([i for i in range(hand.n_joints) if i not in coupled]))
+        dependent = set(self.coupled.tolist()) | set(self.held.tolist())
+        self.register_buffer("free", torch.tensor([i for i in range(hand.n_joints) if i not in dependent]))
         self.dim = len(self.free)
 
     @torch.no_grad()

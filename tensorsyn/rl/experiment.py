@@ -227,7 +227,10 @@ class TogExperiment:
                         "train.resume=true with the same run dir continues it", tr.max_minutes, done, tr.iterations, frames)
         metrics.update({"train_seconds": time.perf_counter() - t0, "frames": frames, "iterations": done,
                         "time_capped": done < tr.iterations,
-                        "diverging_steps": int(sum(r.get("diverging_steps", 0) for r in rows))})  # in training, over `frames`
+                        "diverging_steps": int(sum(r.get("diverging_steps", 0) for r in rows)),  # in training, over `frames`
+                        # the policy's entropy over training (nats per action dim; ppo.min_entropy stops a run below it)
+                        "entropy_per_dim_min": min((r["entropy_per_dim"] for r in rows if "entropy_per_dim" in r), default=None),
+                        "entropy_per_dim_last": rows[-1].get("entropy_per_dim") if rows else None})
         metrics["env_steps_per_second_training"] = frames / max(metrics["train_seconds"], 1e-9)
         save("last", done, frames)
         if rows:

@@ -14,7 +14,6 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
@@ -38,41 +37,40 @@ def episode_stats(data: TensorDictBase) -> dict[str, float]:
     return out
 
 
-def ray_collector(create_env_fn: Callable, policy, *, frames_per_batch: int, total_frames: int, address: str | None,
-                  num_collectors: int, cpus_per_collector: float, memory_per_collector: float, sync: bool,
-                  local_cpus: int | None = None) -> Collector:
-    """TorchRL's Ray collection (``collector=ray``): ``num_collectors`` remote workers, each with its own
-    batch of environments, policy weights sent from here after every update. With ``sync`` the workers
-    share ``frames_per_batch`` (each rolls its envs for a share of the steps) and train() gets them stacked.
-
-    ``address`` None starts a local Ray cluster in this process (``local_cpus`` CPUs; None: all);
-    ``auto`` or ``ray://head:10001`` joins a running one (e.g. started by ``ray start`` in a SLURM job).
-    """
-    init = {"address": address, "ignore_reinit_error": True, "include_dashboard": False, "log_to_driver": False}
-    if address is None:
-        init.update({"num_cpus": local_cpus, "object_store_memory": 200 * 1024**2})
-    return Collector(create_env_fn, policy, backend="ray", num_collectors=num_collectors, sync=sync,
-                     frames_per_batch=frames_per_batch, total_frames=total_frames,
-                     backend_options={"ray_init_config": init,
-                                      "remote_configs": {"num_cpus": cpus_per_collector, "num_gpus": 0,
-                                                         "memory": memory_per_collector}})
+class EntropyCollapse(RuntimeError):
+    """The policy's entropy fell below ``ppo.min_entropy``: the run stops instead of training on."""
 
 
 class PPO:
-    """Clipped PPO on a recurrent actor and an MLP critic; :meth:`update` trains on one batch."""
+    """Clipped PPO on a recurrent actor and an MLP critic; :meth:`update` trains on one batch.
+
+    The loss is TorchRL's: ``loss_entropy = -entropy_coeff * entropy`` is added to the total, so
+    minimising it raises the entropy. ``min_entropy`` (nats per action dimension, TorchRL's estimate
+    of the tanh-squashed policy's entropy) is the collapse guard: an update whose mean entropy falls
+    below it raises :class:`EntropyCollapse`. The policy's std floor (``policy.min_scale``) keeps the
+    Gaussian from collapsing; the guard catches what the floor cannot (means driven deep into the
+    tanh's saturation). None: no guard.
+    """
+
+    LOGGED = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx", "clip_fraction")
 
     def __init__(self, actor, critic, *, lr: float = 3e-4, gamma: float = 0.99, lmbda: float = 0.95,
                  clip_epsilon: float = 0.2, entropy_coeff: float = 1e-3, critic_coeff: float = 0.5,
-                 epochs: int = 8, minibatches: int = 2, max_grad_norm: float = 1.0):
+                 epochs: int = 8, minibatches: int = 2, max_grad_norm: float = 1.0, min_entropy: float | None = -3.0):
+        if entropy_coeff < 0:
+            raise ValueError(f"ppo.entropy_coeff={entropy_coeff} must be >= 0 (a negative one rewards collapse)")
         self.actor, self.critic = actor, critic
         self.advantage = GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=True)
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=clip_epsilon, entropy_coeff=entropy_coeff,
                                 critic_coeff=critic_coeff, normalize_advantage=False, loss_critic_type="smooth_l1")
         self.optim = torch.optim.Adam(self.loss.parameters(), lr=lr)
         self.epochs, self.minibatches, self.max_grad_norm = epochs, minibatches, max_grad_norm
+        self.min_entropy = min_entropy
 
     def update(self, data: TensorDictBase) -> dict[str, float]:
-        """PPO epochs over ``data`` [n_envs, T]; minibatches split the environments."""
+        """PPO epochs over ``data`` [n_envs, T]; minibatches split the environments. Returns the means
+        over the minibatches of the losses, the entropy (also per action dimension), the approximate
+        KL to the behaviour policy and the fraction of clipped ratios."""
         if data.batch_dims != 2:
             raise ValueError(f"PPO.update takes rollouts [n_envs, T], got batch size {list(data.batch_size)}")
         with torch.no_grad():
@@ -89,11 +87,16 @@ class PPO:
                 total.backward()
                 torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.max_grad_norm)
                 self.optim.step()
-                for k in ("loss_objective", "loss_critic", "loss_entropy", "entropy"):
-                    if k in terms.keys():
-                        sums[k] = sums.get(k, 0.0) + float(terms[k].detach())
+                for k in self.LOGGED:
+                    sums[k] = sums.get(k, 0.0) + float(terms[k].detach().float().mean())
                 steps += 1
-        return {k: v / steps for k, v in sums.items()}
+        out = {k: v / steps for k, v in sums.items()}
+        out["entropy_per_dim"] = out["entropy"] / data["action"].shape[-1]
+        if self.min_entropy is not None and not out["entropy_per_dim"] >= self.min_entropy:
+            raise EntropyCollapse(f"policy entropy {out['entropy_per_dim']:.3f} nats per action dimension "
+                                  f"({out['entropy']:.3f} over {data['action'].shape[-1]}) fell below ppo.min_entropy="
+                                  f"{self.min_entropy}: the policy collapsed (raise policy.min_scale or ppo.entropy_coeff)")
+        return out
 
     def state_dict(self) -> dict:
         return {"loss": self.loss.state_dict(), "optim": self.optim.state_dict()}
@@ -109,14 +112,17 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
     """Collect batches up to ``iterations`` and update after each; ``on_iteration(i, frames, stats)`` logs.
 
     ``collector`` is a TorchRL collector factory (``conf/collector/*.yaml``: ``Collector`` with its
-    backend). ``max_seconds`` stops after the iteration that crosses that wall-clock budget. A resumed
-    run starts at ``start_iteration`` / ``start_frames``. Returns (frames, iterations done), both totals.
+    backend, or one of :mod:`tensorsyn.rl.collectors`). ``max_seconds`` stops after the iteration that
+    crosses that wall-clock budget. A resumed run starts at ``start_iteration`` / ``start_frames``.
+    An :class:`EntropyCollapse` stops training with the iteration it happened at. Returns (frames,
+    iterations done), both totals.
     """
     start = time.perf_counter()
     remaining = iterations - start_iteration
     frames, done = start_frames, start_iteration
     if remaining <= 0:
         return frames, done
+    threads = torch.get_num_threads()  # TorchRL's process collectors raise it when they shut down
     coll = collector(make_env, ppo.actor, frames_per_batch=frames_per_batch, total_frames=frames_per_batch * remaining)
     coll.set_seed(seed + start_iteration)
     bar = tqdm(total=iterations, initial=start_iteration, desc="ppo", disable=not progress)
@@ -128,7 +134,11 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
                 data = data.reshape(-1, data.shape[-1])
             frames += data.numel()
             stats = episode_stats(data)
-            stats.update(ppo.update(data))
+            try:
+                stats.update(ppo.update(data))
+            except EntropyCollapse as e:
+                e.add_note(f"at iteration {i} ({frames} frames); checkpoint_last.pt holds the last policy saved before it")
+                raise
             coll.update_policy_weights_()
             bar.update(1)
             bar.set_postfix(ret=f"{stats['return']:.2f}", success=f"{stats['success_rate']:.2f}", refresh=False)
@@ -140,6 +150,7 @@ def train(make_env: Callable, ppo: PPO, *, frames_per_batch: int, iterations: in
     finally:
         bar.close()
         coll.shutdown()
+        torch.set_num_threads(threads)
     return frames, done
 
 
@@ -198,4 +209,4 @@ def summarize(outcome: dict[str, np.ndarray], intents: Sequence[str], categories
     return out
 
 
-__all__ = ["PPO", "ray_collector", "train", "evaluate", "summarize", "episode_stats", "wilson_interval"]
+__all__ = ["PPO", "EntropyCollapse", "train", "evaluate", "summarize", "episode_stats", "wilson_interval"]

@@ -119,6 +119,12 @@ def _variant_table(ms: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _entropy(m: dict) -> str:
+    """The training policy's lowest and last entropy per action dimension (a collapse shows here)."""
+    lo, last = m.get("entropy_per_dim_min"), m.get("entropy_per_dim_last")
+    return "–" if lo is None else f"{lo:.2f}, {last:.2f}"
+
+
 def tables(runs: list[tuple[Path, dict]]) -> str:
     """Markdown: Table 6.1 always, 6.2-6.4 where the sweep varied them, then one row per run."""
     ms = [m for _, m in runs]
@@ -146,14 +152,15 @@ def tables(runs: list[tuple[Path, dict]]) -> str:
     if proposed:
         out.append(_variant_table(proposed))
     lines = ["| run | robot | tools | envs | frames | iterations | training min | best at | success (best, 95% CI) | "
-             "success (last) | oriented (best) |", "|---" * 11 + "|"]
+             "success (last) | oriented (best) | entropy / dim (lowest, last) |", "|---" * 12 + "|"]
     for d, m in runs:
         lo, hi = m["trained"]["success_ci95"]
         capped = " (time-capped)" if m.get("time_capped") else ""
         lines.append(f"| {d.name} | {m['robot']} | {_tools(m)} | {m['n_envs']} | {m.get('frames')} | {m['iterations']}{capped} | "
                      f"{m.get('train_seconds', float('nan')) / 60:.1f} | {m.get('best_iteration')} | "
                      f"{100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
-                     f"{_mean_std([m.get('last', {}).get('success_rate', np.nan)])} | {_mean_std([m['oriented_share']])} |")
+                     f"{_mean_std([m.get('last', {}).get('success_rate', np.nan)])} | {_mean_std([m['oriented_share']])} | "
+                     f"{_entropy(m)} |")
     out.append("### Runs\n\n" + "\n".join(lines))
     return "\n\n".join(out)
 

@@ -178,3 +178,91 @@ def test_throughput_against_raw_physics(benchmark, parts):
         info[f"training_over_280{clock}"] = result["batched"][i] / 280
         info[f"training_batched_over_composer{clock}"] = result["batched"][i] / result["composer"][i]
     info["load_average_1min"] = os.getloadavg()[0]
+
+
+def _children_cpu_seconds() -> float:
+    """CPU seconds (user + system) of this process's live child processes (the collector workers)."""
+    tick, me, total = os.sysconf("SC_CLK_TCK"), os.getpid(), 0.0
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == me:  # fields[1]: the parent pid
+            total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+    return total
+
+
+def test_training_on_all_cores(benchmark, parts):
+    """One run, the shipped training (env=batched with conf/tog.yaml's train.n_envs worlds, the palm action
+    conf/task/tog.yaml ships, joint head, conf/policy and conf/ppo): frames/s in steady state (after the
+    first batch, so worker start-up is left out) on one core (collector=direct: collect, then update, in
+    one process), with collector=process on one worker (its collection overlaps the learner's update),
+    and on every core (collector=process, one worker per core). The one-core rate is measured before and
+    after the others (the machine's load drifts) and their mean is the baseline. ``extra_info``: wall
+    frames/s, CPU ms per frame (learner + workers) and the ratio the chapter-6 issue asks for,
+    ``all_cores_over_one_core`` (goal >= 1.7 on 2 cores). On a shared machine the wall ratio is what the
+    other processes left; ``cpu_bound_speedup`` = cores x one core's CPU per frame / all cores' CPU per
+    frame is the rate the cores would give if they were ours, and ``update_share`` (the learner's update
+    CPU per batch over the batch's whole CPU) says whether the update bounds it (above 1 / cores)."""
+    from hydra import compose, initialize_config_dir
+    from torchrl.collectors import Collector
+
+    from tensorsyn.rl.collectors import cores, process_collector
+    from tensorsyn.rl.ppo import train
+
+    targets, _ = parts
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("tog")
+    n_worlds, steps = int(cfg.train.n_envs), int(cfg.task.episode_steps)
+    make_env = partial(instantiate(cfg.task), hand=HAND, physics=instantiate(cfg.physics), hand_action=JointActionHead(HAND),
+                       targets=targets, episode_steps=steps, n_envs=n_worlds, seed=0)
+    probe = make_env(n_envs=1)
+    dims = probe.observation_spec["observation"].shape[-1], probe.action_spec.shape[-1]
+    probe.close()
+    n_cores, info = cores(), benchmark.extra_info
+
+    def training(collector, iterations):
+        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(*dims)
+        ppo = instantiate(OmegaConf.load(CONF / "ppo/clip.yaml"))(policy.actor, policy.critic)
+        update, update_cpu = ppo.update, []
+
+        def timed_update(data):
+            start = time.process_time()
+            out = update(data)
+            update_cpu.append(time.process_time() - start)
+            return out
+
+        ppo.update = timed_update
+        marks = []
+        train(lambda: make_env().append_transform(policy.primer()), ppo, frames_per_batch=n_worlds * steps,
+              iterations=iterations, collector=collector, progress=False,
+              on_iteration=lambda i, f, s: marks.append((f, time.perf_counter(), time.process_time(), _children_cpu_seconds())))
+        (f0, w0, l0, c0), (f1, w1, l1, c1) = marks[0], marks[-1]
+        learner, workers = (l1 - l0) / (f1 - f0), (c1 - c0) / (f1 - f0)
+        return {"fps": (f1 - f0) / (w1 - w0), "cpu_per_frame": learner + workers, "learner_cpu_per_frame": learner,
+                "workers_cpu_per_frame": workers,
+                "update_share": sum(update_cpu[1:]) / len(update_cpu[1:]) / ((learner + workers) * n_worlds * steps)}
+
+    result = {}
+
+    def run():
+        result["one_core_before"] = training(partial(Collector, backend="direct"), 4)
+        result["one_worker"] = training(partial(process_collector, num_collectors=1), 4)
+        result["all_cores"] = training(partial(process_collector, num_collectors=None), 4 * n_cores)
+        result["one_core_after"] = training(partial(Collector, backend="direct"), 4)
+        result["one_core"] = {k: (result["one_core_before"][k] + result["one_core_after"][k]) / 2 for k in result["all_cores"]}
+
+    benchmark.pedantic(run, rounds=1, iterations=1)
+    for name, r in result.items():
+        info[f"{name}_training_frames_per_second"] = r["fps"]
+        info[f"{name}_cpu_ms_per_frame"] = 1e3 * r["cpu_per_frame"]
+        info[f"{name}_learner_cpu_ms_per_frame"] = 1e3 * r["learner_cpu_per_frame"]
+        info[f"{name}_workers_cpu_ms_per_frame"] = 1e3 * r["workers_cpu_per_frame"]
+        info[f"{name}_update_share"] = r["update_share"]
+    info["cores"] = n_cores
+    info["all_cores_over_one_core"] = result["all_cores"]["fps"] / result["one_core"]["fps"]
+    info["all_cores_over_one_worker"] = result["all_cores"]["fps"] / result["one_worker"]["fps"]
+    info["cpu_bound_speedup"] = n_cores * result["one_core"]["cpu_per_frame"] / result["all_cores"]["cpu_per_frame"]
+    info["load_average_1min"] = os.getloadavg()[0]
+    assert result["all_cores"]["update_share"] < 1 / n_cores  # the update does not bound the all-core rate
