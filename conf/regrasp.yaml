@@ -3,6 +3,7 @@
 #   python launchers/regrasp.py                                  # the whole experiment (~20 min on 2 cores)
 #   python launchers/regrasp.py regrasp.pairs=6 regrasp.models=[pca,cvae,joint]   # ~1-minute smoke run
 #   python launchers/regrasp.py regrasp.condition_shift.object_size=-0.5          # + cVAE with firmer grip
+#   python launchers/regrasp.py --multirun seed=0,1,2 regrasp.anchor=none,start   # 3 training seeds x both anchors
 #   python launchers/report.py report=regrasp sweep_dir=<run or multirun dir>
 # Models are trained here, in-process, from the model group's configs placed under `models.<name>`
 # (so `models.cvae.kl_weight=0.1` tunes one); `regrasp.models` picks which run ("joint" = the
@@ -25,15 +26,22 @@ defaults:
   - override hydra/output: tensorsyn
   - _self_
 
-seed: 0
+seed: 0                  # training seed of every model, and the perturbation streams (common to all models)
 progress: true
+
+hydra:
+  sweep:
+    subdir: ${regrasp.anchor}_s${seed}
 
 regrasp:
   models: [pca, ae, vae, cvae, bcgplvm_linear, bcgplvm_mlp, bcgplvm_rbf, joint]
+  models_from: null      # a synergy sweep dir: load each model from its run with the same config, seed and
+                         # dataset instead of training it here (e.g. outputs/thesis/chapter3/synergy)
   pairs: null            # null: all ordered pairs (240 for 16 grasps); an int: that many, spread out
-  anchor: start          # start: the start's reconstruction residual is blended out over the waypoints, so
-                         # the trajectory starts at the held grasp and follows the decoded path to D(E(goal));
-                         # both: also ends at the goal (PCA = joint interpolation); none: D(z) only (thesis)
+  anchor: none           # none: the decoded points D(z_k) of the latent line (thesis 3.1.4), the default;
+                         # start (kept variant): the start's reconstruction residual is blended out over the
+                         # waypoints, so the trajectory starts at the held grasp and follows the decoded path to
+                         # D(E(goal)); both: also ends at the goal (PCA = joint interpolation)
   steps: 10              # waypoints per trajectory (thesis: 10)
   runs: 5                # perturbed executions per trajectory
   condition_shift:       # offsets of condition labels while decoding; a non-zero one adds a variant

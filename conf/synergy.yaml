@@ -3,6 +3,7 @@
 #   python launchers/synergy.py model=cvae model.latent_dim=2
 #   python launchers/synergy.py --multirun model=pca,ae,vae,cvae,bcgplvm_rbf 'model.latent_dim=range(1,25)' figures=false
 #   python launchers/report.py sweep_dir=outputs/multirun/synergy/<date>
+#   python launchers/synergy.py model=pca evaluation.joints=all   # metrics over every posture entry (default: the independent joints)
 defaults:
   - hand: shadow
   - data: default

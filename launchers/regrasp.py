@@ -26,8 +26,9 @@ def main(cfg: DictConfig) -> None:
         hand, objects, physics = instantiate(cfg.hand), instantiate(cfg.objects), instantiate(cfg.physics)
         td, manifest = load_dataset_config(cfg.data, hand)
         timer = time.perf_counter()
-        models = train_models(list(rg.models), cfg.models, hand, td, seed=run.seed, logger=run.logger, progress=cfg.progress)
-        metrics_by_model = model_metrics(models, td, tuple(rg.smoothness_grids))
+        models = train_models(list(rg.models), cfg.models, hand, td, seed=run.seed, logger=run.logger, progress=cfg.progress,
+                              models_from=rg.models_from, fingerprint=manifest.get("fingerprint"))
+        metrics_by_model = model_metrics(models, td, hand, tuple(rg.smoothness_grids), cfg.evaluation.joints)
         train_seconds, timer = time.perf_counter() - timer, time.perf_counter()
         grasp_set = instantiate(cfg.grasp_set)
         grasps = td[grasp_set.select(td, manifest)]
@@ -39,7 +40,8 @@ def main(cfg: DictConfig) -> None:
             results = run_experiment(executor, grasps, pairs, trajs, rg.runs, run.seed, cfg.progress)
         sim_seconds, executions = time.perf_counter() - timer, int((~results["excluded"]).sum())
         save_results(run.dir, results, metrics_by_model)
-        metrics = {"train_seconds": train_seconds, "simulation_seconds": sim_seconds, "executions": executions,
+        metrics = {"anchor": rg.anchor, "seed": run.seed, "joints": cfg.evaluation.joints,
+                   "train_seconds": train_seconds, "simulation_seconds": sim_seconds, "executions": executions,
                    "executions_per_second": executions / sim_seconds, "excluded": int(results["excluded"].sum()),
                    "success_pct": {r["variant"]: r["success_mean"] for r in summary(results, metrics_by_model)}}
         run.finish(metrics, manifest)

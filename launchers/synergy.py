@@ -27,7 +27,7 @@ def main(cfg: DictConfig) -> None:
         metrics = {"model": model.name, "train_seconds": time.perf_counter() - start,
                    "latent_dim": model.latent_dim, "n_grasps": len(td), "seed": run.seed}
         model.save(run.dir)
-        metrics.update(evaluate(model, td, cfg.smoothness_grids))
+        metrics.update(evaluate(model, td, hand, cfg.smoothness_grids, cfg.evaluation.joints))
         run.finish(metrics, manifest)
         print(json.dumps(metrics, indent=2))
         if cfg.figures and model.latent_dim == 2:

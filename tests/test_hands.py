@@ -198,3 +198,24 @@ def test_shipped_hand_datagen_and_synergy_smoke(name, grasp_type, obj, thesis_ob
     held = td[td[schema.VERIFIED]]
     model = PCA(hand, latent_dim=1).fit(held if len(held) > 1 else td, seed=0, progress=False)
     assert torch.isfinite(model.decode(torch.zeros(1, 1))).all()
+
+
+@pytest.mark.parametrize("name, expected", [
+    # Shadow / ADROIT: all but the 2 wrist joints (fixed) and the 4 distal J0 (coupled to J1): 18 of 24
+    ("shadow", [2, 3, 4, 6, 7, 8, 10, 11, 12, 14, 15, 16, 17, 19, 20, 21, 22, 23]),
+    ("adroit", [2, 3, 4, 6, 7, 8, 10, 11, 12, 14, 15, 16, 17, 19, 20, 21, 22, 23]),
+    # iCub: nothing fixed, the 4 distal joints coupled: its 7 motors
+    ("icub", [0, 1, 2, 4, 5, 7, 9]),
+])
+def test_independent_joints_leave_out_the_fixed_and_the_coupled(name, expected):
+    hand = instantiate(OmegaConf.load(CONF / "hand" / f"{name}.yaml"))
+    assert hand.independent_joints == expected
+    dependent = {hand.joints[i] for i in set(range(hand.n_joints)) - set(expected)}
+    assert dependent == set(hand.fixed_joints) | set(hand.coupled)  # read from the config, not from names
+
+
+def test_independent_joints_of_a_hand_without_fixed_or_coupled_joints(tri):
+    assert tri.independent_joints == list(range(tri.n_joints))
+    cfg = synthetic_hand_config(Path(tri.mjcf))
+    held = HandSpec(**{**cfg, "fixed_joints": ["alpha_j0"], "coupled": {"beta_j2": {"driver": "beta_j1", "ratio": 1.0}}})
+    assert held.independent_joints == [i for i, j in enumerate(cfg["joints"]) if j not in ("alpha_j0", "beta_j2")]

@@ -1,10 +1,11 @@
-"""The regrasp report's success by pair class: classes, intervals, the paired test against joint."""
+"""The regrasp report's success by pair class: classes, intervals, the paired test against joint
+(the trajectory, not the execution, is the unit)."""
 
 import numpy as np
 
 from tensorsyn.regrasp.grasps import thumb_opposed
-from tensorsyn.regrasp.report import pair_class, pair_class_table
-from tensorsyn.stats import mcnemar_exact, wilson_interval
+from tensorsyn.regrasp.report import pair_class, pair_class_table, paired_pairs
+from tensorsyn.stats import paired_bootstrap, wilson_interval
 
 
 def test_thumb_opposition_of_the_shadow_types(shadow):
@@ -18,12 +19,16 @@ def test_pair_classes_and_paired_counts():
     v, p, s, g, r = map(np.array, zip(*rows))
     success = np.where(v == 0, p != 2, r < 2)  # variant 0 wins pairs 0-1, loses pair 2; joint half of the runs
     res = {"variant": v, "pair": p, "start": s, "goal": g, "run": r, "excluded": np.zeros(len(v), bool),
-           "success": success, "variants": np.array(["cvae", "joint"]),
+           "success": success, "variants": np.array(["cvae", "joint"]), "pairs": pairs,
            "grasp_type": np.array(["tripod", "tripod", "adduction_grip"]), "thumb_opposed": np.array([True, True, False])}
     np.testing.assert_array_equal(pair_class(res)[:12], [0] * 4 + [2] * 4 + [2] * 4)
     table = pair_class_table(res)
     assert "| cvae | 100.0% [51.0, 100.0] (n=4) | - | 50.0%" in table
-    a, b, pval = mcnemar_exact(success[v == 0], success[v == 1])
-    assert (a, b) == (4, 2) and abs(pval - 0.6875) < 1e-9 and "4 / 2, p=0.688" in table  # binomial(4 of 6)
+    # the trajectory is the unit: per-pair rates cvae (1, 1, 0) vs joint (0.5, 0.5, 0.5), 4 runs averaged in each
+    d, lo, hi = paired_bootstrap([100, 100, 0], [50, 50, 50])
+    assert abs(d - 50 / 3) < 1e-9 and -50 <= lo < d < hi <= 50
+    assert f"| {d:+.1f} [{lo:+.1f}, {hi:+.1f}] (n=3 pairs) |" in table
+    d, lo, hi, n = paired_pairs(res, 0, 1)
+    assert n == 3 and abs(d - 50 / 3) < 1e-9
     lo, hi = wilson_interval(0, 10)
     assert abs(lo) < 1e-12 and 0.25 < hi < 0.35  # sensible at a zero count (Wilson: 0.278)

@@ -123,3 +123,29 @@ def test_smoothness_rejects_degenerate_grids(plane):
         smoothness(model, plane, 1)
     with pytest.raises(ValueError, match="too large"):
         smoothness(PCA(HAND, 8).fit(plane, seed=0), plane, 25)
+
+
+@pytest.mark.parametrize("kind", ["fixed", "coupled", "independent"])
+def test_metrics_count_a_dependent_joint_only_over_all_joints(plane, kind):
+    """A decoder that moves one joint with the latent point: over ``independent`` joints the metrics
+    see it only when that joint is independent; over ``all`` always."""
+    from tensorsyn.synergy.metrics import metric_joints
+
+    joint = {"fixed": "robot0:WRJ1", "coupled": "robot0:FFJ0", "independent": "robot0:FFJ1"}[kind]
+    index = HAND.joint_index(joint)
+    assert (index in metric_joints(HAND)) == (kind == "independent") and metric_joints(HAND, "all") == list(range(24))
+
+    class Moved(PCA):
+        def decode(self, z, condition=None):
+            out = super().decode(z, condition).clone()
+            out[..., index] += 0.5 * z[..., 0]  # a bend the grasps do not have
+            return out
+
+    plain, moved = PCA(HAND, 2).fit(plane, seed=0), Moved(HAND, 2).fit(plane, seed=0)
+    for which in ("independent", "all"):
+        joints = metric_joints(HAND, which)
+        changed = which == "all" or kind == "independent"
+        for metric in (lambda m: reconstruction_error(m, plane, joints).mse, lambda m: smoothness(m, plane, 5, joints).mean):
+            assert (abs(metric(moved) - metric(plain)) > 1e-3) == changed, (which, kind)
+    with pytest.raises(ValueError, match="evaluation.joints='some'"):
+        metric_joints(HAND, "some")

@@ -60,15 +60,15 @@ def test_latent_trajectory_decodes_evenly_spaced_latents_between_the_encodings(d
 
 @pytest.mark.parametrize("name", ["ae", "cvae"])
 def test_anchored_trajectory_starts_at_the_held_grasp(name, cvae, data):
-    """The default: the first waypoint is the start posture itself (no jump of the reconstruction
+    """``start``: the first waypoint is the start posture itself (no jump of the reconstruction
     error away from the grasp the hand holds), the last the model's decoding of the goal; ``both``
     also ends at the goal. Every step is the decoded path's step plus the same share of the residuals."""
     model = cvae if name == "cvae" else AE(HAND, 2, epochs=10).fit(data, seed=0, progress=False)
     c = model.condition_of(data) if model.conditioned else None
     start, goal = data["posture"][:3], data["posture"][3:6]
     args = (c[:3], c[:3]) if c is not None else ()  # one condition per pair (one object, as in the regrasp)
-    start_only, both = interpolate(model, start, goal, *args), interpolate(model, start, goal, *args, anchor="both")
-    decoded = interpolate(model, start, goal, *args, anchor="none")
+    start_only, both = (interpolate(model, start, goal, *args, anchor=a) for a in ("start", "both"))
+    decoded = interpolate(model, start, goal, *args)  # the default: thesis 3.1.4's D(z)
     for anchored in (start_only, both):
         torch.testing.assert_close(anchored[:, 0], start, atol=1e-5, rtol=0)
         extra = anchored.diff(dim=1) - decoded.diff(dim=1)
@@ -76,7 +76,7 @@ def test_anchored_trajectory_starts_at_the_held_grasp(name, cvae, data):
     assert (decoded[:, 0] - start).norm(dim=-1).min() > 1e-3  # the decoded start is a jump away
     torch.testing.assert_close(start_only[:, -1], decoded[:, -1], atol=1e-5, rtol=0)
     torch.testing.assert_close(both[:, -1], goal, atol=1e-5, rtol=0)
-    module = RegraspTrajectory(model)(pairs(data, 3))[TRAJECTORY]
+    module = RegraspTrajectory(model, anchor="start")(pairs(data, 3))[TRAJECTORY]
     torch.testing.assert_close(module[:, 0], start, atol=1e-5, rtol=0)
     with pytest.raises(ValueError, match="regrasp.anchor"):
         RegraspTrajectory(model, anchor="goal")
@@ -119,6 +119,25 @@ def test_module_applies_condition_offset_to_the_decode_condition_only(cvae, data
     assert torch.allclose(firm, expected, atol=1e-6)
     assert torch.allclose(plain, interpolate(cvae, td["start", "posture"], td["goal", "posture"], c_start, c_goal))
     assert not torch.allclose(firm, plain)
+
+
+def test_anchored_residuals_are_decoded_with_each_ends_own_condition(cvae, data):
+    """Under a decode-condition offset the path no longer passes through D(E(start), c_start): the
+    anchors still remove each end's own reconstruction residual (the path's ends are reused only
+    when they were decoded with that end's condition)."""
+    td = pairs(data, 4)
+    (q0, q1), (c0, c1) = (td[e, "posture"] for e in ("start", "goal")), (cvae.condition_of(td[e]) for e in ("start", "goal"))
+    lowered = c0.clone()
+    lowered[:, cvae.condition_slices["object_size"]] -= 0.5
+    z0, z1 = cvae.encode(q0, c0)[0], cvae.encode(q1, c1)[0]
+    for condition in (None, lowered):
+        path = interpolate(cvae, q0, q1, c0, c1, condition=condition)
+        start_only = interpolate(cvae, q0, q1, c0, c1, condition=condition, anchor="start")
+        both = interpolate(cvae, q0, q1, c0, c1, condition=condition, anchor="both")
+        w = torch.linspace(0, 1, 10)[:, None]
+        r0, r1 = (q0 - cvae.decode(z0, c0))[:, None], (q1 - cvae.decode(z1, c1))[:, None]
+        torch.testing.assert_close(start_only, path + (1 - w) * r0, atol=1e-5, rtol=0)
+        torch.testing.assert_close(both, path + (1 - w) * r0 + w * r1, atol=1e-5, rtol=0)
 
 
 def test_module_keys_and_joint_baseline(cvae, data):

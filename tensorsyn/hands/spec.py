@@ -129,6 +129,14 @@ class HandSpec:
         return len(self.joints)
 
     @property
+    def independent_joints(self) -> list[int]:
+        """Indices (into ``joints``) of the joints a posture sets freely: neither in ``fixed_joints``
+        nor a ``coupled`` joint that follows its driver. The chapter-3 metrics are taken over these,
+        so a held wrist or a tendon-coupled J0 does not count as error or motion twice."""
+        dependent = set(self.fixed_joints) | set(dict(self.coupled))
+        return [i for i, j in enumerate(self.joints) if j not in dependent]
+
+    @property
     def grasp_type_names(self) -> list[str]:
         return list(self.grasp_type_specs)
 

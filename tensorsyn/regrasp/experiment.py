@@ -33,7 +33,7 @@ def start_posture(grasps: TensorDictBase) -> torch.Tensor:
 
 
 def trajectories(variants: Mapping[str, tuple[SynergyModel | None, Mapping[str, float]]], grasps: TensorDictBase,
-                 pairs: np.ndarray, steps: int, anchor: str = "start") -> dict[str, np.ndarray]:
+                 pairs: np.ndarray, steps: int, anchor: str = "none") -> dict[str, np.ndarray]:
     """[P, steps, n_joints] trajectory per variant: name -> (model or None for joint interpolation,
     condition offset applied while decoding); ``anchor`` as in :class:`RegraspTrajectory`."""
     pair_td = TensorDict({"start": grasps[torch.as_tensor(pairs[:, 0])], "goal": grasps[torch.as_tensor(pairs[:, 1])]},

@@ -3,14 +3,20 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import time
+from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+import torch
 
 from hydra.utils import instantiate
 from tensordict import TensorDictBase
 
-from tensorsyn.synergy import SynergyModel
+from tensorsyn.runs import RUN_RECORD, finished_runs
+from tensorsyn.synergy import SynergyModel, load
+from tensorsyn.synergy._io import CHECKPOINT_NAME
 from tensorsyn.synergy.evaluation import evaluate
 
 log = logging.getLogger(__name__)
@@ -19,11 +25,18 @@ JOINT = "joint"  # the joint-space interpolation baseline: no model
 
 
 def train_models(names: Sequence[str], model_cfgs: Mapping[str, Any], hand, td: TensorDictBase, *, seed: int,
-                 logger=None, progress: bool = True) -> dict[str, SynergyModel | None]:
-    """name -> trained model (``None`` for ``joint``), each built with ``instantiate(cfg, hand=hand)``."""
+                 logger=None, progress: bool = True, models_from: str | Path | None = None,
+                 fingerprint: str | None = None) -> dict[str, SynergyModel | None]:
+    """name -> trained model (``None`` for ``joint``), each built with ``instantiate(cfg, hand=hand)``.
+
+    ``models_from`` (a synergy sweep dir): take each model from the run there that trained the same
+    constructor config with the same ``seed`` on the dataset with this ``fingerprint`` instead of
+    training it again (the regrasp anchors and Table 3.1 then share their models); a model without
+    such a run is an error naming it."""
     unknown = [n for n in names if n != JOINT and n not in model_cfgs]
     if unknown:
         raise ValueError(f"regrasp.models: {unknown} have no config under `models` (have {sorted(model_cfgs)} and {JOINT!r})")
+    trained = _synergy_runs(Path(models_from), seed, fingerprint) if models_from else None
     out = {}
     for name in names:
         if name == JOINT:
@@ -32,7 +45,27 @@ def train_models(names: Sequence[str], model_cfgs: Mapping[str, Any], hand, td: 
         model = instantiate(model_cfgs[name], hand=hand)
         if model.latent_dim != 2:
             log.warning("models.%s.latent_dim=%d (the thesis' regrasping uses 2)", name, model.latent_dim)
-        out[name] = model.fit(td, seed=seed, logger=logger, progress=progress)
+        if trained is None:
+            out[name] = model.fit(td, seed=seed, logger=logger, progress=progress)
+            continue
+        match = [run for run, config in trained if config == model.config]
+        if not match:
+            raise ValueError(f"regrasp.models_from={models_from}: no finished synergy run trained models.{name} "
+                             f"({model.config}) with seed {seed} on dataset {fingerprint}")
+        out[name] = load(match[0], hand)
+        log.info("models.%s: loaded from %s", name, match[0])
+    return out
+
+
+def _synergy_runs(sweep_dir: Path, seed: int, fingerprint: str | None) -> list[tuple[Path, dict]]:
+    """(run dir, model constructor config) of the finished synergy runs below ``sweep_dir`` with this
+    training seed and dataset fingerprint."""
+    ok, _ = finished_runs(sweep_dir, CHECKPOINT_NAME)
+    out = []
+    for run in ok:
+        record = json.loads((run / RUN_RECORD).read_text()) if (run / RUN_RECORD).exists() else {}
+        if record.get("seed") == seed and record.get("data_manifest", {}).get("fingerprint") == fingerprint:
+            out.append((run, torch.load(run / CHECKPOINT_NAME, map_location="cpu", weights_only=True)["config"]))
     return out
 
 
@@ -51,11 +84,13 @@ def variants(models: Mapping[str, SynergyModel | None], condition_shift: Mapping
     return out
 
 
-def model_metrics(models: Mapping[str, SynergyModel | None], td: TensorDictBase, grids=(5, 15, 25)) -> dict[str, dict]:
-    """Reconstruction error and smoothness (tensorsyn.synergy.evaluation) of every model on ``td``."""
+def model_metrics(models: Mapping[str, SynergyModel | None], td: TensorDictBase, hand, grids=(5, 15, 25),
+                  joints: str = "independent") -> dict[str, dict]:
+    """Reconstruction error and smoothness (tensorsyn.synergy.evaluation, over ``hand``'s joint set
+    ``joints``) of every model on ``td``."""
     out = {}
     for name, model in models.items():
         if model is not None:
             start = time.perf_counter()
-            out[name] = {**evaluate(model, td, grids), "eval_seconds": time.perf_counter() - start}
+            out[name] = {**evaluate(model, td, hand, grids, joints), "eval_seconds": time.perf_counter() - start}
     return out

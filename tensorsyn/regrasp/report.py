@@ -14,8 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from tensorsyn.regrasp.models import JOINT  # noqa: E402
 from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs  # noqa: E402
-from tensorsyn.stats import mcnemar_exact, wilson_interval  # noqa: E402
+from tensorsyn.stats import wilson_interval  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -206,16 +207,34 @@ def correlation_plot(rows: list[dict], path: Path, grid: int = 15) -> Path | Non
     return path
 
 
-def claim_verdict(corr: list[dict], grid: int = 15) -> str:
-    """Thesis 3.2.3: smoother latent spaces (lower smoothness) regrasp better; reconstruction error does not predict it."""
-    by = {c["metric"]: c for c in corr}
-    s, r = by.get(f"smoothness_mean_n{grid}"), by.get("reconstruction_mse_deg2")
-    if s is None or r is None:
-        return "not testable: needs at least 3 synergy models with metrics"
-    holds = s["spearman"] < 0 and abs(s["spearman"]) > abs(r["spearman"])
-    return (f"{'holds' if holds else 'does not hold'}: Spearman rho(smoothness N={grid}, success) = {s['spearman']:+.2f} "
-            f"(p={s['spearman_p']:.2f}), rho(reconstruction MSE, success) = {r['spearman']:+.2f} (p={r['spearman_p']:.2f}), "
-            f"over {s['n_models']} models (criterion: smoothness rho < 0 and larger in magnitude than reconstruction's)")
+def smoothness_success_verdict(points: list[tuple[str, float, float]], grid: int = 15, n_boot: int = 10_000,
+                               seed: int = 0):
+    """Thesis 3.2.3's claim, smoother latent spaces regrasp better, from (model, smoothness, success %)
+    points (one per model and training seed): Spearman rho of smoothness (lower = smoother) with
+    success over the points, with a percentile interval from resampling the *models* (each with all
+    its seeds), so a model's seeds are never counted as independent models. The verdict is on -rho:
+    *holds* when the interval of -rho is above 0 (the smoother, the more success)."""
+    from tensorsyn.stats import judge, not_answerable
+
+    claim = f"Figure 3.7: smoother latent space (N={grid}) -> higher regrasp success (-Spearman rho)"
+    models = sorted({m for m, _, _ in points})
+    if len(models) < 3:
+        return not_answerable(claim, f"needs at least 3 synergy models with metrics, got {len(models)}")
+    x = {m: [(s, y) for mm, s, y in points if mm == m] for m in models}
+
+    def rho(sample):
+        xy = np.array([p for m in sample for p in x[m]])
+        return stats.spearmanr(xy[:, 0], xy[:, 1])[0] if np.ptp(xy[:, 0]) > 0 and np.ptp(xy[:, 1]) > 0 else np.nan
+    estimate = rho(models)
+    rng = np.random.default_rng(seed)
+    boot = np.array([rho([models[i] for i in rng.integers(0, len(models), len(models))]) for _ in range(n_boot)])
+    boot = boot[np.isfinite(boot)]
+    if not np.isfinite(estimate) or boot.size < n_boot // 2:
+        return not_answerable(claim, "smoothness or success does not vary over the models")
+    low, high = np.percentile(-boot, [2.5, 97.5])
+    seeds = len(points) // len(models)
+    return judge(claim, -estimate, low, high, len(points), f"models x seeds ({len(models)} x {seeds}; bootstrap over models)",
+                 reason=f"rho = {estimate:+.2f}")
 
 
 PAIR_CLASSES = ("same type", "cross type, both thumb-opposed", "with a grasp without thumb opposition")
@@ -227,14 +246,37 @@ def pair_class(results: dict[str, np.ndarray]) -> np.ndarray:
     return np.where(types[s] == types[g], 0, np.where(thumb[s] & thumb[g], 1, 2))
 
 
+def paired_by_pair(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, int]:
+    """a - b in percentage points over pairs, from [P, S] per-pair rates per training seed: each
+    pair's rates are averaged over the seeds where both have one (its start settled), then
+    :func:`tensorsyn.stats.paired_bootstrap` resamples the pairs. Returns (mean, low, high, pairs)."""
+    from tensorsyn.stats import paired_bootstrap
+
+    ok = ~(np.isnan(a) | np.isnan(b))
+    keep = ok.any(-1)
+    if not keep.any():
+        return np.nan, np.nan, np.nan, 0
+    with np.errstate(invalid="ignore"):
+        mean_a, mean_b = (np.nanmean(np.where(ok, x, np.nan)[keep], -1) for x in (a, b))
+    d, lo, hi = paired_bootstrap(100 * mean_a, 100 * mean_b)
+    return d, lo, hi, int(keep.sum())
+
+
+def paired_pairs(results: dict[str, np.ndarray], v: int, w: int) -> tuple[float, float, float, int]:
+    """Variant ``v`` minus variant ``w`` in one run, the trajectory (pair) as the unit: its perturbed
+    runs are averaged within it, never counted as independent (:func:`paired_by_pair`)."""
+    rate = trajectory_rates(results)
+    return paired_by_pair(rate[v][:, None], rate[w][:, None])
+
+
 def pair_class_table(results: dict[str, np.ndarray], baseline: str = "joint") -> str:
-    """Success by pair class, each with its 95% Wilson interval, and an exact McNemar test of each
-    variant against ``baseline`` on the same executions (pair, run; starts that did not settle are
-    excluded for every variant alike)."""
+    """Success by pair class, each with its 95% Wilson interval over executions (descriptive), and
+    each variant against ``baseline`` on the same trajectories: the mean per-pair success difference
+    with its bootstrap interval over pairs (:func:`paired_pairs`)."""
     names, cls = results["variants"].tolist(), pair_class(results)
     keep = ~results["excluded"]
-    order = np.lexsort((results["run"], results["pair"]))  # every variant's rows in the same (pair, run) order
-    head = ["variant", *PAIR_CLASSES, "all"] + ([f"vs {baseline}: only this / only {baseline}, p"] if baseline in names else [])
+    head = ["variant", *PAIR_CLASSES, "all"] + ([f"vs {baseline}: per-pair success difference (pp) [95% CI over pairs]"]
+                                                if baseline in names else [])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for v, name in enumerate(names):
         cells = []
@@ -244,12 +286,16 @@ def pair_class_table(results: dict[str, np.ndarray], baseline: str = "joint") ->
             lo, hi = wilson_interval(k, n)
             cells.append(f"{100 * k / n:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] (n={n})" if n else "-")
         if baseline in names:
-            mine, base = order[results["variant"][order] == v], order[results["variant"][order] == names.index(baseline)]
-            ok = keep[mine]
-            a, b, p = mcnemar_exact(results["success"][mine][ok], results["success"][base][ok])
-            cells.append("-" if name == baseline else f"{a} / {b}, p={p:.3g}")
+            d, lo, hi, n = paired_pairs(results, v, names.index(baseline))
+            cells.append("-" if name == baseline else f"{d:+.1f} [{lo:+.1f}, {hi:+.1f}] (n={n} pairs)")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _points(rows: list[dict], grid: int) -> list[tuple[str, float, float]]:
+    """(model, smoothness N=grid, success %) of the unshifted synergy models of one run's summary."""
+    key = f"smoothness_mean_n{grid}"
+    return [(r["variant"], r[key], r["success_mean"]) for r in rows if "@" not in r["variant"] and key in r]
 
 
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid: int = 15) -> dict[str, Path]:
@@ -272,12 +318,13 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid
                 f"Start grasps that did not hold during the settle phase: {int((~settled).sum())} of {settled.size} "
                 f"(start grasp x run); their executions are excluded.\n\n{success_table(rows, smoothness_grids)}\n\n"
                 f"## Smoothness vs reconstruction error as predictors of success\n\n{correlation_table(corr)}\n\n"
-                f"Thesis claim: {claim_verdict(corr, correlation_grid)}\n\n"
+                f"Thesis claim (one training seed: the interval is over models only):\n"
+                f"{smoothness_success_verdict(_points(rows, correlation_grid), correlation_grid).markdown('.2f')}\n\n"
                 f"## Grid smoothness next to the executed trajectories (success rate of each trajectory over "
                 f"its runs against its largest waypoint step, start jump and goal error)\n\n"
                 f"{trajectory_predictors(results, metrics, smoothness_grids)}\n")
         if "thumb_opposed" in results:
-            text += f"\n## Success by pair class (95% Wilson intervals; exact McNemar test against joint)\n\n" \
+            text += f"\n## Success by pair class (95% Wilson intervals; paired bootstrap over pairs against joint)\n\n" \
                     f"{pair_class_table(results)}\n"
         outputs[prefix + "success table"] = atomic_write_text(run_dir / "regrasp_report.md", text)
         atomic_write_text(run_dir / "regrasp_summary.json", json.dumps({"rows": rows, "correlations": corr}, indent=2))
@@ -286,3 +333,163 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid
         if plot is not None:
             outputs[prefix + "correlation plot"] = plot
     return outputs
+
+
+# ---- the chapter-3 results page (launchers/report.py report=thesis) ------------------------------
+REGRASP_COMMAND = ("python launchers/regrasp.py --multirun seed=0,1,2 regrasp.anchor=none,start regrasp.pairs=32 "
+                   "regrasp.models_from=outputs/thesis/chapter3/synergy/independent progress=false "
+                   "hydra.sweep.dir=outputs/thesis/chapter3/regrasp   # 32 of the 240 ordered pairs (CPU budget); "
+                   "leave out regrasp.pairs for all")
+DEFAULT_ANCHOR, ANCHOR_VARIANT = "none", "start"
+
+
+def load_runs(sweep_dir: Path) -> dict[str, dict[int, tuple[dict, dict]]]:
+    """anchor -> training seed -> (results, model metrics) of every finished regrasp run below
+    ``sweep_dir``; anchor and seed are read from each run's ``run.json`` (runs recorded before the
+    anchor option existed used ``start``; a grasp set over every type is its own entry)."""
+    found, _ = finished_runs(sweep_dir, RESULTS)
+    runs: dict[str, dict[int, tuple[dict, dict]]] = {}
+    for run_dir in found:
+        record = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").exists() else {}
+        config = record.get("config", {})
+        anchor, seed = str(config.get("regrasp", {}).get("anchor", "start")), int(record.get("seed", 0) or 0)
+        if config.get("grasp_set", {}).get("grasp_types", ()) is None:  # grasp_set=thesis_round_robin: every type
+            anchor += ", every grasp type"
+        if seed in runs.get(anchor, {}):
+            log.warning("%s: a second regrasp run with anchor=%s, seed=%d; keeping the first", run_dir, anchor, seed)
+            continue
+        runs.setdefault(anchor, {})[seed] = load_results(run_dir)
+    return runs
+
+
+def _rates(seeds: dict[int, tuple[dict, dict]]) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """(variants, [V, P, S] per-pair success rate per training seed, pairs) over runs that share
+    their variants and pairs (the comparisons are paired by trajectory)."""
+    first = next(iter(seeds.values()))[0]
+    names, pairs = first["variants"].tolist(), first["pairs"]
+    for results, _ in seeds.values():
+        if results["variants"].tolist() != names or not np.array_equal(results["pairs"], pairs):
+            raise ValueError("regrasp runs of one anchor differ in variants or pairs: they cannot be paired")
+    return names, np.stack([trajectory_rates(r) for r, _ in seeds.values()], axis=-1), pairs
+
+
+def _success_cells(seeds: dict[int, tuple[dict, dict]]) -> dict[str, tuple[float, float, float, int]]:
+    """variant -> mean over training seeds of its success % (each seed: mean over runs), 95% t interval."""
+    from tensorsyn.stats import t_interval
+
+    per: dict[str, list[float]] = {}
+    for results, metrics in seeds.values():
+        for row in summary(results, metrics):
+            per.setdefault(row["variant"], []).append(row["success_mean"])
+    return {v: (*t_interval(x), len(x)) for v, x in per.items()}
+
+
+def _metric_means(seeds: dict[int, tuple[dict, dict]], key: str) -> dict[str, float]:
+    per: dict[str, list[float]] = {}
+    for _, metrics in seeds.values():
+        for model, m in metrics.items():
+            if key in m:
+                per.setdefault(model, []).append(m[key])
+    return {m: float(np.mean(v)) for m, v in per.items()}
+
+
+def _correlation_points(seeds: dict[int, tuple[dict, dict]], grid: int) -> list[tuple[str, float, float]]:
+    return [p for results, metrics in seeds.values() for p in _points(summary(results, metrics), grid)]
+
+
+def thesis_parts(sweep_dir: Path, grids=(5, 15, 25), correlation_grid: int = 15) -> list:
+    """Figure 3.7 for the chapter-3 page: success per model over training seeds for both anchors,
+    each model against joint interpolation and the two anchors against each other with the
+    trajectory (ordered pair) as the unit, the thesis' claims judged, the anchor departure with its
+    measured effect. No runs: one part naming the command that makes them."""
+    from tensorsyn.results_page import Departure, PagePart
+    from tensorsyn.stats import judge, not_answerable
+
+    sweep_dir, grids = Path(sweep_dir), tuple(grids)
+    title = "Figure 3.7: in-hand regrasping in MuJoCo"
+    runs = load_runs(sweep_dir) if sweep_dir.is_dir() else {}
+    departure = Departure("3.1.4", "the trajectory is the decoded latent line, q_k = D(z_k), z_k evenly spaced from "
+                          "E(q_start) to E(q_goal)", "`regrasp.anchor: none` (D(z_k))", f"regrasp.anchor={ANCHOR_VARIANT}")
+    if DEFAULT_ANCHOR not in runs:
+        return [PagePart(title, departures=[departure], commands=[REGRASP_COMMAND],
+                         notes=[f"No finished regrasp run with the thesis' `anchor: {DEFAULT_ANCHOR}` under `{sweep_dir}`: "
+                                "the command above fills it (anchors found: " + (", ".join(sorted(runs)) or "none") + ")."])]
+    anchors = [a for a in (DEFAULT_ANCHOR, ANCHOR_VARIANT, *sorted(set(runs) - {DEFAULT_ANCHOR, ANCHOR_VARIANT})) if a in runs]
+    cells = {a: _success_cells(runs[a]) for a in anchors}
+    smooth = _metric_means(runs[DEFAULT_ANCHOR], f"smoothness_mean_n{correlation_grid}")
+    mse = _metric_means(runs[DEFAULT_ANCHOR], "reconstruction_mse_deg2")
+    names, rates, pairs = _rates(runs[DEFAULT_ANCHOR])
+    head = ["variant", *(f"success %, anchor={a}: mean over seeds [95% t CI], seeds" for a in anchors),
+            f"smoothness N={correlation_grid} (deg)", "reconstruction MSE (deg^2)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for v in sorted(names, key=lambda v: -cells[DEFAULT_ANCHOR][v][0]):
+        row = []
+        for a in anchors:
+            m, lo, hi, n = cells[a].get(v, (np.nan, np.nan, np.nan, 0))
+            row.append("-" if not n else f"{m:.1f} [{lo:.1f}, {hi:.1f}], {n}" if np.isfinite(lo) else f"{m:.1f}, {n}")
+        row += [f"{smooth[v]:.1f}" if v in smooth else "-", f"{mse[v]:.0f}" if v in mse else "-"]
+        lines.append("| " + " | ".join([v, *row]) + " |")
+    tables = [("Success per model (thesis Figure 3.7)", "\n".join(lines))]
+
+    # Trajectory-level paired comparisons: each variant against joint, per anchor; the anchors against each other.
+    head = ["variant", *(f"vs joint, anchor={a}: per-pair success difference (pp) [95% CI over pairs]" for a in anchors)]
+    if ANCHOR_VARIANT in runs:
+        head.append(f"anchor {ANCHOR_VARIANT} - {DEFAULT_ANCHOR} (pp) [95% CI over pairs]")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    per_anchor = {a: _rates(runs[a]) for a in anchors}
+    effects = []
+    for v in names:
+        if v == JOINT:
+            continue
+        row = []
+        for a in anchors:
+            n_a, r_a, _ = per_anchor[a]
+            if v in n_a and JOINT in n_a:
+                d, lo, hi, n = paired_by_pair(r_a[n_a.index(v)], r_a[n_a.index(JOINT)])
+                row.append(f"{d:+.1f} [{lo:+.1f}, {hi:+.1f}] (n={n})")
+            else:
+                row.append("-")
+        if ANCHOR_VARIANT in runs:
+            n_s, r_s, p_s = per_anchor[ANCHOR_VARIANT]
+            common = sorted(set(runs[DEFAULT_ANCHOR]) & set(runs[ANCHOR_VARIANT]))
+            if v in n_s and np.array_equal(p_s, pairs) and common:
+                si = [list(runs[ANCHOR_VARIANT]).index(s) for s in common]
+                di = [list(runs[DEFAULT_ANCHOR]).index(s) for s in common]
+                d, lo, hi, n = paired_by_pair(r_s[n_s.index(v)][:, si], rates[names.index(v)][:, di])
+                row.append(f"{d:+.1f} [{lo:+.1f}, {hi:+.1f}] (n={n})")
+                effects.append(f"{v} {d:+.1f} [{lo:+.1f}, {hi:+.1f}]")
+            else:
+                row.append("-")
+        lines.append(f"| {v} | " + " | ".join(row) + " |")
+    tables.append(("Paired comparisons, the trajectory (ordered grasp pair) as the unit: each pair's success rate "
+                   "averaged over its perturbed runs and the training seeds, bootstrap over pairs", "\n".join(lines)))
+    if effects:
+        departure = Departure(departure.section, departure.thesis, departure.default, departure.variant,
+                              f"success, {ANCHOR_VARIANT} - {DEFAULT_ANCHOR}, pp per pair [95% CI over {len(pairs)} pairs]: "
+                              + "; ".join(effects))
+
+    verdicts = []
+    for a in anchors:
+        v = smoothness_success_verdict(_correlation_points(runs[a], correlation_grid), correlation_grid)
+        verdicts.append(type(v)(**{**v.__dict__, "claim": f"{v.claim}, anchor={a}"}))
+    if "cvae" in names:
+        for other in [n for n in names if n not in ("cvae",) and "@" not in n]:
+            d, lo, hi, n = paired_by_pair(rates[names.index("cvae")], rates[names.index(other)])
+            verdicts.append(judge(f"Figure 3.7: cVAE regrasps more often than {other} (anchor={DEFAULT_ANCHOR}, pp)",
+                                  d, lo, hi, n, "trajectories (pairs; bootstrap)"))
+    else:
+        verdicts.append(not_answerable("Figure 3.7: cVAE regrasps more often than every other model", "no cvae variant ran"))
+    seeds = {a: sorted(runs[a]) for a in anchors}
+    first = next(iter(runs[DEFAULT_ANCHOR].values()))[0]
+    runs_per = len(np.unique(first["run"]))
+    notes = [f"Training seeds per anchor: {seeds}; {len(pairs)} ordered pairs x {runs_per} perturbed runs per trajectory "
+             f"(the thesis: 240 x 5); {int(first['excluded'].sum())} of {first['excluded'].size} executions of seed "
+             f"{sorted(runs[DEFAULT_ANCHOR])[0]} excluded (start grasp not settled).",
+             "Figure 3.7's box plot over runs is replaced by the mean over training seeds with its 95% t interval; "
+             "model comparisons are paired by trajectory (not by execution: the 5 perturbed runs of one trajectory "
+             "are not independent)."]
+    grasp_set = Departure("3.2.3", "16 grasps of the red box on its large side (types not given), all 240 ordered pairs",
+                          "16 grasps of box_large side x, round robin over the thumb-opposed types there "
+                          "(`grasp_set: default`; README, regrasp section)", "grasp_set=thesis_round_robin")
+    return [PagePart(title, tables=tables, verdicts=verdicts, departures=[departure, grasp_set], commands=[REGRASP_COMMAND],
+                     notes=notes)]

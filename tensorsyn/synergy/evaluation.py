@@ -14,16 +14,20 @@ from tensordict import TensorDictBase  # noqa: E402
 
 from tensorsyn.data import schema  # noqa: E402
 from tensorsyn.synergy.base import SynergyModel  # noqa: E402
-from tensorsyn.synergy.metrics import latent_grid, reconstruction_error, smoothness  # noqa: E402
+from tensorsyn.synergy.metrics import latent_grid, metric_joints, reconstruction_error, smoothness  # noqa: E402
 
 
-def evaluate(model: SynergyModel, td: TensorDictBase, grids=(5, 15, 25)) -> dict[str, float]:
-    """Flat metric dict: reconstruction mse (deg^2), joint rmse (deg), smoothness mean/std per grid."""
-    rec = reconstruction_error(model, td)
-    out = {"reconstruction_mse_deg2": rec.mse, "joint_rmse_deg": rec.joint_rmse}
+def evaluate(model: SynergyModel, td: TensorDictBase, hand, grids=(5, 15, 25), joints: str = "independent") -> dict:
+    """Flat metric dict: reconstruction mse (deg^2), joint rmse (deg), smoothness mean/std per grid,
+    over ``hand``'s joint set ``joints`` (:func:`~tensorsyn.synergy.metrics.metric_joints`), which is
+    recorded with its size so a report never mixes the sets."""
+    index = metric_joints(hand, joints)
+    rec = reconstruction_error(model, td, index)
+    out = {"joints": joints, "n_metric_joints": len(index), "n_posture_entries": len(hand.joints),
+           "reconstruction_mse_deg2": rec.mse, "joint_rmse_deg": rec.joint_rmse}
     if model.latent_dim == 2:
         for n in grids:
-            s = smoothness(model, td, n)
+            s = smoothness(model, td, n, index)
             out[f"smoothness_mean_n{n}"], out[f"smoothness_std_n{n}"] = s.mean, s.std
     return out
 

@@ -1,12 +1,15 @@
 """Evaluation of synergy models: reconstruction error and latent-space smoothness (thesis 3.1.1).
 
-Both report degrees, the unit of the thesis' Figure 3.5 and Tables 3.1-3.2.
+Both report degrees, the unit of the thesis' Figure 3.5 and Tables 3.1-3.2, over a chosen set of
+joints: by default the hand's independent ones (:func:`metric_joints`), so a joint held fixed or one
+that only follows its driver is not counted as error or motion.
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import Sequence
 
 import torch
 from tensordict import TensorDictBase
@@ -15,6 +18,18 @@ from tensorsyn.synergy.base import SynergyModel
 from tensorsyn.synergy.keys import POSTURE
 
 MAX_GRID_VERTICES = 2**20
+JOINT_SETS = ("independent", "all")  # evaluation.joints (conf/evaluation/chapter3.yaml)
+
+
+def metric_joints(hand, which: str = "independent") -> list[int]:
+    """Posture indices the metrics are taken over: ``independent`` (the hand's
+    :attr:`~tensorsyn.hands.HandSpec.independent_joints`, the thesis' joint space) or ``all`` (every
+    entry of the posture vector, fixed and coupled joints included)."""
+    if which == "independent":
+        return list(hand.independent_joints)
+    if which == "all":
+        return list(range(len(hand.joints)))
+    raise ValueError(f"evaluation.joints={which!r}: expected one of {list(JOINT_SETS)}")
 
 
 @dataclass(frozen=True)
@@ -22,9 +37,10 @@ class ReconstructionError:
     """``mse``: mean over grasps of the squared Euclidean joint-space error, deg^2.
 
     This is the thesis' definition (3.1.1: Euclidean norm between the original and the
-    reconstructed posture, then the mean squared error over the dataset) and what Figure 3.5 plots;
-    for PCA it equals the sum of the dropped eigenvalues of the posture covariance.
-    ``joint_rmse`` = sqrt(mse / n_joints): the typical error of one joint, degrees.
+    reconstructed posture, then the mean squared error over the dataset) and what Figure 3.5 plots,
+    over the evaluated joints; for PCA on all joints it equals the sum of the dropped eigenvalues of
+    the posture covariance. ``joint_rmse`` = sqrt(mse / evaluated joints): the typical error of one
+    joint, degrees.
     """
 
     mse: float
@@ -45,13 +61,18 @@ class Smoothness:
 
 
 @torch.no_grad()
-def reconstruction_error(model: SynergyModel, td: TensorDictBase) -> ReconstructionError:
-    """Encode every grasp of ``td`` (with its own condition), decode its mean latent point, compare."""
+def reconstruction_error(model: SynergyModel, td: TensorDictBase, joints: Sequence[int] | None = None
+                         ) -> ReconstructionError:
+    """Encode every grasp of ``td`` (with its own condition), decode its mean latent point, compare
+    on ``joints`` (posture indices; None: all)."""
     posture = td.get(POSTURE).to(torch.float32)
     condition = model.condition_of(td)
     loc = model.encode(posture, condition)[0]
-    error = torch.rad2deg(model.decode(loc, condition) - posture).pow(2).sum(-1).mean()
-    return ReconstructionError(mse=float(error), joint_rmse=float((error / posture.shape[-1]).sqrt()))
+    diff = model.decode(loc, condition) - posture
+    if joints is not None:
+        diff = diff[..., list(joints)]
+    error = torch.rad2deg(diff).pow(2).sum(-1).mean()
+    return ReconstructionError(mse=float(error), joint_rmse=float((error / diff.shape[-1]).sqrt()))
 
 
 def latent_grid(low: torch.Tensor, high: torch.Tensor, n: int) -> torch.Tensor:
@@ -87,8 +108,10 @@ def grid_smoothness(postures: torch.Tensor, grid_dims: int) -> tuple[torch.Tenso
 
 
 @torch.no_grad()
-def smoothness(model: SynergyModel, td: TensorDictBase | None = None, n: int = 5) -> Smoothness:
-    """Thesis 3.1.1 smoothness on an n x n grid over the bounding box of ``td``'s encoded grasps.
+def smoothness(model: SynergyModel, td: TensorDictBase | None = None, n: int = 5,
+               joints: Sequence[int] | None = None) -> Smoothness:
+    """Thesis 3.1.1 smoothness on an n x n grid over the bounding box of ``td``'s encoded grasps,
+    distances over ``joints`` (posture indices; None: all).
 
     Without ``td`` the model's training-set box and distinct training conditions are used. A
     conditioned model decodes the whole grid once per distinct condition value (all in one call)
@@ -110,5 +133,7 @@ def smoothness(model: SynergyModel, td: TensorDictBase | None = None, n: int = 5
         grid = grid.expand(len(conditions), *grid.shape)
         conditions = conditions.reshape(len(conditions), *[1] * model.latent_dim, -1)
     postures = torch.rad2deg(model.decode(grid, conditions))
+    if joints is not None:
+        postures = postures[..., list(joints)]
     mean, std = grid_smoothness(postures, model.latent_dim)
     return Smoothness(float(mean.mean()), float(std.mean()), n, len(conditions) if model.conditioned else 1)

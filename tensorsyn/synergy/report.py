@@ -13,12 +13,27 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tensorsyn.runs import finished_runs  # noqa: E402
+from tensorsyn.runs import atomic_write_text, finished_runs  # noqa: E402
 
 log = logging.getLogger(__name__)
 
 
 MSE_HEADER = "reconstruction MSE (deg^2: squared joint errors summed over the joints, mean over grasps)"
+DEFAULT_JOINTS = "independent"  # conf/evaluation/chapter3.yaml evaluation.joints
+
+
+def joint_set(row: dict) -> str:
+    """The joint set a run's metrics were taken over (``evaluation.joints``); runs from before the
+    field existed summed over the whole posture vector."""
+    return str(row.get("joints", "all"))
+
+
+def by_joint_set(rows: list[dict]) -> dict[str, list[dict]]:
+    """joint set -> its runs, the default set first: a table never mixes metrics over different joints."""
+    out: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        out[joint_set(r)].append(r)
+    return dict(sorted(out.items(), key=lambda kv: kv[0] != DEFAULT_JOINTS))
 
 
 def collect_metrics(sweep_dir: Path) -> list[dict]:
@@ -132,14 +147,18 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
 
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Path]:
     """The chapter-3 report of a synergy sweep: smoothness and reconstruction tables (markdown) and
-    the Figure 3.5 plot."""
+    the Figure 3.5 plot, one set per joint set the runs were evaluated on (the default set under the
+    plain names, another set with its name appended, e.g. ``smoothness_table_all.md``)."""
     sweep_dir = Path(sweep_dir)
-    rows = collect_metrics(sweep_dir)
-    outputs = {"smoothness table": sweep_dir / "smoothness_table.md",
-               "reconstruction table": sweep_dir / "reconstruction_table.md"}
-    outputs["smoothness table"].write_text(smoothness_table(rows, smoothness_grids) + "\n")
-    outputs["reconstruction table"].write_text(reconstruction_table(rows) + "\n")
-    outputs["reconstruction plot"] = reconstruction_plot(rows, sweep_dir / "reconstruction_error.png")
+    outputs = {}
+    for joints, rows in by_joint_set(collect_metrics(sweep_dir)).items():
+        suffix, label = ("", "") if joints == DEFAULT_JOINTS else (f"_{joints}", f" ({joints} joints)")
+        note = f"Metrics over the {joints} joints ({rows[0].get('n_metric_joints', '?')} posture entries).\n\n"
+        smooth, rec = sweep_dir / f"smoothness_table{suffix}.md", sweep_dir / f"reconstruction_table{suffix}.md"
+        if any(r.get("latent_dim") == 2 for r in rows):
+            outputs[f"smoothness table{label}"] = atomic_write_text(smooth, note + smoothness_table(rows, smoothness_grids) + "\n")
+        outputs[f"reconstruction table{label}"] = atomic_write_text(rec, note + reconstruction_table(rows) + "\n")
+        outputs[f"reconstruction plot{label}"] = reconstruction_plot(rows, sweep_dir / f"reconstruction_error{suffix}.png")
     return outputs
 
 
@@ -167,11 +186,12 @@ def dataset_spread(td, hand, grasp_types: list[str], grids=(5, 15, 25)) -> tuple
     deviation (degrees; mean and max over the joints that move), of the idle fingers' joints
     (:func:`idle_joints`: median and max) and within an object x side cell (an operator's repeats),
     the share of the posture variance between the types' mean postures, and a 2-D PCA's smoothness
-    on the whole set (for PCA a direct function of the spread along its first two components)."""
+    on the whole set over the independent joints, like Table 3.1 (for PCA a direct function of the
+    spread along its first two components)."""
     import torch
 
     from tensorsyn.data import schema
-    from tensorsyn.synergy.metrics import smoothness
+    from tensorsyn.synergy.metrics import metric_joints, smoothness
     from tensorsyn.synergy.pca import PCA
 
     q = torch.rad2deg(td[schema.POSTURE].double())
@@ -195,7 +215,7 @@ def dataset_spread(td, hand, grasp_types: list[str], grids=(5, 15, 25)) -> tuple
                      "within_cell_std_mean": float(torch.stack(within).mean()) if within else float("nan")})
     total = q.var(0, correction=0).sum() * len(q)
     pca = PCA(hand, latent_dim=2).fit(td, seed=0)
-    smooth = {n: smoothness(pca, td, n) for n in grids}
+    smooth = {n: smoothness(pca, td, n, metric_joints(hand)) for n in grids}  # the default joint set, as Table 3.1
     overall = q.std(0, correction=0)[moving]
     out = {"grasps": len(q), "joint_std_median": float(overall.median()), "joint_std_max": float(overall.max()),
            "between_type_variance_share": float(between.sum() / total), "per_type": rows,
@@ -207,7 +227,7 @@ def dataset_spread(td, hand, grasp_types: list[str], grids=(5, 15, 25)) -> tuple
              "|---|---:|---|---|---|"]
     lines += [f"| {r['grasp_type']} | {r['grasps']} | {r['joint_std_mean']:.1f} / {r['joint_std_max']:.1f} | "
               f"{r['idle_joint_std_median']:.1f} / {r['idle_joint_std_max']:.1f} | {r['within_cell_std_mean']:.1f} |" for r in rows]
-    lines += ["", "| 2-D PCA smoothness (mean, std; deg) | " + " | ".join(f"N={n}" for n in grids) + " |",
+    lines += ["", f"| 2-D PCA smoothness (mean, std; deg; {len(metric_joints(hand))} independent joints) | " + " | ".join(f"N={n}" for n in grids) + " |",
               "|---|" + "---|" * len(grids),
               "| this dataset | " + " | ".join(f"({smooth[n].mean:.1f}, {smooth[n].std:.1f})" for n in grids) + " |",
               "| thesis Table 3.1 (438 teleoperated Shadow grasps) | "
@@ -225,3 +245,137 @@ def write_dataset_spread(td, hand, run_dir: Path) -> str:
     atomic_write_text(Path(run_dir) / "dataset_spread.json", json.dumps(stats, indent=2))
     atomic_write_text(Path(run_dir) / "dataset_spread.md", text + "\n")
     return text
+
+
+# ---- the chapter-3 results page (launchers/report.py report=thesis) ------------------------------
+_SWEEP = "outputs/thesis/chapter3/synergy"
+_MODELS = "pca,ae,vae,cvae,bcgplvm_linear,bcgplvm_mlp,bcgplvm_rbf"
+_SUBDIR = "'hydra.sweep.subdir=${evaluation.joints}/${hydra:runtime.choices.model}_d${model.latent_dim}_s${seed}'"
+_COMMON = f"seed=0,1,2 model={_MODELS} figures=false progress=false hydra.sweep.dir={_SWEEP} {_SUBDIR}"
+SYNERGY_COMMANDS = [
+    f"python launchers/synergy.py --multirun model.latent_dim=2 {_COMMON}   # Table 3.1",
+    f"python launchers/synergy.py --multirun model.latent_dim=2 evaluation.joints=all {_COMMON}   # the all-entries variant",
+    f"python launchers/synergy.py --multirun 'model.latent_dim=24,1,8' {_COMMON}   # Figure 3.5 (README: 1,2,4,8,16,24)",
+]
+
+
+def _seed_values(rows: list[dict], model: str, dim: int, key: str) -> dict[int, float]:
+    return {int(r.get("seed", 0)): float(r[key]) for r in rows if r["model"] == model and r["latent_dim"] == dim and key in r}
+
+
+def _paired(better: dict[int, float], worse: dict[int, float]) -> tuple[list[float], list[float]]:
+    seeds = sorted(set(better) & set(worse))
+    return [better[s] for s in seeds], [worse[s] for s in seeds]
+
+
+def _lower_is_better(claim: str, rows: list[dict], dim: int, key: str, winner: str, others: list[str]):
+    """Verdicts of "``winner`` has the lowest ``key``" against each of ``others``, paired by training
+    seed (judge_seeds on other - winner, so *holds* = the winner's value is lower)."""
+    from tensorsyn.stats import judge_seeds, not_answerable
+
+    out = []
+    mine = _seed_values(rows, winner, dim, key)
+    for other in others:
+        theirs = _seed_values(rows, other, dim, key)
+        if not mine or not theirs:
+            out.append(not_answerable(f"{claim} vs {other}", f"no {winner} or {other} run at latent dim {dim}"))
+            continue
+        worse, better = _paired(theirs, mine)  # value(other) - value(winner) > 0 holds
+        out.append(judge_seeds(f"{claim} vs {other}", [-b for b in better], [-w for w in worse]))
+    return out
+
+
+def _runner_up(rows: list[dict], dim: int, key: str, winner: str) -> str | None:
+    """The other model with the lowest seed-mean ``key`` at ``dim``: beating it is being lowest."""
+    means = {m: np.mean(list(_seed_values(rows, m, dim, key).values())) for m in sorted({r["model"] for r in rows})
+             if m != winner and _seed_values(rows, m, dim, key)}
+    return min(means, key=means.get) if means else None
+
+
+def table31_verdicts(rows: list[dict], grids=(5, 15, 25)) -> list:
+    """The thesis' Table 3.1 / Figure 3.5 claims (3.2.2), each judged over training seeds."""
+    from tensorsyn.stats import judge, not_answerable, t_interval
+
+    verdicts = []
+    for n in grids:
+        key = f"smoothness_mean_n{n}"
+        others = [m for m in ("pca", "ae", "vae") if _seed_values(rows, m, 2, key)]
+        best = _runner_up(rows, 2, key, "cvae")
+        verdicts += _lower_is_better(f"Table 3.1: cVAE smoother (lower mean smoothness, N={n}, deg)", rows, 2, key,
+                                     "cvae", others + ([best] if best and best not in others else []))
+    for n in grids:
+        key, best = f"smoothness_std_n{n}", _runner_up(rows, 2, f"smoothness_std_n{n}", "pca")
+        if best:
+            verdicts += _lower_is_better(f"Table 3.1: PCA lowest smoothness std (N={n}, deg; against the runner-up)",
+                                         rows, 2, key, "pca", [best])
+    for dim in sorted({r["latent_dim"] for r in rows}):
+        best = _runner_up(rows, dim, "reconstruction_mse_deg2", "bcgplvm_rbf")
+        if best and _seed_values(rows, "bcgplvm_rbf", dim, "reconstruction_mse_deg2"):
+            verdicts += _lower_is_better(f"Figure 3.5: RBF BC-GPLVM lowest reconstruction error (dim {dim}, deg^2; "
+                                         "against the runner-up)", rows, dim, "reconstruction_mse_deg2", "bcgplvm_rbf", [best])
+    full = max((int(r.get("n_posture_entries", 0)) for r in rows), default=0)
+    for model in ("vae", "cvae"):
+        values = list(_seed_values(rows, model, full, "reconstruction_mse_deg2").values())
+        claim = f"Figure 3.5: {model} error stays above 0 at the full latent dim (the KL term; dim {full}, deg^2)"
+        if not values:
+            verdicts.append(not_answerable(claim, f"no {model} run at the full latent dim ({full or 'unknown'})"))
+            continue
+        mean, low, high = t_interval(values)
+        verdicts.append(judge(claim, mean, low, high, len(values), "training seeds"))
+    return verdicts
+
+
+def _joint_set_effect(default: list[dict], variant: list[dict], grids) -> str:
+    """What counting every posture entry changes, at latent dim 2, seed means: each model's N=5
+    smoothness and reconstruction MSE (default -> variant) and whether the N=5 ordering moves."""
+    if not variant:
+        return "not measured"
+    key = f"smoothness_mean_n{grids[0]}"
+    cells, order = [], {}
+    for name, rows in (("default", default), ("variant", variant)):
+        means = {m: np.mean(list(_seed_values(rows, m, 2, key).values())) for m in sorted({r["model"] for r in rows})
+                 if _seed_values(rows, m, 2, key)}
+        order[name] = sorted(means, key=means.get)
+    for m in order["variant"]:
+        s = [np.mean(list(_seed_values(rows, m, 2, k).values()) or [np.nan]) for rows in (default, variant)
+             for k in (key, "reconstruction_mse_deg2")]
+        cells.append(f"{m} {s[0]:.1f} -> {s[2]:.1f} deg, {s[1]:.0f} -> {s[3]:.0f} deg^2")
+    same = "unchanged" if order["default"] == order["variant"] else f"{' < '.join(order['default'])} -> {' < '.join(order['variant'])}"
+    return (f"latent dim 2, mean over seeds, N={grids[0]} smoothness and reconstruction MSE (independent -> all): "
+            + "; ".join(cells) + f"; N={grids[0]} ordering {same}")
+
+
+def thesis_parts(sweep_dir: Path, grids=(5, 15, 25)) -> list:
+    """Table 3.1 and Figure 3.5 for the chapter-3 page: the tables over the default (independent)
+    joints, the all-joints variant beside them, a verdict per claim over training seeds, and the
+    departures with their effect measured from the variant runs."""
+    from tensorsyn.results_page import Departure, PagePart
+
+    sweep_dir, grids = Path(sweep_dir), tuple(grids)
+    title = "Table 3.1 and Figure 3.5: smoothness and reconstruction error of the synergy models"
+    try:
+        sets = by_joint_set(collect_metrics(sweep_dir))
+    except FileNotFoundError:
+        return [PagePart(title, commands=SYNERGY_COMMANDS,
+                         notes=[f"No finished synergy run under `{sweep_dir}`: the commands above fill it."])]
+    default, variant = sets.get(DEFAULT_JOINTS, []), sets.get("all", [])
+    tables, notes = [], []
+    for joints, rows in sets.items():
+        n_joints = rows[0].get("n_metric_joints", "?")
+        label = (f"over the {n_joints} independent joints" if joints == DEFAULT_JOINTS
+                 else f"over {joints} {n_joints} posture entries (evaluation.joints={joints}, the variant)")
+        if any(r["latent_dim"] == 2 for r in rows):
+            tables.append((f"Table 3.1 (latent dim 2) {label}", smoothness_table(rows, grids)))
+        tables.append((f"Figure 3.5: reconstruction error against latent dim {label}", reconstruction_table(rows)))
+    seeds = sorted({int(r.get("seed", 0)) for r in default or variant})
+    notes.append(f"Training seeds {seeds}; each cell is the mean over seeds ± their sd; verdicts are paired by seed "
+                 "(t interval over seeds of the difference).")
+    departures = [Departure("3.1.1", "reconstruction error and smoothness in the hand's joint space",
+                            "the independent joints (`HandSpec.independent_joints`: not `fixed_joints`, not `coupled`; "
+                            f"{default[0].get('n_metric_joints', '?') if default else '?'} on this hand)",
+                            "evaluation.joints=all", _joint_set_effect(default, variant, grids))]
+    verdicts = table31_verdicts(default, grids) if default else []
+    if not default:
+        notes.append(f"No run over the default ({DEFAULT_JOINTS}) joints: no verdicts.")
+    return [PagePart(title, tables=tables, verdicts=verdicts, departures=departures, commands=SYNERGY_COMMANDS,
+                     notes=notes)]

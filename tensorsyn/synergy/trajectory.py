@@ -42,7 +42,7 @@ def interpolate(
     *,
     steps: int = STEPS,
     condition: torch.Tensor | None = None,
-    anchor: str = "start",
+    anchor: str = "none",
 ) -> torch.Tensor:
     """Regrasp trajectory [..., steps, n_joints] from posture ``start`` to ``goal`` (radians).
 
@@ -51,15 +51,19 @@ def interpolate(
     ``condition`` (default ``start_condition``; e.g. the start's with a smaller object size).
     Conditions are ignored by unconditioned models.
 
-    ``anchor`` says where the decoded path is pinned to the given postures. ``"none"``: the decoded
-    points (thesis 3.1.4 literally; the first waypoint D(E(start)) is a jump of the start's
-    reconstruction error away from the grasp the hand holds). ``"start"``: waypoint k gets
+    ``anchor`` says where the decoded path is pinned to the given postures. ``"none"`` (the
+    default): the decoded points D(z_k), thesis 3.1.4; the first waypoint D(E(start)) is a jump of
+    the start's reconstruction error away from the grasp the hand holds. ``"start"``: waypoint k gets
     (1 - k/(steps-1)) r_start added, r = q - D(E(q)) the start's reconstruction residual (decoded with
     its own condition): the trajectory starts at ``start`` and blends into the decoded path, which it
     follows to the model's own decoding of the goal. ``"both"``: the goal's residual is blended in
     too (k/(steps-1) r_goal), so it also ends at ``goal``; for a linear model (PCA) this is exactly
     joint interpolation, and a model differs from it only by the curvature of its decoded path.
     Each step is the decoded path's step plus the same share of the residuals.
+
+    Cost: one encode of the two ends and one decode of the path; an end's residual reuses the path's
+    own first / last point when that point was decoded with the end's condition (``condition``
+    left None), so anchoring adds a decode only under a decode-condition offset.
     """
     if anchor not in ANCHORS:
         raise ValueError(f"regrasp.anchor={anchor!r}: expected one of {list(ANCHORS)}")
@@ -68,12 +72,19 @@ def interpolate(
         pair_condition = torch.stack((start_condition, goal_condition))
     ends = torch.stack((start, goal))
     z = model.encode(ends, pair_condition)[0]
-    condition = start_condition if condition is None else condition
+    own = condition is None  # the path is decoded with the start's own condition
+    condition = start_condition if own else condition
     path = model.decode(_lerp(z[0], z[1], steps), None if condition is None else condition.unsqueeze(-2))
     if anchor == "none":
         return path
-    residual = ends - model.decode(z, pair_condition)  # [2, ..., n_joints]
-    return path + _lerp(residual[0], residual[1] if anchor == "both" else torch.zeros_like(residual[1]), steps)
+    decoded_start = path[..., 0, :] if own or not model.conditioned else model.decode(z[0], start_condition)
+    residual_start = start - decoded_start
+    residual_goal = torch.zeros_like(residual_start)
+    if anchor == "both":
+        same_goal_condition = not model.conditioned or (own and (goal_condition is None or start_condition is None
+                                                                 or torch.equal(start_condition, goal_condition)))
+        residual_goal = goal - (path[..., -1, :] if same_goal_condition else model.decode(z[1], goal_condition))
+    return path + _lerp(residual_start, residual_goal, steps)
 
 
 class RegraspTrajectory(TensorDictModuleBase):
@@ -87,7 +98,7 @@ class RegraspTrajectory(TensorDictModuleBase):
 
     def __init__(
         self, model: SynergyModel | None, steps: int = STEPS, condition_offset: Mapping[str, float] | None = None,
-        anchor: str = "start",
+        anchor: str = "none",
     ):
         super().__init__()
         if anchor not in ANCHORS:
@@ -121,7 +132,7 @@ class RegraspTrajectory(TensorDictModuleBase):
                 condition_tensor(start, keys),
                 condition_tensor(goal, keys),
                 steps=self.steps,
-                condition=condition_tensor(start, keys, self.condition_offset),
+                condition=condition_tensor(start, keys, self.condition_offset) if self.condition_offset else None,
                 anchor=self.anchor,
             )
         return tensordict.set(TRAJECTORY, trajectory)

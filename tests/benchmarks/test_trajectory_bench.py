@@ -1,4 +1,5 @@
-"""Time to generate one 10-step regrasp trajectory per model, on one CPU thread (thesis Table 3.3).
+"""Time to generate one 10-step regrasp trajectory per model, on one CPU thread (thesis Table 3.3),
+and the call counts that keep it fast (one encode, one decode per trajectory).
 
 Run with ``.venv/bin/python -m pytest --benchmark-only --benchmark-enable tests/benchmarks``.
 Models are trained for a few epochs on 500 synthetic postures: the cost of a trajectory depends on
@@ -44,3 +45,23 @@ def test_trajectory_time(benchmark, name, data):
         c0, c1 = (None, None) if condition is None else (condition[0], condition[1])
         trajectory = benchmark(interpolate, model, start, goal, c0, c1)
     assert trajectory.shape == (10, HAND.n_joints)
+
+
+@pytest.mark.parametrize("anchor", ["none", "start", "both"])
+def test_a_trajectory_is_one_encode_and_one_decode(anchor, data, monkeypatch):
+    """The default D(z) and the anchored variants decode the latent path once: an anchor's residual
+    reuses the path's end decoded with that end's condition (anchor=start decoding the ends again
+    was what made trajectories 1.5-2x slower); only a decode-condition offset costs one more decode."""
+    from tensorsyn.synergy import CVAE
+
+    model = CVAE(HAND, 2, epochs=1).fit(data, seed=0, progress=False)
+    calls = {"encode": 0, "decode": 0}
+    for name in calls:
+        original = getattr(model, name)
+        monkeypatch.setattr(model, name, lambda *a, _f=original, _n=name, **k: calls.__setitem__(_n, calls[_n] + 1) or _f(*a, **k))
+    c = model.condition_of(data)
+    interpolate(model, data["posture"][0], data["posture"][1], c[0], c[0], anchor=anchor)
+    assert calls == {"encode": 1, "decode": 1}
+    calls.update(encode=0, decode=0)
+    interpolate(model, data["posture"][0], data["posture"][1], c[0], c[0], condition=c[0] * 0.5, anchor=anchor)
+    assert calls == {"encode": 1, "decode": {"none": 1, "start": 2, "both": 3}[anchor]}
