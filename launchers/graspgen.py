@@ -35,7 +35,7 @@ def main(cfg: DictConfig) -> None:
             path, _ = merge_shards(hand, out_dir, out_dir / "dataset")
             td, manifest = load_dataset(path, hand)
             metrics.update(dataset=str(path), grasps=len(td), held=int(td[schema.VERIFIED].sum()),
-                           heuristic=heuristic_baseline(td, manifest, objects))
+                           generated_data=heuristic_baseline(td, manifest, objects))  # after redraw-until-fit: not the heuristic's score
         run.finish(metrics, manifest)
         if td is not None:
             print("figure:", object_pose_figure(td[td[schema.VERIFIED]], manifest, objects, cfg.figure_object,

@@ -28,7 +28,7 @@ def test_graspgen_sampler_and_report(tmp_path):
     data = Path(metrics["out_dir"])
     assert data.parent == tmp_path / "generated" and data.name.startswith("n8_seed0_")
     assert metrics["grasps"] == 32 and metrics["shards_total"] == 8 and metrics["held"] > 0
-    assert 0 <= metrics["heuristic"]["average"] <= 100
+    assert 0 <= metrics["generated_data"]["average"] <= 100
     assert (data / "dataset" / "manifest.json").exists() and (tmp_path / "gen" / "run.json").exists()
 
     run = tmp_path / "sweep" / "model3_vmf"
@@ -42,10 +42,16 @@ def test_graspgen_sampler_and_report(tmp_path):
         assert (run / name).exists(), name
     stdout = _run("report.py", "report=sampler", f"sweep_dir={tmp_path / 'sweep'}")
     assert "Table 5.2" in stdout and (tmp_path / "sweep" / "sampler_tables.md").exists()
+    # one protocol: the heuristic on the same draws (unplaceable draws fail), both offset rules, the rotation stage
+    assert m["heuristic"]["n"] == m["success"]["n"] and m["test_offsets"] == "data"
+    assert "fit_filter" in m["success"] and "fit_filter" in m["heuristic"]
+    assert set(m["offset_variants"]) == {"thesis"} and m["offset_variants"]["thesis"]["n"] == m["success"]["n"]
+    assert len(m["rotation_stage"]["kl_per_dim"]) == 4 and "kappa" in m["rotation_stage"]
     # trained=<run dir>: the same sampler evaluated again with other test-time offsets, not retrained
     again = tmp_path / "offsets" / "model3_vmf"
     _run("sampler.py", *TINY, roots, "eval_per_cell=1", "figure_object=box_small", f"trained={run}",
-         "sampler.test_offsets.grasp_size=0.006", f"hydra.run.dir={again}")
+         "sampler.test_offsets=thesis", "also_offsets=[]", f"hydra.run.dir={again}")
     m2 = json.loads((again / "metrics.json").read_text())
-    assert m2["trained"] == str(run) and m2["test_offsets"]["grasp_size"] == 0.006 and m["test_offsets"]["grasp_size"] == -0.005
-    assert m2["success"]["n"] == m["success"]["n"]
+    assert m2["trained"] == str(run) and m2["test_offsets"] == "thesis" and m2["offset_variants"] == {}
+    assert m2["success"] == m["offset_variants"]["thesis"]  # same sampler, same draws, same rule
+    assert m2["heuristic"] == m["heuristic"]                # the cached heuristic of this seed and draw set

@@ -179,3 +179,61 @@ def test_placements_starting_inside_the_object_are_redrawn(shadow, thesis_object
     assert drawn > 16 and kept.fits.sum() == min(fitting, 16)
     assert (overlap[kept.fits.numpy()] <= h.cfg.max_overlap).all(), overlap
     assert (overlap[~kept.fits.numpy()] > h.cfg.max_overlap).all(), overlap
+
+
+class _StubExecutor:
+    """Physics that holds every grasp; ``overlap`` (m) is every start state's deepest overlap."""
+
+    def __init__(self, overlap=0.0):
+        self.overlap = overlap
+
+    def start_overlap(self, objects, posture, position, quaternion):
+        return np.full(len(objects), self.overlap)
+
+    def execute(self, objects, posture, position, quaternion):
+        from types import SimpleNamespace
+
+        return SimpleNamespace(held=np.ones(len(objects), bool))
+
+
+def test_heuristic_score_counts_unplaceable_draws_as_failures(shadow, thesis_objects):
+    """box_large's 3 and 8 cm sides do not fit this palmar pinch's closing path (only the 5 cm side
+    does): on the three sides the evaluation cycles through, the heuristic places one draw in three.
+    Even when the physics holds all three, the score is 1/3 (not a redraw), and the fit-filtered
+    variant is the success among the placeable draws. A start overlap above max_overlap: none placeable."""
+    from tensorsyn.sampling.evaluation import evaluate_heuristic
+
+    posture = _bundled_postures(shadow, "palmar_pinch", 1).expand(6, -1)
+    h = OppositionHeuristic(shadow, open_fraction=0.3)
+    args = (thesis_objects, ["box_large"], ["palmar_pinch"], 6, 0)
+    table = evaluate_heuristic(_FixedPrior(posture), h, _StubExecutor(), *args)
+    assert table["n"] == 6 and table["average"] == pytest.approx(100 / 3) and table["executed_held"] == 100
+    assert table["fit_filter"]["placeable_share"] == pytest.approx(1 / 3)
+    assert table["fit_filter"]["success"]["average"] == 100 and table["fit_filter"]["success"]["n"] == 2
+    inside = evaluate_heuristic(_FixedPrior(posture), h, _StubExecutor(overlap=h.cfg.max_overlap + 1e-3), *args)
+    assert inside["average"] == 0 and inside["fit_filter"]["success"] is None
+
+
+def test_palm_spin_is_deterministic_and_faces_the_palm(shadow, thesis_objects):
+    """spin=palm: the same placement whatever the generator; one of the object's two other canonical
+    axes lies along the palm normal's part perpendicular to the aligned axis."""
+    from tensorsyn.sampling.heuristic import HeuristicConfig
+
+    posture = _bundled_postures(shadow, "tripod", 4)
+    h = OppositionHeuristic(shadow, HeuristicConfig(spin="palm"), open_fraction=0.3)
+    box = thesis_objects["box_medium"]
+    a = h.place(posture, ["tripod"] * 4, [box] * 4, torch.Generator().manual_seed(0), axis=torch.tensor([0, 1, 2, 1]))
+    b = h.place(posture, ["tripod"] * 4, [box] * 4, torch.Generator().manual_seed(9), axis=torch.tensor([0, 1, 2, 1]))
+    torch.testing.assert_close(a.rotation, b.rotation)
+    u = a.opposition[:, 1] - a.opposition[:, 0]
+    u = u / u.norm(dim=-1, keepdim=True)
+    normal = torch.tensor(shadow.palm_normal, dtype=torch.float64)
+    target = normal - (u @ normal)[:, None] * u
+    target = target / target.norm(dim=-1, keepdim=True)
+    axes = quat_rotate(a.rotation[:, None, :].expand(-1, 3, -1), torch.eye(3, dtype=torch.float64).expand(4, -1, -1))
+    along = (axes * u[:, None]).sum(-1).abs()
+    assert torch.allclose(along[torch.arange(4), a.axis], torch.ones(4, dtype=torch.float64), atol=1e-6)
+    facing = (axes * target[:, None]).sum(-1).abs().max(dim=1).values
+    assert torch.allclose(facing, torch.ones(4, dtype=torch.float64), atol=1e-6)
+    with pytest.raises(ValueError, match="heuristic.spin='up'"):
+        HeuristicConfig(spin="up")

@@ -38,7 +38,8 @@ def _data(n=256, seed=0):
         schema.ROTATION: rot,
         schema.GRASP_TYPE: schema.one_hot([TYPES[k] for k in kind], VOCABULARY),
         OBJECT_TYPE: torch.nn.functional.one_hot(obj, 2).float(),
-        schema.SIDE_SIZE: side, schema.GRASP_SIZE: side - 0.005, schema.OBJECT_GRASP_SIZE: side + 0.01,
+        # the data's own offsets differ per grasp type: tripod Gs = s - 0.5 cm, tip pinch s + 0.5 cm
+        schema.SIDE_SIZE: side, schema.GRASP_SIZE: side - 0.005 + 0.01 * kind, schema.OBJECT_GRASP_SIZE: side + 0.01,
     }, batch_size=[n])
 
 
@@ -96,6 +97,32 @@ def test_cascade_samples_complete_grasps_and_learns_rotations(trained, tmp_path,
     trained.save(tmp_path)
     again = load_sampler(tmp_path, shadow).sample(cond, torch.Generator().manual_seed(0))
     torch.testing.assert_close(again[schema.POSITION], out[schema.POSITION])
+
+
+def test_test_time_offsets_data_per_type_and_thesis(trained, shadow):
+    """Default: the data's median Gs - s and Os - s per grasp type; ``thesis``: its constants for all."""
+    assert trained.test_offsets == "data"
+    assert trained.info["data_offsets"]["tip_pinch"]["grasp_size"] == pytest.approx(0.005, abs=1e-6)
+    cond = trained.condition(["tripod", "tip_pinch"], "box_medium", 0.026)
+    torch.testing.assert_close(cond[schema.GRASP_SIZE], torch.tensor([0.021, 0.031]))
+    torch.testing.assert_close(cond[schema.OBJECT_GRASP_SIZE], torch.tensor([0.036, 0.036]))
+    trained.test_offsets = "thesis"
+    try:
+        torch.testing.assert_close(trained.condition(["tripod", "tip_pinch"], "box_medium", 0.026)[schema.GRASP_SIZE],
+                                   torch.tensor([0.021, 0.021]))
+    finally:
+        trained.test_offsets = "data"
+    with pytest.raises(ValueError, match="test_offsets='median'"):
+        GraspSampler(shadow, trained.stages, test_offsets="median")
+
+
+def test_rotation_diagnosis(trained):
+    """The rotation stage's latent use and concentration: one KL per latent dimension, angles in degrees."""
+    d = trained.rotation_diagnosis(_data(), torch.Generator().manual_seed(0))
+    assert d["stage"] == "rotation" and len(d["kl_per_dim"]) == trained.latent_dim == len(d["latent_move_per_dim_deg"])
+    assert all(k >= 0 for k in d["kl_per_dim"]) and 0 <= d["latent_move_deg"] <= 180
+    # the rotation is a fixed quaternion per object: a concentrated head, samples near their mean
+    assert d["kappa"]["median"] > 10 and d["sample_spread_deg"] < 60
 
 
 def test_unknown_grasp_type_and_side_size_outside_training(trained):

@@ -20,6 +20,7 @@ heuristic:               # the object's faces at the opposition points on the po
   path: [0.3, 1.6]       # closing path = joint angles scaled by lam in this range
   path_points: 66
   max_overlap: 0.002     # m, placements whose open start lies deeper inside the object are redrawn (collision check)
+  spin: random           # spin about the aligned axis: random (uniform; the thesis does not say) | palm (deterministic variant)
 execution:
   close_time: 0.5        # s, gravity off, finger targets ramp closed
   shake_time: 1.0        # s, gravity off: forward-back, then left-right

@@ -9,6 +9,8 @@ epochs: 200
 batch_size: 128
 lr: 0.001
 kl_weight: 0.05
-test_offsets:            # thesis 5.2.2: Gs = s - 0.5 cm, Os = s + 1.0 cm for side size s
-  grasp_size: -0.005
-  object_grasp_size: 0.01
+# Test-time Gs, Os from the side size s (thesis 5.2.2): data = the training data's own median
+# grasp_size - s and object_grasp_size - s per grasp type (this hand's tip distance relative to the
+# side); thesis = the thesis' constants Gs = s - 0.5 cm, Os = s + 1.0 cm (its hand's); or a mapping
+# {grasp_size: m, object_grasp_size: m}.
+test_offsets: data

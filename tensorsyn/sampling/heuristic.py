@@ -4,7 +4,11 @@ Precision grasps hold the object between two opposition segments (thumb tip with
 tripod, writing tripod, lateral tripod and tip pinch; thumb tip with the index middle segment for
 palmar pinch and parallel extension: ``opposition`` of each grasp type in ``conf/hand/*.yaml``).
 The object goes to the midpoint of the two segments' contact points and one of its three canonical
-axes is aligned with the opposition axis; the free spin about that axis is drawn at random.
+axes is aligned with the opposition axis. The thesis leaves the spin about that axis open:
+``spin: random`` (default) draws it uniformly; ``spin: palm`` (a variant) turns the object so that
+the one of its two other canonical axes (either sign) closest to the hand's outward palm normal
+(``HandSpec.palm_normal``) points along the normal's part perpendicular to the opposition axis, a
+deterministic rule that makes the rotation a function of the posture and the side.
 
 The posture a prior samples has its own opening, unrelated to the object: placed at that posture's
 midpoint, an object wider than the opening starts inside the fingers and one narrower is never
@@ -39,8 +43,9 @@ from tensorsyn.data import schema
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.hands.mjcf import joint_limits
 from tensorsyn.objects import ObjectSpec
-from tensorsyn.rotations import axis_angle_quat, canonical, quat_between, quat_mul
+from tensorsyn.rotations import axis_angle_quat, canonical, quat_between, quat_mul, quat_rotate
 
+SPINS = ("random", "palm")
 CHAPTER5_TYPES = ("tripod", "palmar_pinch", "parallel_extension", "writing_tripod", "lateral_tripod", "tip_pinch")
 
 
@@ -59,6 +64,7 @@ class HeuristicConfig:
     path: tuple[float, float] = (0.3, 1.6)  # range of the closing-path scale lam searched
     path_points: int = 66
     max_overlap: float = 0.002     # m, deepest hand-object overlap allowed at the open start (placement check)
+    spin: str = "random"           # spin about the aligned axis: random (uniform) | palm (see the module doc)
 
     def __post_init__(self) -> None:
         self.path = tuple(float(x) for x in self.path)
@@ -66,6 +72,8 @@ class HeuristicConfig:
                 and 0 < self.path[0] < self.path[1] and self.path_points >= 3 and self.max_overlap >= 0):
             raise ValueError(f"heuristic: need squeeze >= 0, clearance >= 0, max_draws >= 1, "
                              f"0 < path[0] < path[1], path_points >= 3, max_overlap >= 0; got {self}")
+        if self.spin not in SPINS:
+            raise ValueError(f"heuristic.spin={self.spin!r}: expected one of {SPINS}")
 
 
 @dataclass
@@ -162,7 +170,24 @@ class OppositionHeuristic:
         align = quat_between(e, u)  # e . u = u_axis; flip e when negative so the arc is < 180 deg
         flip = quat_between(-e, u)
         align = torch.where(((e * u).sum(-1) < 0)[:, None], flip, align)
-        spin = torch.rand(B, generator=generator, dtype=torch.float64) * 2 * math.pi
+        if cfg.spin == "palm":
+            spin = self.palm_spin(align, axis, u)
+        else:
+            spin = torch.rand(B, generator=generator, dtype=torch.float64) * 2 * math.pi
         rotation = canonical(quat_mul(axis_angle_quat(u, spin), align))
         command = self.along_path(posture, lam_squeeze[rows, axis])
         return Placement(opp.mean(dim=1), rotation, axis, opp, command, fits[rows, axis])
+
+    def palm_spin(self, align: torch.Tensor, axis: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        """[B] spin (rad) about ``u`` after ``align`` that turns the closest of the object's two other
+        canonical axes (either sign) onto the palm normal's part perpendicular to ``u``."""
+        normal = torch.tensor(self.hand.palm_normal, dtype=torch.float64).expand_as(u)
+        target = normal - (normal * u).sum(-1, keepdim=True) * u
+        target = target / target.norm(dim=-1, keepdim=True).clamp(min=1e-9)  # (normal along u: spin 0 below)
+        others = torch.stack([(axis + 1) % 3, (axis + 2) % 3], dim=1)                      # [B, 2]
+        e = torch.nn.functional.one_hot(others, 3).double()                              # [B, 2, 3]
+        cand = quat_rotate(align[:, None, :].expand(-1, 2, -1), e)                       # [B, 2, 3], perpendicular to u
+        cand = torch.cat([cand, -cand], dim=1)                                           # either sign
+        best = (cand * target[:, None, :]).sum(-1).argmax(dim=1)
+        a = cand[torch.arange(len(u)), best]
+        return torch.atan2((torch.linalg.cross(a, target, dim=-1) * u).sum(-1), (a * target).sum(-1))

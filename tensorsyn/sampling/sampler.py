@@ -27,17 +27,50 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 
 from tensorsyn.data import schema
+from tensorsyn.sampling import vmf
 from tensorsyn.sampling.cvae import ROTATION, PartsCVAE
 from tensorsyn.sampling.keys import OBJECT_TYPE
 from tensorsyn.rotations import canonical
 from tensorsyn.synergy._io import atomic_torch_save
 from tensorsyn.synergy.base import CHECKPOINT_FORMAT
+from tensorsyn.synergy.nets import gaussian_posterior
 from tensorsyn.synergy.training import optimize
 
 PARTS = {schema.POSTURE: None, schema.POSITION: 3, ROTATION: 4}
 SCALARS = (schema.GRASP_SIZE, schema.OBJECT_GRASP_SIZE)
 ONE_HOTS = (schema.GRASP_TYPE, OBJECT_TYPE)
 CHECKPOINT = "sampler.pt"
+# Test-time sizes Gs, Os from the side size s to grasp (thesis 5.2.2): offsets added to s. "thesis" is
+# the thesis' constants (g_s = s - 0.5 cm, o_s = s + 1.0 cm: its own hand's tip distance relative to
+# the side); "data" (default) the training data's own relation per grasp type (data_offsets); a
+# mapping gives other constants.
+THESIS_OFFSETS = {schema.GRASP_SIZE: -0.005, schema.OBJECT_GRASP_SIZE: 0.01}
+OFFSET_RULES = ("data", "thesis")
+
+
+def check_offsets(rule) -> str | dict[str, float]:
+    """``test_offsets`` as "data", "thesis" or {grasp_size: m, object_grasp_size: m}; else a ValueError."""
+    if isinstance(rule, str):
+        if rule not in OFFSET_RULES:
+            raise ValueError(f"sampler.test_offsets={rule!r}: expected one of {OFFSET_RULES} or a mapping {list(SCALARS)}")
+        return rule
+    rule = {str(k): float(v) for k, v in dict(rule).items()}
+    if sorted(rule) != sorted(SCALARS):
+        raise ValueError(f"sampler.test_offsets: a mapping needs exactly the keys {list(SCALARS)}, got {sorted(rule)}")
+    return rule
+
+
+def data_offsets(td: TensorDictBase, grasp_types: Sequence[str], vocabulary: Sequence[str]) -> dict[str, dict[str, float]]:
+    """Per grasp type, the median of grasp_size - side and object_grasp_size - side (m) over ``td``:
+    the data's own test-time offsets (its hand's tip distance relative to the side it grasps)."""
+    kind = td.get(schema.GRASP_TYPE).argmax(-1)
+    side = td.get(schema.SIDE_SIZE).double()
+    out = {}
+    for t in grasp_types:
+        rows = kind == list(vocabulary).index(t)
+        if rows.any():
+            out[str(t)] = {k: float((td.get(k).double()[rows] - side[rows]).median()) for k in SCALARS}
+    return out
 
 
 class _Normaliser(nn.Module):
@@ -84,7 +117,7 @@ class GraspSampler(nn.Module):
 
     def __init__(self, hand, stages: Mapping[str, Mapping[str, Sequence[str]]], rotation_head: str = "vmf",
                  latent_dim: int = 4, hidden: Sequence[int] = (64, 64), epochs: int = 200, batch_size: int = 128,
-                 lr: float = 1e-3, kl_weight: float = 0.05, test_offsets: Mapping[str, float] | None = None):
+                 lr: float = 1e-3, kl_weight: float = 0.05, test_offsets: str | Mapping[str, float] = "data"):
         super().__init__()
         self.joints = [str(j) for j in hand.joints]  # hydra passes ``hand`` as a structured config: fields only
         self.n_joints = len(self.joints)
@@ -94,8 +127,7 @@ class GraspSampler(nn.Module):
                        for n, s in dict(stages).items()}
         self.rotation_head, self.latent_dim, self.hidden = str(rotation_head), int(latent_dim), [int(h) for h in hidden]
         self.epochs, self.batch_size, self.lr, self.kl_weight = int(epochs), int(batch_size), float(lr), float(kl_weight)
-        # Test-time sizes from the side size s to grasp (thesis 5.2.2): Gs = s - 0.5 cm, Os = s + 1.0 cm.
-        self.test_offsets = dict(test_offsets or {schema.GRASP_SIZE: -0.005, schema.OBJECT_GRASP_SIZE: 0.01})
+        self.test_offsets = check_offsets(test_offsets)
         self._check_stages()
         self.generator: torch.Generator | None = None
         self.norm = nn.ModuleDict()
@@ -158,8 +190,22 @@ class GraspSampler(nn.Module):
         self.info = {"objects": [str(o) for o in object_names], "grasp_types": [str(t) for t in grasp_types],
                      "side_range": {str(o): [float(side[oid == i].min()), float(side[oid == i].max())]
                                     for i, o in enumerate(object_names) if (oid == i).any()},
-                     "n_train": len(td)}
+                     "n_train": len(td),
+                     "data_offsets": data_offsets(td, grasp_types, self.grasp_type_vocabulary)}
         return self
+
+    def offsets(self, grasp_types: Sequence[str]) -> dict[str, torch.Tensor]:
+        """[B] test-time offsets (m) of Gs and Os for each row's grasp type, by ``test_offsets``."""
+        rule = self.test_offsets
+        if rule == "data":
+            known = self.info.get("data_offsets", {})
+            missing = sorted(set(grasp_types) - set(known))
+            if missing:
+                raise ValueError(f"test_offsets=data: no training grasps of type {missing} to take offsets from; "
+                                 f"the data has {sorted(known)}")
+            return {k: torch.tensor([known[t][k] for t in grasp_types], dtype=torch.float32) for k in SCALARS}
+        constants = THESIS_OFFSETS if rule == "thesis" else rule
+        return {k: torch.full((len(grasp_types),), constants[k], dtype=torch.float32) for k in SCALARS}
 
     # ---- TensorDict interface ------------------------------------------------------------------
     def stage(self, name: str) -> TensorDictModule:
@@ -173,7 +219,7 @@ class GraspSampler(nn.Module):
         return TensorDictSequential(*[self.stage(n) for n in self.stages])
 
     def condition(self, grasp_type: str | Sequence[str], obj: str | Sequence[str], side_size, n: int | None = None) -> TensorDict:
-        """Test-time conditions for grasping a side of size ``side_size`` (m): Gs, Os by ``test_offsets``.
+        """Test-time conditions for grasping a side of size ``side_size`` (m): Gs, Os by :meth:`offsets`.
 
         Raises for an unknown grasp type or object; warns, naming the trained range, when a side size
         lies outside what the object was trained on (the model would extrapolate).
@@ -196,10 +242,9 @@ class GraspSampler(nn.Module):
                               f"is outside the trained range {lo * 100:.2f}-{hi * 100:.2f} cm: the sampler extrapolates")
         gt = schema.one_hot(types, self.grasp_type_vocabulary, f"grasp types of hand {self.hand_name!r}")
         ot = torch.nn.functional.one_hot(torch.tensor([self.info["objects"].index(o) for o in objs]), len(self.info["objects"]))
+        offsets = self.offsets(types)
         return TensorDict({schema.GRASP_TYPE: gt, OBJECT_TYPE: ot.float(), schema.SIDE_SIZE: side,
-                           schema.GRASP_SIZE: side + self.test_offsets[schema.GRASP_SIZE],
-                           schema.OBJECT_GRASP_SIZE: side + self.test_offsets[schema.OBJECT_GRASP_SIZE]},
-                          batch_size=[len(types)])
+                           **{k: side + offsets[k] for k in SCALARS}}, batch_size=[len(types)])
 
     @torch.no_grad()
     def sample(self, td: TensorDictBase, generator: torch.Generator | None = None) -> TensorDictBase:
@@ -209,6 +254,39 @@ class GraspSampler(nn.Module):
             return self.module(td)
         finally:
             self.generator = None
+
+    @torch.no_grad()
+    def rotation_diagnosis(self, td: TensorDictBase, generator: torch.Generator, rows: int = 1000) -> dict:
+        """Whether the rotation stage uses its latent, measured on (up to ``rows`` of) the training grasps:
+        ``kl_per_dim`` (nats, the posterior's KL to N(0, I) per latent dimension; ~0 = unused), the
+        rotation angle (deg, median) between the decoded mean rotations of two prior draws of z
+        (``latent_move_deg``) and of z and z + 1 along each dimension (``latent_move_per_dim_deg``),
+        the vMF head's concentration ``kappa`` (median, quartiles) and the median angle of a vMF
+        sample from its mean (``sample_spread_deg``)."""
+        name = next(n for n, s in self.stages.items() if ROTATION in s["targets"])
+        spec, net = self.stages[name], self.nets[name]
+        td = td[torch.randperm(len(td), generator=generator)[:rows]]
+        data = {k: self.norm[k](td.get(k).float().reshape(len(td), -1)) for k in spec["targets"] + spec["condition"]}
+        data[ROTATION] = canonical(td.get(ROTATION).double()).float()
+        c = torch.cat([data[k] for k in spec["condition"]], -1) if spec["condition"] else torch.zeros(len(td), 0)
+        x = torch.cat([data[t] for t in spec["targets"]], -1)
+        loc, scale = gaussian_posterior(net.encoder(torch.cat([x, c], -1)))
+        kl = (0.5 * (loc.pow(2) + scale.pow(2) - 1) - scale.log()).mean(0)
+        angle = lambda a, b: torch.rad2deg(2 * (a * b).sum(-1).abs().clamp(max=1).acos())
+        z = torch.randn(len(td), self.latent_dim, generator=generator)
+        mean = net.decode(z, c)
+        other = net.decode(torch.randn(len(td), self.latent_dim, generator=generator), c)[ROTATION]
+        per_dim = [float(angle(mean[ROTATION], net.decode(z + torch.eye(self.latent_dim)[d], c)[ROTATION]).median())
+                   for d in range(self.latent_dim)]
+        out = {"stage": name, "head": self.rotation_head, "rows": len(td), "kl_per_dim": [float(v) for v in kl],
+               "latent_move_deg": float(angle(mean[ROTATION], other).median()), "latent_move_per_dim_deg": per_dim}
+        if self.rotation_head == "vmf":
+            kappa = mean["kappa"]
+            drawn = vmf.sample(mean[ROTATION].double(), kappa.double(), generator)
+            out.update(kappa={"median": float(kappa.median()), "q25": float(kappa.quantile(0.25)),
+                              "q75": float(kappa.quantile(0.75))},
+                       sample_spread_deg=float(angle(drawn, mean[ROTATION].double()).median()))
+        return out
 
     # ---- checkpoint ----------------------------------------------------------------------------
     def config(self) -> dict:
