@@ -50,7 +50,10 @@ runner:                   # tensorsyn/control/experiment.py
   methods: [feedback, no_release, open_loop, open_loop_tight]   # open_loop: the dataset's grasp size; _tight: g_min
   seeds: ["${seed}"]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
   latent: prior           # prior: one N(0, I) sample per grasp (thesis 4.2.3); dataset: the posterior mean of the recorded grasp
-  candidates: 256         # latent=prior: prior samples tried in turn (seeded); the first admissible one is used
+  candidates: 1           # latent=prior: 1 = the thesis' one prior sample per episode (4.2.3), run even where the tests below
+                          # reject it (latent_admissible: false in its row); one whose pads cannot open past the prop is a failed
+                          # episode (grasp_failure), counted; > 1 (the kept variant: 256) = seeded samples tried in turn, the
+                          # first admissible one used (rejection sampling from the prior restricted to families that grasp)
   clearance: 0.008        # m: the family's pads must open this far beyond the prop's width; the hand starts there (g_max)
   squeeze: 0.005          # m: ... and close this far below it (grip to build after contact)
   min_facing: 0.5         # cosine: ... and where they span the prop, the pads face each other (60 deg at most)

@@ -9,7 +9,7 @@ import torch
 
 from tensorsyn.control import GRASP, RELEASE, GraspSizeController
 from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FAULT, FINGERTIP_FORCE,
-                                    FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE)
+                                    FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE, RELEASE_ENABLED)
 from tensorsyn.synergy.keys import SYNERGY_Z
 
 N_TIPS, TIPS = 5, [0, 1, 2]
@@ -98,8 +98,27 @@ def world_tangent(angle_deg: float, magnitude: float = 0.5) -> torch.Tensor:
 ROT = torch.tensor([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dtype=torch.float64).expand(N_TIPS, 3, 3)
 
 
-def test_release_switches_strictly_above_90_degrees_after_arming():
+def test_tangential_release_test_switches_strictly_above_90_degrees():
+    """The thesis' test (the default): the net world tangential force's angle with gravity, on every
+    enabled sample, no arming; disabled samples (the hand still closing) never switch."""
     ctrl = controller(alpha_tangential=1.0)
+    assert ctrl.release_test == "tangential"
+    td = ctrl.reset()
+    td.set(RELEASE_ENABLED, torch.tensor(False))
+    td = step(ctrl, td, world_tangent(120.0), ROT)
+    assert int(td[GRASP_STATE]) == GRASP
+    td.set(RELEASE_ENABLED, torch.tensor(True))
+    for angle in (0.0, 60.0, 89.0, 89.99, 90.0):
+        td = step(ctrl, td, world_tangent(angle), ROT)
+        assert int(td[GRASP_STATE]) == GRASP, angle
+    td = step(ctrl, td, world_tangent(90.2), ROT)
+    assert int(td[GRASP_STATE]) == RELEASE
+    td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
+    assert int(td[GRASP_STATE]) == RELEASE
+
+
+def test_net_release_test_switches_strictly_above_90_degrees_after_arming():
+    ctrl = controller(alpha_tangential=1.0, release_test="net")
     td = ctrl.reset()
     td = step(ctrl, td, world_tangent(120.0), ROT)  # upward but never loaded: not armed, stays in GRASP
     assert int(td[GRASP_STATE]) == GRASP and not bool(td[ARMED])
@@ -113,6 +132,34 @@ def test_release_switches_strictly_above_90_degrees_after_arming():
     assert int(td[GRASP_STATE]) == RELEASE
     td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
     assert int(td[GRASP_STATE]) == RELEASE
+    with pytest.raises(ValueError, match="release_test='angle'"):
+        controller(release_test="angle")
+
+
+def tilted(phi_deg: float) -> torch.Tensor:
+    """Fingertip frames turned by ``phi_deg`` about world y: local x -> (cos, 0, -sin), local z (the pad normal) -> (sin, 0, cos)."""
+    c, s = math.cos(math.radians(phi_deg)), math.sin(math.radians(phi_deg))
+    return torch.tensor([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]], dtype=torch.float64).expand(N_TIPS, 3, 3)
+
+
+def test_the_two_release_tests_disagree_where_normal_forces_oppose_the_tangential_load():
+    """Pads tilted 60 degrees under the prop, each pressing 1 N along its normal and carrying 0.1 N
+    of friction along its frame's x: the net tangential force points down (angle 30 deg: keep
+    grasping) while the net force, normals included, points up (angle 114 deg: release). With the
+    pads turned 240 degrees the readings swap. Each test switches on exactly one of the two."""
+    force = torch.zeros(N_TIPS, 3, dtype=torch.float64)
+    force[TIPS, 0], force[TIPS, 2] = 0.1, 1.0
+
+    def final_state(test: str, rot: torch.Tensor) -> int:
+        ctrl = controller(alpha_tangential=1.0, release_test=test)
+        td = ctrl.reset()
+        for _ in range(3):  # arms the net test: a load along gravity (both tests read it as one)
+            td = step(ctrl, td, world_tangent(10.0), ROT)
+        assert int(td[GRASP_STATE]) == GRASP
+        return int(step(ctrl, td, force, rot)[GRASP_STATE])
+
+    assert final_state("tangential", tilted(60.0)) == GRASP and final_state("net", tilted(60.0)) == RELEASE
+    assert final_state("tangential", tilted(240.0)) == RELEASE and final_state("net", tilted(240.0)) == GRASP
 
 
 def test_release_grows_the_grasp_size_by_eq_4_3_and_stops_at_zero_force():
@@ -227,8 +274,8 @@ def test_policy_needs_grasp_size_conditioning(shadow, policy_parts):
 def test_tangential_sum_on_hand_written_readings():
     """f_t (thesis 4.3.2) is the norm of the world-frame vector sum of the grasp fingertips'
     tangential forces: squeeze friction that cancels between the thumb and the fingers reads zero,
-    three fingertips each carrying 0.3 N along world -y read 0.9 N (the ``load`` form: 0.3 N per
-    tip), and fingertips outside the grasp type are ignored."""
+    three fingertips each carrying 0.3 N along world -y read 0.9 N (``mean``, the Figure 4.7
+    legend's average: 0.3 N, a third), and fingertips outside the grasp type are ignored."""
     squeeze = torch.zeros(N_TIPS, 3, dtype=torch.float64)
     squeeze[TIPS, 2] = 1.0
     squeeze[0, 0], squeeze[1, 0], squeeze[2, 0] = 0.4, -0.2, -0.2  # cancel in the sum
@@ -236,18 +283,19 @@ def test_tangential_sum_on_hand_written_readings():
     rot[0] = torch.diag(torch.tensor([1.0, -1.0, -1.0], dtype=torch.float64))  # thumb faces the fingers
     squeeze[0, 2] = 2.0  # thumb normal = sum of the fingers' normals, opposite
     squeeze[3:] = 5.0  # not in the grasp
-    total, load = controller(release=False, alpha_tangential=1.0), controller(release=False, alpha_tangential=1.0, tangential="load")
+    total, mean = controller(release=False, alpha_tangential=1.0), controller(release=False, alpha_tangential=1.0, tangential="mean")
     assert abs(float(step(total, total.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
-    assert abs(float(step(load, load.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
+    assert abs(float(step(mean, mean.reset(), squeeze, rot)[F_TANGENTIAL])) < 1e-12
     loaded = squeeze.clone()
     loaded[0, 1], loaded[1, 1], loaded[2, 1] = 0.3, -0.3, -0.3  # each tip carries 0.3 N along world -y
     assert math.isclose(float(step(total, total.reset(), loaded, rot)[F_TANGENTIAL]), 0.9, rel_tol=1e-9)
-    assert math.isclose(float(step(load, load.reset(), loaded, rot)[F_TANGENTIAL]), 0.3, rel_tol=1e-9)
+    assert math.isclose(float(step(mean, mean.reset(), loaded, rot)[F_TANGENTIAL]), 0.3, rel_tol=1e-9)
     per_tip = torch.zeros(N_TIPS, 3, dtype=torch.float64)
     per_tip[TIPS, 0], per_tip[TIPS, 1] = 0.3, 0.4  # identical frames: 3 x 0.5 N
     assert math.isclose(float(step(total, total.reset(), per_tip)[F_TANGENTIAL]), 1.5, rel_tol=1e-9)
-    with pytest.raises(ValueError, match="tangential='mean'"):
-        controller(tangential="mean")
+    assert math.isclose(float(step(mean, mean.reset(), per_tip)[F_TANGENTIAL]), 0.5, rel_tol=1e-9)
+    with pytest.raises(ValueError, match="tangential='load'"):
+        controller(tangential="load")
 
 
 def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
@@ -280,3 +328,70 @@ def test_policy_aperture_commands_fingertip_distance(shadow, policy_parts):
     assert bool(((reached - target).abs() < 0.05 * (hi - lo) + 1e-3).all())
     alone = policy(policy.reset(td.get(SYNERGY_Z)[1:2], torch.full((1,), 0.05)).set(GRASP_SIZE, target[1:2])).get(POSTURE)
     assert torch.allclose(alone[0], posture[1], atol=1e-5)  # a row does not depend on the others
+
+
+def _fake_run(run_dir, rows, **config):
+    """A finished force run dir: ``run.json`` with the composed config's protocol keys, ``results.json``."""
+    import json
+
+    base = {"controller": {"release_test": "tangential", "tangential": "sum", "gain": 2.0},
+            "runner": {"candidates": 1, "latent": "prior"}, "robot": None,
+            "props": {"objects": {"bottle": {"mass": 0.12}, "plastic_cup": {"mass": 0.008}, "chips_can": {"mass": 0.19}}}}
+    for dotted, value in config.items():
+        section, key = dotted.split("__")
+        base[section][key] = value
+    run_dir.mkdir(parents=True)
+    (run_dir / "run.json").write_text(json.dumps({"status": "ok", "config": base, "overrides": ["runner.plots=false"]}))
+    (run_dir / "results.json").write_text(json.dumps(rows))
+
+
+def _row(experiment, prop, method, seed, success, held=float("nan"), admissible=True):
+    row = {"experiment": experiment, "prop": prop, "method": method, "seed": seed, "valid": True, "success": float(success),
+           "dropped": float(not success), "thrown": 0.0, "false_release": 0.0, "peak_normal_n": 2.0, "slip_mm": 5.0,
+           "drop_mass_kg": float("nan") if math.isnan(held) else held, "final_mass_kg": 0.508, "physics_error": False}
+    if not admissible:
+        row.update(latent_admissible=False, grasp_failure="cannot open past the prop", drop_mass_kg=0.0, dropped=0.0)
+    return row
+
+
+def test_thesis_parts_judge_the_chapter_4_claims_from_fake_run_dirs(tmp_path):
+    """From run dirs alone: the five experiments with exact intervals, paired feedback-vs-open-loop
+    verdicts over seeds, a no-grasp sample counted as a failure, the mass growth, the G sweep and
+    each variant's measured effect in the departures table; without runs, the commands that make them."""
+    from tensorsyn.control.results import thesis_parts
+    from tensorsyn.stats import HOLDS, REVERSED, UNRESOLVED
+
+    empty = thesis_parts(tmp_path / "chapter4")
+    assert len(empty) == 1 and "launchers/force.py" in "\n".join(empty[0].commands) and "fill" in empty[0].notes[0]
+    assert all(d.effect == "not measured" for d in empty[0].departures if d.variant)
+
+    seeds = range(5, 15)
+    rows = [_row("pick_place", "bottle", "feedback", s, s != 5, admissible=s != 5) for s in seeds]  # seed 5: no grasp
+    rows += [_row("pick_place", "bottle", "open_loop", s, False) for s in seeds]
+    rows += [_row("coins", "plastic_cup", m, s, s % 2) for m in ("feedback", "open_loop") for s in seeds]
+    rows += [_row("mass_growth", "plastic_cup", "feedback", s, True, held=0.45 + 0.005 * s) for s in seeds]
+    rows += [_row("mass_growth", "plastic_cup", "open_loop", s, False, held=0.10 + 0.01 * (s % 3)) for s in seeds]
+    _fake_run(tmp_path / "chapter4" / "default" / "five", rows)
+    net = [_row("pick_place", "bottle", "feedback", s, False) for s in seeds[:5]]
+    _fake_run(tmp_path / "chapter4" / "release_net", net, controller__release_test="net")
+    weak = [_row("mass_growth", "plastic_cup", "feedback", s, False, held=0.05) for s in seeds[:5]]
+    _fake_run(tmp_path / "chapter4" / "gain_0.5", weak, controller__gain=0.5)
+
+    parts = thesis_parts(tmp_path / "chapter4")
+    verdicts = {v.claim: v for p in parts for v in p.verdicts}
+    pick = verdicts["feedback performs the simple pick and place (bottle), most episodes succeed"]
+    assert pick.verdict == HOLDS and pick.n == 10 and "9/10" in pick.reason  # the no-grasp seed is counted, failed
+    assert verdicts["feedback performs the cup handed over, coins added, handed back (plastic_cup), most episodes succeed"].verdict == UNRESOLVED
+    paired = next(v for c, v in verdicts.items() if c.startswith("feedback succeeds more often than the open loop over the 2 experiments"))
+    assert paired.verdict == HOLDS and "discordant 9 vs 0" in paired.reason
+    mass = next(v for c, v in verdicts.items() if c.startswith("feedback holds more mass"))
+    assert mass.verdict == HOLDS and mass.n == 10
+    gain = next(v for c, v in verdicts.items() if c.startswith("G = 2 holds more of the growing mass than G = 0.5 "))
+    assert gain.verdict == HOLDS and gain.n == 5
+    tables = "\n".join(body for p in parts for _, body in p.tables)
+    assert "| 9/10 [55, 100]% | 1 | 0 |" in tables   # Clopper-Pearson of 9/10; one no-grasp episode
+    departures = {d.variant: d.effect for d in parts[0].departures}
+    assert departures["controller.release_test=net"].startswith("feedback success 0/5 vs 4/5 (default)")
+    assert departures["runner.candidates=256"] == "not measured"
+    assert "G = 0.5: mass held 0.050 vs" in departures["controller.gain=0.5"]
+    assert REVERSED not in {v.verdict for v in verdicts.values()}

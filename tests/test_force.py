@@ -309,49 +309,96 @@ def test_admissible_families_open_beyond_and_close_below_the_prop(shadow):
     assert not check(mid, min_facing=float(facing[at_mid]) + 1e-3)  # pads not facing enough across the prop
 
 
-def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(shadow):
-    """``latent: prior`` draws seeded prior samples and keeps the first whose family can grasp the
-    prop; the rejections are reported, and no admissible sample is a set-up failure, not a crash."""
+class _KindsPolicy:
+    """A fake policy whose i-th prior sample decodes the ``kinds[i]`` family ("open": never closes
+    on the prop, "shut": starts inside it, "ok": ``family`` itself)."""
+
+    grasp_type_name, feedback = "tripod", True
+
+    def __init__(self, hand, family, kinds, width):
+        from tensorsyn.control.experiment import pad_gap
+
+        gap = pad_gap(hand, "tripod", family)[0]
+        self.pick = {"open": family[gap >= width + 0.006], "shut": family[gap <= width - 0.006], "ok": family}
+        self.kinds, self.conditions = kinds, torch.linspace(0.0, 1.0, len(family))
+
+    def sample_prior(self, batch, generator):
+        return torch.arange(batch, dtype=torch.float32)[:, None].repeat(1, 2)
+
+    def postures(self, td, conditions):
+        from tensorsyn.synergy.keys import SYNERGY_Z
+
+        fams = [self.pick[self.kinds[int(z[0])]] for z in td.get(SYNERGY_Z)]
+        return torch.stack([f[torch.linspace(0, len(f) - 1, conditions.shape[1]).long()] for f in fams])
+
+
+def _latent_world(shadow, misaligned=()):
+    """(family, prop width, a fake task on a box that wide, the recorded grasp) for the latent tests."""
     from types import SimpleNamespace
 
-    from tensorsyn.control.experiment import ForceExperimentRunner, NoAdmissibleLatent, pad_gap
-    from tensorsyn.synergy.keys import SYNERGY_Z
+    from tensorsyn.control.experiment import pad_gap
 
     family = _tripod_family(shadow)
     gap = pad_gap(shadow, "tripod", family)[0]
     width = float((gap.min() + gap.max()) / 2)
-    too_open = family[gap >= width + 0.006]   # never closes on the prop
-    too_shut = family[gap <= width - 0.006]   # starts inside it
-
-    class Policy:
-        grasp_type_name, conditions = "tripod", torch.linspace(0.0, 1.0, len(family))
-
-        def __init__(self, kinds):
-            self.kinds = kinds
-
-        def sample_prior(self, batch, generator):
-            return torch.arange(batch, dtype=torch.float32)[:, None].repeat(1, 2)
-
-        def postures(self, td, conditions):
-            pick = {"open": too_open, "shut": too_shut, "ok": family}
-            return torch.stack([pick[self.kinds[int(z[0])]][torch.linspace(0, len(pick[self.kinds[int(z[0])]]) - 1,
-                                                                            conditions.shape[1]).long()] for z in td.get(SYNERGY_Z)])
-
     box = SimpleNamespace(name="box", sides=["x"], side_width=lambda side: width)
-    misaligned = []  # postures whose squeeze the task reports as not opposed
-    task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None),
+    task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None), sensors=SimpleNamespace(n_tips=5),
+                           grasp_tips=[0, 1, 2], robot=None,
                            squeeze_misalignment=lambda posture, *a: 30.0 if any(torch.equal(posture, p) for p in misaligned) else 0.0)
+    return family, width, task, SimpleNamespace(rotation=torch.tensor([1.0, 0.0, 0.0, 0.0]))
+
+
+def test_prior_latent_is_the_first_admissible_sample_and_rejections_are_counted(shadow):
+    """``latent: prior`` with a search (``candidates`` > 1, the kept variant) draws seeded prior
+    samples and keeps the first whose family can grasp the prop; the rejections are reported, and
+    none admissible raises ``NoAdmissibleLatent`` naming the prop and the failed test."""
+    from tensorsyn.control.experiment import ForceExperimentRunner, NoAdmissibleLatent
+
+    misaligned = []  # postures whose squeeze the task reports as not opposed
+    family, width, task, recorded = _latent_world(shadow, misaligned)
     runner = ForceExperimentRunner.__new__(ForceExperimentRunner)
     runner.latent, runner.candidates, runner.clearance, runner.squeeze, runner.min_facing = "prior", 4, 0.005, 0.005, 0.0
     runner.max_misalignment = 10.0
-    recorded = SimpleNamespace(rotation=torch.tensor([1.0, 0.0, 0.0, 0.0]))
-    z, rejected = runner._latent(task, Policy(["open", "shut", "ok", "ok"]), recorded, seed=0)
-    assert rejected == 2 and float(z[0, 0]) == 2.0
+    z, rejected, fits = runner._latent(task, _KindsPolicy(shadow, family, ["open", "shut", "ok", "ok"], width), recorded, seed=0)
+    assert rejected == 2 and float(z[0, 0]) == 2.0 and fits
     misaligned.extend(family)  # every posture of the admissible family squeezes sideways: none is kept
     with pytest.raises(NoAdmissibleLatent, match="max_misalignment"):
-        runner._latent(task, Policy(["open", "shut", "ok", "ok"]), recorded, seed=0)
+        runner._latent(task, _KindsPolicy(shadow, family, ["open", "shut", "ok", "ok"], width), recorded, seed=0)
     with pytest.raises(NoAdmissibleLatent, match="box"):
-        runner._latent(task, Policy(["open", "shut", "open", "shut"]), recorded, seed=0)
+        runner._latent(task, _KindsPolicy(shadow, family, ["open", "shut", "open", "shut"], width), recorded, seed=0)
+
+
+def test_one_prior_sample_by_default_and_one_that_cannot_grasp_is_a_failed_row(shadow, monkeypatch):
+    """The shipped runner decodes one prior sample per episode (thesis 4.2.3: ``candidates: 1``). A
+    sample whose pads cannot open past the prop fails the episode: a valid row with success 0,
+    counted in the method's rate, not an invalid (excluded) one. A sample that opens around the
+    prop but fails the admissibility test (it never closes on it) is run as it is, marked
+    ``latent_admissible: false``, and an admissible one is used as is."""
+    from types import SimpleNamespace
+
+    import tensorsyn.control.experiment as ex
+
+    family, width, task, recorded = _latent_world(shadow)
+    shipped = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "force.yaml").runner
+    assert shipped.candidates == 1
+    kw = {k: v for k, v in OmegaConf.to_container(shipped).items() if k not in ("_target_", "task", "policy", "controller")}
+    kinds = {}
+    runner = ex.ForceExperimentRunner(task=lambda obj, experiment: task, controller=lambda **k: None,
+                                      policy=lambda **k: _KindsPolicy(shadow, family, kinds["now"], width),
+                                      **{**kw, "methods": ["feedback"], "seeds": [0], "plots": False})
+    monkeypatch.setattr(ex, "recorded_grasp", lambda *args: recorded)
+    exp = SimpleNamespace(name="pick_place", props=["box"], grasp_type="tripod")
+    exp.for_prop = lambda prop: exp
+    kinds["now"] = ["shut", "ok"]  # the one sample starts inside the box; the second (not drawn) could grasp it
+    rows = runner.run(None, {"pick_place": exp}, {"box": task.obj}, None, {"grasp_types": ["tripod"]})
+    assert [(r["valid"], r["success"], r["latent_admissible"], r["dropped"]) for r in rows] == [(True, 0.0, False, 0.0)]
+    assert "runner.candidates=1" in rows[0]["grasp_failure"]
+    summary = runner.summary(rows)
+    assert summary["invalid"] == 0 and summary["no_grasp"] == 1
+    assert summary["feedback/valid_episodes"] == 1 and summary["feedback/success_rate"] == 0.0
+    for kind, fits in (("open", False), ("ok", True)):
+        z, rejected, admissible = runner._latent(task, _KindsPolicy(shadow, family, [kind], width), recorded, seed=0)
+        assert (rejected, float(z[0, 0]), admissible) == (0, 0.0, fits), kind
 
 
 def _pick_place_task(shadow, prop: str, experiment: str = "pick_place"):

@@ -9,15 +9,20 @@
 _target_: tensorsyn.control.GraspSizeController
 _partial_: true           # n_tips, tips, g_min, g_max, release come from the runner (hand, grasp type, prop, method)
 f_offset: 0.05            # N, thesis: 50 mN (the empty plastic cup is not crushed)
-gain: 2.0                 # G of eq. 4.1, thesis 2.0
+gain: 2.0                 # G of eq. 4.1, thesis 2.0; the thesis-protocol sweep runs G = 0.5, 1, 2, 3, 4 (README chapter 4)
 K: 0.0008                 # m/N per sample (see above)
 width: 0.1                # N, w_thr: width of the dead band (not given in the thesis)
 alpha_tangential: 0.7     # thesis 4.3.2
 alpha_normal: 0.5         # thesis 4.3.2
 release: true             # false: the no-release baseline
-release_min_force: 0.03   # N, net world tangential force below which its direction is not trusted (sensor noise)
+release_test: tangential  # 4.2.2: tangential (the thesis: the angle of the net world tangential fingertip force with
+                          # gravity > 90 deg) | net (a kept departure: the net fingertip force, normal components included,
+                          # armed after arm_samples samples of load along gravity above release_min_force)
+release_min_force: 0.03   # N, release_test=net only: net force below which its direction is not trusted (sensor noise)
 gravity: [0.0, 0.0, -9.81]
 on_fault: error           # error | hold (freeze the grasp size and state on a NaN reading)
-tangential: sum           # f_t of eq. 4.1: sum (thesis 4.3.2: |vector sum of the grasp fingertips' tangential forces|, world)
-                          # | load (|net fingertip force| / n: per fingertip, so G acts as G / n)
-arm_samples: 10            # samples (0.2 s) of load along gravity before the release test is armed
+tangential: sum           # f_t of eq. 4.1: sum | mean. sum = |world vector sum of the grasp fingertips' tangential forces|:
+                          # the text says so twice (chapter intro: "the summation of the tangential contact forces"; 4.3.2,
+                          # where G = 2 was tuned: "the sum of the x and y component forces measured in the fingertips");
+                          # only the Figure 4.7 legend, describing a plot, says "average". mean = sum / n grasp fingertips.
+arm_samples: 10           # release_test=net only: samples (0.2 s) of load along gravity before the test is armed

@@ -134,19 +134,24 @@ def admissible(hand, grasp_type: str, families: torch.Tensor, width: float, sque
 
 
 class NoAdmissibleLatent(ValueError):
-    """No prior sample of the runner's candidates decodes a family that can grasp the prop: the
-    episode is a set-up failure (``valid: false``), not the method's."""
+    """No latent point to run: the one prior sample's pads cannot open past the prop (the hand
+    cannot be set around it), or no sample of a search can grasp it. The thesis decodes one prior
+    sample per grasp (4.2.3), so this is the method's failure: a valid row with ``success: 0`` and
+    the reason in ``grasp_failure``, counted, never excluded."""
 
 
 class ForceExperimentRunner:
     """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
     episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
 
-    Episode parameters (metres, newtons, seconds): the latent point (``latent: prior``) is the first
-    of ``candidates`` prior samples whose family is :func:`admissible` for the prop (pads open to its
-    width + ``clearance``, close to its width - ``squeeze``, facing each other with cosine >=
-    ``min_facing``, and their squeeze opposed within ``max_misalignment`` degrees on the seated prop;
-    the rejections are in each row's ``latent_rejections``); the hand opens where
+    Episode parameters (metres, newtons, seconds): the latent point (``latent: prior``) is one seeded
+    prior sample (``candidates: 1``, the thesis) or the first of ``candidates`` prior samples whose
+    family is :func:`admissible` for the prop (pads open to its width + ``clearance``, close to its
+    width - ``squeeze``, facing each other with cosine >= ``min_facing``, and their squeeze opposed
+    within ``max_misalignment`` degrees on the seated prop; the rejections are in each row's
+    ``latent_rejections``, the test's verdict on the point used in ``latent_admissible``: the one
+    sample runs even when it fails it); a sample that cannot open past the prop, or a search with
+    no admissible family, is a failed episode (:class:`NoAdmissibleLatent`); the hand opens where
     the family's pads are the width + ``clearance`` apart (g_open), the controller may close to
     g_c - ``squeeze_range`` (= g_min, g_c: the contact aperture, see the module docstring) and open
     (releasing) to the family's widest aperture (= g_max); a release is complete after ``released_steps``
@@ -201,7 +206,11 @@ class ForceExperimentRunner:
                         key = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed}
                         try:
                             signals, metrics = self.episode(task, policy, method, recorded, seed)
-                        except (NoAdmissibleLatent, UnreachablePose) as err:  # the set-up failed, not the method
+                        except NoAdmissibleLatent as err:  # the method's sample cannot grasp: a failure, counted
+                            log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
+                            rows.append({**key, "valid": True, "latent_admissible": False, "grasp_failure": str(err), **_NO_GRASP})
+                            continue
+                        except UnreachablePose as err:  # the set-up failed, not the method
                             log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
                             rows.append({**key, "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
                             continue
@@ -241,28 +250,37 @@ class ForceExperimentRunner:
         own = getattr(task.experiment, "squeeze", None)
         return self.squeeze if own is None else float(own)
 
-    def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int]:
-        """(latent point [1, latent_dim], prior samples rejected). ``prior``: the first of
-        ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible` for the
-        prop and whose squeeze at contact is opposed: the task's ``squeeze_misalignment`` (degrees
-        between the thumb side's and the fingers' contact normals on the seated prop) at most
-        ``max_misalignment`` (rejection sampling from the prior restricted to families that can
-        grasp it); none admissible raises, naming the prop. ``dataset``: the recorded grasp's
-        posterior mean."""
+    def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int, bool]:
+        """(latent point [1, latent_dim], prior samples rejected, whether it is admissible). ``prior``:
+        the first of ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible`
+        for the prop and whose squeeze at contact is opposed: the task's ``squeeze_misalignment``
+        (degrees between the thumb side's and the fingers' contact normals on the seated prop) at
+        most ``max_misalignment``. ``candidates: 1`` (the thesis' one sample, also the first
+        candidate of a search) keeps the sample even when it fails that test, so the episode shows
+        what it does, unless its pads cannot open past the prop (the hand cannot be set around it).
+        Raises :class:`NoAdmissibleLatent`, naming the prop and the failed tests, when nothing is
+        kept. ``dataset``: the recorded grasp's posterior mean."""
         if self.latent == "dataset":
-            return policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size])), 0
+            return policy.encode(recorded.posture[None], torch.tensor([recorded.grasp_size])), 0, True
         z = policy.sample_prior(self.candidates, torch.Generator().manual_seed(seed))
         families = policy.postures(TensorDict({SYNERGY_Z: z}, [len(z)]), policy.conditions.expand(len(z), -1))
         squeeze = self._squeeze(task)
         width = task.obj.side_width(task.obj.sides[0])
         ok = admissible(task.hand, policy.grasp_type_name, families, width, squeeze, self.clearance, self.min_facing)
-        at_contact = (pad_gap(task.hand, policy.grasp_type_name, families)[0] - width).abs().argmin(-1)
+        gap = pad_gap(task.hand, policy.grasp_type_name, families)[0]
+        at_contact = (gap - width).abs().argmin(-1)
+        misaligned = []
         for i in torch.nonzero(ok)[:, 0].tolist():
-            if task.squeeze_misalignment(families[i, at_contact[i]], policy.grasp_type_name,
-                                         recorded.rotation.numpy()) <= self.max_misalignment:
-                return z[i:i + 1], i
-        raise NoAdmissibleLatent(f"none of runner.candidates={self.candidates} prior samples decodes a "
-                                 f"{policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
+            angle = task.squeeze_misalignment(families[i, at_contact[i]], policy.grasp_type_name, recorded.rotation.numpy())
+            if angle <= self.max_misalignment:
+                return z[i:i + 1], i, True
+            misaligned.append(f"{angle:.0f}")
+        if self.candidates == 1 and float(gap[0].max()) > width:
+            return z, 0, False
+        raise NoAdmissibleLatent(f"{int(ok.sum())} of runner.candidates={self.candidates} prior samples pass the "
+                                 f"open/close/facing test, none of them the squeeze test (misalignment "
+                                 f"{', '.join(misaligned) or '-'} deg); widest pad gap {float(gap.max()):.3f} m: none "
+                                 f"decodes a {policy.grasp_type_name!r} family that opens to prop {task.obj.name!r}'s width "
                                  f"{width:.3f} m + runner.clearance={self.clearance} and closes to it - squeeze={squeeze} "
                                  f"with facing pads (runner.min_facing={self.min_facing}) whose squeeze is opposed "
                                  f"(runner.max_misalignment={self.max_misalignment} deg)")
@@ -271,7 +289,7 @@ class ForceExperimentRunner:
         """Latent point, grasp-size limits and the reset environment. The hand opens where the
         family's pads are the prop's width + ``clearance`` apart (further, 5 mm at a time, until the
         pre-grasp hand clears the prop)."""
-        z, rejected = self._latent(task, policy, recorded, seed)
+        z, rejected, fits = self._latent(task, policy, recorded, seed)
         td = policy.reset(z, torch.zeros(1))
         width = task.obj.side_width(task.obj.sides[0])
         if policy.aperture:  # grasp sizes are fingertip apertures; contact where this family's pads span the prop
@@ -307,7 +325,7 @@ class ForceExperimentRunner:
                 break
             clearance += 0.005
         return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed, g_min=g_min, g_max=max(hi, g_open),
-                                 latent_rejections=rejected)
+                                 latent_rejections=rejected, latent_admissible=fits)
 
     def episode(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
                 seed: int) -> tuple[dict[str, np.ndarray], dict[str, float]]:
@@ -434,6 +452,8 @@ _FAILED_SETUP = {"success": 0.0, "thrown": float("nan"), "dropped": float("nan")
                  "false_release": 0.0, "slip_mm": float("nan"), "pre_contact_mm": float("nan"),
                  "peak_normal_n": float("nan"), "release_time_s": float("nan"), "post_release_speed": float("nan"),
                  "drop_mass_kg": float("nan"), "final_mass_kg": float("nan"), "physics_error": False}
+# an episode whose latent cannot grasp the prop: nothing held, nothing dropped or released
+_NO_GRASP = {**_FAILED_SETUP, "thrown": 0.0, "dropped": 0.0, "released": 0.0, "on_target": 0.0, "drop_mass_kg": 0.0}
 
 
 def _touch(m: dict, start: np.ndarray, force: float) -> tuple[int, float, float]:

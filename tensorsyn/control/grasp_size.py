@@ -3,18 +3,16 @@
 The controlled variable is the *grasp size* (thumb-tip to index-tip distance, metres); the
 synergy decoder turns it into a posture. Per 50 Hz sensor sample:
 
-* signals: f_t = the tangential force of eq. 4.1. ``tangential="sum"`` (thesis 4.3.2: "the sum
-  of the x and y component forces measured in the fingertips") is |sum_i R_i (f_x, f_y, 0)_i|, the
-  grasp type's fingertips' tangential components summed as world-frame vectors: a pinch carrying
-  an object of weight W by friction reads W, and squeeze friction that cancels between opposed
-  fingertips reads nothing. ``tangential="load"`` is |sum_i R_i f_i| / n, the net fingertip force
-  per fingertip (normal components included); it divides by the n fingertips, so G acts as G / n
-  against the thesis' sum. f_n = the mean normal (z) force over the grasp's fingertips.
+* signals: f_t = the tangential force of eq. 4.1, from the world-frame vector sum of the grasp
+  type's fingertips' tangential components, T = sum_i R_i (f_x, f_y, 0)_i: a pinch carrying an
+  object of weight W by friction has |T| = W, and squeeze friction that cancels between opposed
+  fingertips reads nothing. ``tangential="sum"`` (thesis 4.3.2: "the sum of the x and y component
+  forces measured in the fingertips"; the chapter's introduction: "the summation of the tangential
+  contact forces") is f_t = |T|; ``tangential="mean"`` (the Figure 4.7 legend: "the average
+  tangential force") is |T| / n over the n grasp fingertips, so G acts as G / n against the sum.
+  f_n = the mean normal (z) force over the grasp's fingertips (the legend's "average normal force").
 * filters (4.3.2): f'(n) = a f(n) + (1 - a) f'(n-1), a = ``alpha_tangential`` on f_t and on the
-  world-frame net fingertip force used by the release test, a = ``alpha_normal`` on f_n.
-  The release test uses the net force (normal components included): its direction is the load's
-  (along gravity while carrying, upwards once a support or a person takes the object), where the
-  tangential-only sum of tilted pads can point up while the hand still carries the weight.
+  world-frame vector the release test reads, a = ``alpha_normal`` on f_n.
 * GRASP: f_des = G f_t + f_offset (4.1), thresholds f_low = f_des, f_high = f_des + w, and
   (4.2 as the text and Figure 4.3 describe it) g <- g - K [f_low - f_n]_+ + K [f_n - f_high]_+ :
   close while the force is below f_low, open while it is above f_high, hold in between.
@@ -24,13 +22,16 @@ synergy decoder turns it into a posture. Per 50 Hz sensor sample:
   when it is too low the grasp size grows (opens) by K df_low. The text ("the grasp size is
   reduced to apply greater force", "increase ... to apply less force") and Figure 4.3 fix the
   signs used here.
-* RELEASE (4.2.2): entered once the angle between the net world-frame tangential force on the
-  fingertips and gravity exceeds 90 degrees (strictly); then g <- g + K f_n (4.3). The test is
-  armed only after the fingertips have carried a load along gravity (angle < 90 degrees, net force
-  above ``release_min_force``), so squeezing an object that still rests on the table, or sensor
-  noise on an empty hand, cannot trigger a release; the caller can also gate the test off with
-  ``controller.release_enabled`` (the experiments do while the hand first closes). There is no way
-  back to GRASP.
+* RELEASE (4.2.2): entered once the angle between a world-frame force on the fingertips and
+  gravity exceeds 90 degrees (strictly); then g <- g + K f_n (4.3). ``release_test="tangential"``
+  (the thesis): the filtered net tangential force T, tested on every sample the caller enables
+  (``controller.release_enabled``: the experiments gate it off while the hand closes and lifts).
+  ``release_test="net"`` (a kept departure): the filtered net fingertip force, normal components
+  included, whose direction is the load's even where tilted pads' tangential sum points up while
+  the hand still carries the weight; armed only after ``arm_samples`` samples of a load along
+  gravity above ``release_min_force`` (so squeezing an object that still rests on the table, or
+  noise on an empty hand, cannot trigger it), and below that floor its direction is not trusted.
+  There is no way back to GRASP.
 * g is clamped to [g_min, g_max] after every update; an episode starts at g_max in GRASP.
 
 A reading with NaN/inf (or the wrong number of fingertips) raises a ``ValueError`` naming the
@@ -51,7 +52,8 @@ from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL
 
 GRASP, RELEASE = 0, 1
 FAULT_POLICIES = ("error", "hold")
-TANGENTIAL = ("sum", "load")
+TANGENTIAL = ("sum", "mean")
+RELEASE_TESTS = ("tangential", "net")
 
 
 class GraspSizeController(TensorDictModuleBase):
@@ -67,11 +69,14 @@ class GraspSizeController(TensorDictModuleBase):
     def __init__(self, *, n_tips: int, tips: Sequence[int], g_min: float, g_max: float, f_offset: float = 0.05,
                  gain: float = 2.0, K: float = 0.0008, width: float = 0.1, alpha_tangential: float = 0.7,
                  alpha_normal: float = 0.5, release: bool = True, release_min_force: float = 0.03, arm_samples: int = 10,
-                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "sum"):
+                 gravity: Sequence[float] = (0.0, 0.0, -9.81), on_fault: str = "error", tangential: str = "sum",
+                 release_test: str = "tangential"):
         super().__init__()
         if tangential not in TANGENTIAL:
             raise ValueError(f"controller.tangential={tangential!r}: expected one of {TANGENTIAL}")
-        self.tangential = tangential
+        if release_test not in RELEASE_TESTS:
+            raise ValueError(f"controller.release_test={release_test!r}: expected one of {RELEASE_TESTS}")
+        self.tangential, self.release_test = tangential, release_test
         tips = [int(t) for t in tips]
         if not tips or min(tips) < 0 or max(tips) >= n_tips:
             raise ValueError(f"controller.tips={tips}: need indices into the {n_tips} fingertips")
@@ -139,13 +144,14 @@ class GraspSizeController(TensorDictModuleBase):
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         f, rot, finite = self._reading(td)
         f, rot = f[..., self.tips, :], rot[..., self.tips, :, :]
-        f_world_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2)  # net fingertip force, world
-        if self.tangential == "sum":
-            tangential = f.clone()
-            tangential[..., 2] = 0.0
-            f_t_raw = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2).norm(dim=-1)
-        else:
-            f_t_raw = f_world_raw.norm(dim=-1) / len(self.tips)
+        tangential = f.clone()
+        tangential[..., 2] = 0.0
+        t_world = (rot @ tangential.unsqueeze(-1)).squeeze(-1).sum(-2)  # net tangential force T, world
+        f_t_raw = t_world.norm(dim=-1) / (len(self.tips) if self.tangential == "mean" else 1)
+        if self.release_test == "tangential":
+            f_world_raw = t_world
+        else:  # the net fingertip force, normal components included
+            f_world_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2)
         f_n_raw = f[..., 2].mean(-1)
 
         f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(F_TANGENTIAL)
@@ -162,10 +168,14 @@ class GraspSizeController(TensorDictModuleBase):
         if self.release:
             magnitude = f_world.norm(dim=-1)
             cos = (f_world @ self.gravity_dir) / magnitude.clamp_min(1e-12)
-            loaded = (magnitude > self.release_min_force) & td.get(RELEASE_ENABLED)
-            count = torch.where(loaded & (cos > 0), count + 1, torch.zeros_like(count))
-            armed = armed | (count >= self.arm_samples)
-            upward = loaded & (cos < 0) & armed                          # angle > 90 degrees, strictly
+            enabled = td.get(RELEASE_ENABLED)
+            if self.release_test == "tangential":
+                upward = enabled & (magnitude > 0) & (cos < 0)            # angle > 90 degrees, strictly
+            else:
+                loaded = (magnitude > self.release_min_force) & enabled
+                count = torch.where(loaded & (cos > 0), count + 1, torch.zeros_like(count))
+                armed = armed | (count >= self.arm_samples)
+                upward = loaded & (cos < 0) & armed
             state = torch.where((state == GRASP) & upward, torch.full_like(state, RELEASE), state)
         g_old = td.get(GRASP_SIZE)
         g = g_old + torch.where(state == RELEASE, dg_release, dg_grasp)
@@ -188,4 +198,4 @@ def angle_to_gravity(f_world: torch.Tensor, gravity: Sequence[float] = (0.0, 0.0
     return torch.rad2deg(torch.arccos(cos.clamp(-1.0, 1.0)))
 
 
-__all__ = ["GRASP", "RELEASE", "GraspSizeController", "angle_to_gravity"]
+__all__ = ["GRASP", "RELEASE", "RELEASE_TESTS", "TANGENTIAL", "GraspSizeController", "angle_to_gravity"]
