@@ -255,7 +255,7 @@ _COMMON = f"seed=0,1,2 model={_MODELS} figures=false progress=false hydra.sweep.
 SYNERGY_COMMANDS = [
     f"python launchers/synergy.py --multirun model.latent_dim=2 {_COMMON}   # Table 3.1",
     f"python launchers/synergy.py --multirun model.latent_dim=2 evaluation.joints=all {_COMMON}   # the all-entries variant",
-    f"python launchers/synergy.py --multirun 'model.latent_dim=24,1,8' {_COMMON}   # Figure 3.5 (README: 1,2,4,8,16,24)",
+    f"python launchers/synergy.py --multirun 'model.latent_dim=1,4,8,16,24' {_COMMON}   # Figure 3.5 (with dim 2 above)",
 ]
 
 
