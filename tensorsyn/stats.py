@@ -17,6 +17,14 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     return float(centre - half), float(centre + half)
 
 
+def clopper_pearson(k: int, n: int) -> tuple[float, float]:
+    """Exact 95% interval of a rate from ``k`` successes in ``n`` trials (NaN for none)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    ci = stats.binomtest(int(k), int(n)).proportion_ci(0.95, method="exact")
+    return float(ci.low), float(ci.high)
+
+
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
     """Paired comparison of two success vectors on the same trials: (a-only successes, b-only
     successes, exact two-sided McNemar p-value = binomial test of the discordant trials)."""

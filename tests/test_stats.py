@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tensorsyn.results_page import Departure, PagePart, render
-from tensorsyn.stats import (HOLDS, NOT_ANSWERABLE, REVERSED, UNRESOLVED, judge, judge_seeds, not_answerable,
+from tensorsyn.stats import (HOLDS, clopper_pearson, NOT_ANSWERABLE, REVERSED, UNRESOLVED, judge, judge_seeds, not_answerable,
                              paired_bootstrap, t_interval)
 
 
@@ -61,3 +61,9 @@ def test_page_renders_departures_tables_and_verdicts():
     assert "| 4.2.2 | tangential force angle | tangential | `controller.release_test=net` | -3 of 50 |" in page
     assert "### Success" in page and "*holds*" in page and "python launchers/x.py" in page
     assert "do not edit by hand" in page
+
+
+def test_clopper_pearson_is_exact_at_the_ends():
+    low, high = clopper_pearson(0, 10)
+    assert low == 0.0 and high == pytest.approx(1 - 0.025 ** (1 / 10))  # solves (1 - p)^10 = 0.025
+    assert clopper_pearson(10, 10)[1] == 1.0 and math.isnan(clopper_pearson(0, 0)[0])

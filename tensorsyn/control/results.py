@@ -6,11 +6,10 @@ import json
 import math
 from pathlib import Path
 
-from scipy import stats
 
 from tensorsyn.results_page import Departure, PagePart
 from tensorsyn.runs import RUN_RECORD, atomic_write_text, finished_runs
-from tensorsyn.stats import judge, judge_seeds, mcnemar_exact, paired_bootstrap, t_interval
+from tensorsyn.stats import clopper_pearson, judge, judge_seeds, mcnemar_exact, paired_bootstrap, t_interval
 
 MASS_GROWTH = "mass_growth"   # the experiment whose rows the mass-growth table and plot count
 COLUMNS = ("valid", "success", "dropped", "slip_mm", "peak_normal_n", "release_time_s", "post_release_speed",
@@ -166,14 +165,6 @@ COMMANDS = (  # what fills the chapter-4 folder CH4 (``thesis_parts``' sweep_dir
     *(f"{_RUN} 'only=[rotate_place,mass_growth]' 'runner.methods=[feedback]' 'runner.seeds={FEW}' "
       f"controller.gain={g} {_MODEL} hydra.run.dir=CH4/gain_{g}" for g in (0.5, 1.0, 3.0, 4.0)),
 )
-
-
-def clopper_pearson(k: int, n: int) -> tuple[float, float]:
-    """Exact 95% interval of a rate from ``k`` successes in ``n`` episodes (NaN for none)."""
-    if n == 0:
-        return float("nan"), float("nan")
-    ci = stats.binomtest(int(k), int(n)).proportion_ci(0.95, method="exact")
-    return float(ci.low), float(ci.high)
 
 
 def _rate(rows: list[dict]) -> str:
