@@ -15,7 +15,8 @@ from tensorsyn.cli import hydra_main
 from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.runs import start_run
 from tensorsyn.sampling import load_sampler
-from tensorsyn.sampling.evaluation import cached_heuristic, evaluate_sampler, heuristic_baseline, trained_sides
+from tensorsyn.sampling.evaluation import (cached_heuristic, evaluate_offset_rules, evaluate_sampler,
+                                          heuristic_baseline, trained_sides)
 from tensorsyn.sampling.execution import GraspExecutor
 from tensorsyn.sampling.figures import object_pose_figure
 from tensorsyn.sampling.generation import generated_dataset
@@ -57,14 +58,8 @@ def main(cfg: DictConfig) -> None:
             covered = trained_sides(train, manifest["objects"], manifest["grasp_types"])
             success, grasps = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, cfg.eval_seed, heuristic,
                                                covered=covered)
-            rule = sampler.test_offsets
-            also = {}
-            for other in cfg.also_offsets:  # the other offset rules, same trained sampler, same draws
-                sampler.test_offsets = check_offsets(other)
-                if sampler.test_offsets != rule:
-                    also[str(other)] = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, cfg.eval_seed,
-                                                        heuristic, covered=covered)[0]
-            sampler.test_offsets = rule
+            also = evaluate_offset_rules(sampler, executor, objects, cfg.eval_per_cell, cfg.eval_seed, heuristic,
+                                         cfg.also_offsets, covered=covered)
             metrics["eval_seconds"] = time.perf_counter() - start
             metrics["heuristic"] = cached_heuristic(data_path.parent, hand, prior_data, generation, heuristic, executor,
                                                     objects, manifest["objects"], types, cfg.eval_per_cell,

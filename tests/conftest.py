@@ -50,6 +50,26 @@ def assert_fingertips_match_mujoco(hand, q) -> None:
         np.testing.assert_allclose(tips[i], data.site_xpos[sites], atol=1e-6)
 
 
+def floating_robot(hand, physics_options, quat, position=(0.5, 0.0, 0.5)):
+    """The chapter-6 floating base with ``hand`` alone in an arena, reset to ``position`` / ``quat``
+    and forwarded: the robot and its physics."""
+    import mujoco
+    import numpy as np
+    from dm_control import mjcf
+
+    from tasks.arm import FloatingRobot
+    from tensorsyn.sim.arena import GraspArena
+
+    arena = GraspArena(floor_z=0.0)
+    robot = FloatingRobot(arena, hand)
+    physics_options.apply_to_mjcf(arena.mjcf_model)
+    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
+    robot.bind(physics)
+    robot.reset(physics, np.array(position), np.array(quat))
+    mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+    return robot, physics
+
+
 def compose_task_config(tmp_dir: Path, task: str, overrides: list[str]):
     """A primary config with the hand / objects / physics / ``task`` groups, as a launcher composes it."""
     from hydra import compose, initialize_config_dir

@@ -98,6 +98,18 @@ def world_tangent(angle_deg: float, magnitude: float = 0.5) -> torch.Tensor:
 ROT = torch.tensor([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dtype=torch.float64).expand(N_TIPS, 3, 3)
 
 
+
+def releases_strictly_above_90_degrees(ctrl, td, angles_held) -> None:
+    """At each of ``angles_held`` (deg to gravity) the grasp holds; at 90.2 it releases, for good."""
+    for angle in angles_held:
+        td = step(ctrl, td, world_tangent(angle), ROT)
+        assert int(td[GRASP_STATE]) == GRASP, angle
+    td = step(ctrl, td, world_tangent(90.2), ROT)
+    assert int(td[GRASP_STATE]) == RELEASE
+    td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
+    assert int(td[GRASP_STATE]) == RELEASE
+
+
 def test_tangential_release_test_switches_strictly_above_90_degrees():
     """The thesis' test (the default): the net world tangential force's angle with gravity, on every
     enabled sample, no arming; disabled samples (the hand still closing) never switch."""
@@ -108,13 +120,7 @@ def test_tangential_release_test_switches_strictly_above_90_degrees():
     td = step(ctrl, td, world_tangent(120.0), ROT)
     assert int(td[GRASP_STATE]) == GRASP
     td.set(RELEASE_ENABLED, torch.tensor(True))
-    for angle in (0.0, 60.0, 89.0, 89.99, 90.0):
-        td = step(ctrl, td, world_tangent(angle), ROT)
-        assert int(td[GRASP_STATE]) == GRASP, angle
-    td = step(ctrl, td, world_tangent(90.2), ROT)
-    assert int(td[GRASP_STATE]) == RELEASE
-    td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
-    assert int(td[GRASP_STATE]) == RELEASE
+    releases_strictly_above_90_degrees(ctrl, td, (0.0, 60.0, 89.0, 89.99, 90.0))
 
 
 def test_net_release_test_switches_strictly_above_90_degrees_after_arming():
@@ -125,13 +131,7 @@ def test_net_release_test_switches_strictly_above_90_degrees_after_arming():
     for _ in range(3):
         td = step(ctrl, td, world_tangent(10.0), ROT)  # carrying a load along gravity: arms
     assert bool(td[ARMED]) and int(td[GRASP_STATE]) == GRASP
-    for angle in (60.0, 89.0, 89.99, 90.0):
-        td = step(ctrl, td, world_tangent(angle), ROT)
-        assert int(td[GRASP_STATE]) == GRASP, angle
-    td = step(ctrl, td, world_tangent(90.2), ROT)
-    assert int(td[GRASP_STATE]) == RELEASE
-    td = step(ctrl, td, world_tangent(0.0), ROT)  # no way back
-    assert int(td[GRASP_STATE]) == RELEASE
+    releases_strictly_above_90_degrees(ctrl, td, (60.0, 89.0, 89.99, 90.0))
     with pytest.raises(ValueError, match="release_test='angle'"):
         controller(release_test="angle")
 

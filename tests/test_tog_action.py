@@ -21,7 +21,7 @@ from tensorsyn.rotations import quat_difference, quat_to_matrix
 from tensorsyn.sim.arena import GraspArena
 from tensorsyn.synergy import PCA, VAE
 from tensorsyn.tools import CATEGORIES
-from tests.conftest import CONF
+from tests.conftest import CONF, floating_robot
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 PHYSICS = PhysicsOptions(timestep=0.005)
@@ -90,17 +90,6 @@ def test_every_head_sends_the_wrist_actuators_the_same_controls(shadow, heads, t
         assert (physics.data.ctrl[wrist] == 0).all(), name
 
 
-def _floating(shadow):
-    arena = GraspArena(floor_z=0.0)
-    robot = FloatingRobot(arena, shadow)
-    PHYSICS.apply_to_mjcf(arena.mjcf_model)
-    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
-    robot.bind(physics)
-    robot.reset(physics, np.array([0.5, 0.0, 0.5]), PALM_DOWN)
-    mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
-    return robot, physics
-
-
 def _turned(quat, start) -> np.ndarray:
     """The world-frame rotation vector from orientation ``start`` to ``quat``."""
     return quat_to_matrix(start) @ quat_difference(quat, start)
@@ -109,7 +98,7 @@ def _turned(quat, start) -> np.ndarray:
 def test_floating_palm_turns_about_itself(shadow):
     """A rotation command turns the palm by it (world frame) about the palm, not about the base 29 cm
     behind it: ten steps of 0.05 rad about z turn the palm 0.5 rad and move it < 1 cm."""
-    robot, physics = _floating(shadow)
+    robot, physics = floating_robot(shadow, PHYSICS, PALM_DOWN)
     pos0, quat0 = robot.palm_pose(physics)
     for _ in range(10):
         robot.displace(physics, np.zeros(3), np.array([0.0, 0.0, 0.05]))
@@ -125,7 +114,7 @@ def test_floating_palm_turns_about_itself(shadow):
 def test_floating_target_turns_no_further_than_its_lead(shadow):
     """A target turned while the hand cannot follow (here: the base held at the start pose) stops
     ``max_lead_rot`` ahead of it, as its position stops ``max_lead`` ahead."""
-    robot, physics = _floating(shadow)
+    robot, physics = floating_robot(shadow, PHYSICS, PALM_DOWN)
     d = physics.data.ptr
     base = d.qpos[None, robot.state_qpos].copy()
     pos, quat = d.mocap_pos[None, robot.mocap_id].copy(), d.mocap_quat[None, robot.mocap_id].copy()

@@ -9,6 +9,7 @@ from torchrl.envs.utils import check_env_specs
 
 from tensorsyn.sim.arena import GraspArena
 from tasks.arm import FloatingRobot, JacoRobot
+from tests.conftest import floating_robot
 from functools import partial
 
 from tasks.tog import TogTask, make_tog_env
@@ -84,13 +85,7 @@ def test_osc_moves_the_end_effector_toward_the_commanded_displacement(shadow):
 
 
 def test_floating_base_follows_displacements(shadow):
-    arena = GraspArena(floor_z=0.0)
-    robot = FloatingRobot(arena, shadow)
-    PHYSICS.apply_to_mjcf(arena.mjcf_model)
-    physics = mjcf.Physics.from_mjcf_model(arena.mjcf_model)
-    robot.bind(physics)
-    robot.reset(physics, np.array([0.5, 0.0, 0.5]), np.array([0.5, 0.5, -0.5, 0.5]))
-    mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+    robot, physics = floating_robot(shadow, PHYSICS, [0.5, 0.5, -0.5, 0.5])
     start = robot.palm_pose(physics)[0]
     for _ in range(10):
         robot.displace(physics, np.array([0.0, 0.01, 0.0]), None)

@@ -31,7 +31,7 @@ from tensorsyn.sampling.execution import GraspExecutor
 from tensorsyn.runs import atomic_write_text
 from tensorsyn.sampling.generation import sample_prior, train_prior
 from tensorsyn.sampling.heuristic import OppositionHeuristic
-from tensorsyn.sampling.sampler import GraspSampler
+from tensorsyn.sampling.sampler import GraspSampler, check_offsets
 
 
 def success_table(held: np.ndarray, object_names: Sequence[str], objects: ObjectSet, grasp_types: Sequence[str]) -> dict:
@@ -135,6 +135,22 @@ def evaluate_sampler(sampler: GraspSampler, executor: GraspExecutor, objects: Ob
         table["covered_sides"] = success_table(result.held[mask], [r[0] for r, m in zip(rows, mask) if m], objects,
                                                [r[1] for r, m in zip(rows, mask) if m]) if mask.any() else None
     return table, grasps
+
+
+def evaluate_offset_rules(sampler: GraspSampler, executor: GraspExecutor, objects: ObjectSet, per_cell: int,
+                          seed: int, heuristic: OppositionHeuristic, rules, covered: set | None = None) -> dict[str, dict]:
+    """:func:`evaluate_sampler` on the same draws under each other test-time offset rule in ``rules``
+    (those equal to the sampler's own are skipped); the sampler keeps its own rule afterwards."""
+    own, tables = sampler.test_offsets, {}
+    try:
+        for rule in rules:
+            sampler.test_offsets = check_offsets(rule)
+            if sampler.test_offsets != own:
+                tables[str(rule)] = evaluate_sampler(sampler, executor, objects, per_cell, seed, heuristic,
+                                                     covered=covered)[0]
+    finally:
+        sampler.test_offsets = own
+    return tables
 
 
 def cached_heuristic(data_dir: Path, hand, prior_data: TensorDictBase, generation, heuristic: OppositionHeuristic,
