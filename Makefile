@@ -4,7 +4,11 @@
 # Both create .venv on first use; nothing is fetched at run time afterwards.
 PY      := .venv/bin/python
 STAMP   := .venv/.installed
-export MUJOCO_GL ?= osmesa
+# The Makefile's GL default, marked so the run logs say who chose it; a MUJOCO_GL of your own wins.
+ifeq ($(origin MUJOCO_GL),undefined)
+export MUJOCO_GL := osmesa
+export TENSORSYN_GL_SOURCE := Makefile
+endif
 export WANDB_MODE ?= offline
 
 .PHONY: demo test setup sysdeps bench clean

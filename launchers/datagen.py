@@ -11,7 +11,8 @@ from tensorsyn.cli import hydra_main
 from tensorsyn.data import (bundled_dataset_path, dataset_fingerprint, load_dataset, save_dataset, schema, summarize,
                             write_grasps_csv)
 from tensorsyn.data.shards import ShardDir, identity_dir
-from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesis_identity, synthesize
+from tensorsyn.data.synthesizer import dataset_manifest, format_report, synthesis_identity, synthesis_metrics, synthesize
+from tensorsyn.data.yields import write_yield_csv
 from tensorsyn.runs import start_run
 from tensorsyn.synergy.report import write_dataset_spread
 
@@ -30,11 +31,11 @@ def main(cfg: DictConfig) -> None:
         objects, physics, config = instantiate(cfg.objects), instantiate(cfg.physics), instantiate(cfg.dataset)
         identity = synthesis_identity(hand, objects, physics, config, run.seed)
         checkpoint = ShardDir(identity_dir(cfg.shards_root, identity, f"seed{run.seed}"), identity)
+        print(config.tolerances(hand).describe())
         start = time.perf_counter()  # a killed run resumes from the checkpoint folder of the same config
         td, report = synthesize(hand, objects, physics, config, seed=run.seed, progress=cfg.progress, checkpoint=checkpoint)
-        metrics = {"candidates": report.n_candidates, "verified": report.n_verified,
-                   "verified_fraction": report.n_verified / max(1, report.n_candidates),
-                   "seconds": time.perf_counter() - start}
+        metrics = {**synthesis_metrics(report), "seconds": time.perf_counter() - start}
+        write_yield_csv(report.cells, run.dir / "yield.csv")
         manifest = dataset_manifest(hand, objects, physics, config, run.seed, report)
         out = save_dataset(td, run.dir / "dataset", manifest)
         print(summarize(td, load_dataset(out, hand)[1]), format_report(report), write_dataset_spread(td, hand, run.dir), sep="\n")
@@ -45,7 +46,7 @@ def main(cfg: DictConfig) -> None:
         if cfg.write_bundled:
             print(f"installed as bundled dataset: {save_dataset(td, bundled_dataset_path(hand.name, must_exist=False), manifest)}")
         run.finish({"dataset": str(out), "checkpoint": str(checkpoint.dir), **metrics}, manifest)
-    print(f"generated in {metrics['seconds']:.1f} s\ndataset: {out}\nrun dir: {run.dir}")
+    print(f"generated in {metrics['seconds']:.1f} s\ndataset: {out}")
 
 
 if __name__ == "__main__":

@@ -39,9 +39,9 @@ def main(cfg: DictConfig) -> None:
         run.finish(metrics, manifest)
         if td is not None:
             print("figure:", object_pose_figure(td[td[schema.VERIFIED]], manifest, objects, cfg.figure_object,
-                                                run.dir / "figure_5_6_generated_poses.png"))
+                                                run.dir / "figure_5_6_generated_poses.png",
+                                                title=f"generated hand poses around {cfg.figure_object} (seed {run.seed})"))
     print(json.dumps(metrics, indent=2))
-    print(f"run dir: {run.dir}")
 
 
 if __name__ == "__main__":

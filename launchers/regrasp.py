@@ -12,7 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from tensorsyn.cli import hydra_main
 from tensorsyn.data import load_dataset_config
-from tensorsyn.regrasp import RegraspExecutor, ordered_pairs, run_experiment, trajectories
+from tensorsyn.regrasp import RegraspExecutor, ordered_pairs, require_executions, run_experiment, trajectories
 from tensorsyn.regrasp.models import model_metrics, train_models, variants
 from tensorsyn.regrasp.report import save_results, summary, write_report
 from tensorsyn.runs import start_run
@@ -25,13 +25,13 @@ def main(cfg: DictConfig) -> None:
     with start_run(cfg, name="regrasp") as run:
         hand, objects, physics = instantiate(cfg.hand), instantiate(cfg.objects), instantiate(cfg.physics)
         td, manifest = load_dataset_config(cfg.data, hand)
+        grasp_set = instantiate(cfg.grasp_set)
+        grasps = td[grasp_set.select(td, manifest)]  # names what the dataset lacks, before training and physics
         timer = time.perf_counter()
         models = train_models(list(rg.models), cfg.models, hand, td, seed=run.seed, logger=run.logger, progress=cfg.progress,
                               models_from=rg.models_from, fingerprint=manifest.get("fingerprint"))
         metrics_by_model = model_metrics(models, td, hand, tuple(rg.smoothness_grids), cfg.evaluation.joints)
         train_seconds, timer = time.perf_counter() - timer, time.perf_counter()
-        grasp_set = instantiate(cfg.grasp_set)
-        grasps = td[grasp_set.select(td, manifest)]
         pairs = ordered_pairs(len(grasps), OmegaConf.to_container(rg.pairs) if OmegaConf.is_config(rg.pairs) else rg.pairs)
         trajs = trajectories(variants(models, OmegaConf.to_container(rg.condition_shift)), grasps, pairs, rg.steps,
                              rg.anchor)
@@ -45,10 +45,10 @@ def main(cfg: DictConfig) -> None:
                    "executions_per_second": executions / sim_seconds, "excluded": int(results["excluded"].sum()),
                    "success_pct": {r["variant"]: r["success_mean"] for r in summary(results, metrics_by_model)}}
         run.finish(metrics, manifest)
+        require_executions(results)  # after the record: a run with every execution excluded keeps its metrics, ends failed
         outputs = write_report(run.dir, tuple(rg.smoothness_grids))
     print(outputs["success table"].read_text())
     print(json.dumps({k: v for k, v in metrics.items() if k != "success_pct"}, indent=2))
-    print(f"run dir: {run.dir}")
 
 
 if __name__ == "__main__":

@@ -67,12 +67,12 @@ def main(cfg: DictConfig) -> None:
         metrics.update(success=success, offset_variants=also, generated_data=heuristic_baseline(td, manifest, objects))
         run.finish(metrics, manifest)
         object_pose_figure(grasps, manifest, objects, cfg.figure_object, run.dir / "sampled_poses.png",
-                           title=f"sampled hand poses around {cfg.figure_object} ({metrics['sampler']})")
+                           title=f"sampled hand poses around {cfg.figure_object} "
+                                 f"({metrics['sampler']}/{metrics['rotation_head']}, seed {run.seed})")
     print(json.dumps({k: metrics[k] for k in ("sampler", "rotation_head", "seed", "n_train", "train_seconds",
                                                "eval_seconds")}, indent=2))
     print(f"success: {success['average']:.1f}% {success['per_shape']}  heuristic (same draws): "
           f"{metrics['heuristic']['average']:.1f}%  " + "  ".join(f"offsets={k}: {t['average']:.1f}%" for k, t in also.items()))
-    print(f"run dir: {run.dir}")
 
 
 if __name__ == "__main__":

@@ -33,9 +33,9 @@ def main(cfg: DictConfig) -> None:
         if cfg.figures and model.latent_dim == 2:
             from tasks.render import render_postures
 
-            latent_scatter(model, td, manifest["grasp_types"], run.dir / "latent_scatter.png")
-            decoded_grid(model, td, lambda q: render_postures(hand, q), run.dir / "decoded_grid.png", manifest["grasp_types"])
-    print(f"run dir: {run.dir}")
+            latent_scatter(model, td, manifest["grasp_types"], run.dir / "latent_scatter.png", seed=run.seed)
+            decoded_grid(model, td, lambda q: render_postures(hand, q), run.dir / "decoded_grid.png", manifest["grasp_types"],
+                         seed=run.seed)
 
 
 if __name__ == "__main__":

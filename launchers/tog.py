@@ -36,7 +36,6 @@ def main(cfg: DictConfig) -> None:
         metrics["wall_seconds"] = time.perf_counter() - start
         run.finish(metrics, exp.manifest)
         print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (list, dict))}, indent=2))
-    print(f"run dir: {run.dir}")
 
 
 if __name__ == "__main__":

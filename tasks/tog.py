@@ -10,15 +10,15 @@ keeps the palm's orientation (3 translations only). The arm owns the palm's orie
 hand action head (the heads hold the hand's wrist joints, its ``fixed_joints``).
 
 Reward r = w1 (r_tips + r_palm) + w2 p (r_height + r_lifted) + w3 r_rot: r_tips / r_palm are
-``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance (the first three
-``fingertips`` of the hand YAML) and of the palm's distance to the intent's grasp target (the palm
+``1 - tanh(d / dist_scale)`` of the mean thumb/index/middle fingertip distance (the fingertips the
+hand YAML's ``roles`` names) and of the palm's distance to the intent's grasp target (the palm
 body's centre of mass: a palm body's origin sits at the wrist, about 10 cm from where a power grasp
 holds the handle, so rewarding the origin at the target pulled the fingers past it); r_height is
 the object's rise as a fraction of ``lift_height`` (capped at 1), r_lifted ``lift_bonus`` once
 above it, both only while the tool is grasped. With ``lift_at_target`` the lift terms are scaled by
 p = ``1 - tanh(d_grasp / dist_scale)`` of the grasp point's distance to the intent's target (p = 1
 without): unscaled, the lift terms (up to 4 per step) outweigh the target terms (up to 2) and a
-policy lifts the hammer by its head whatever the intent. Grasped: touched by the thumb (the digit of the first fingertip) and at least one other digit
+policy lifts the hammer by its head whatever the intent. Grasped: touched by the thumb (the digit of ``roles.thumb``) and at least one other digit
 (``digits`` of the hand YAML; a first version counted any hand contact, and PPO learned to scoop
 the hammer up with the forearm); r_rot the cosine between the palm normal (``palm_normal``) and
 world down. Success (Table 6.1) = lifted above ``lift_height`` while grasped; ``oriented`` = the
@@ -48,7 +48,7 @@ from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.tools import CATEGORIES, INTENTS, tool
 from torchrl.envs import SerialEnv
 
-N_GRASP_TIPS = 3  # thumb, index, middle: the fingertips whose distance to the target is rewarded
+GRASP_ROLES = ("thumb", "index", "middle")  # the fingertips whose distance to the target is rewarded (HandSpec.roles)
 
 
 _DIVERGENCE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
@@ -90,6 +90,7 @@ class TogTask(composer.Task):
                  workspace_height: float = 0.3,
                  condim: int = 4, intent: str | None = None):
         self._hand_spec, self._head = hand, hand_action
+        self._grasp_tips = hand.role_tips(*GRASP_ROLES)  # a hand without these roles fails here, before physics
         self._tools = [tool(t) for t in tools]
         missing = [t.name for t in self._tools if t.name not in targets]
         if missing:
@@ -182,15 +183,15 @@ class TogTask(composer.Task):
         self._act_joint = np.array([joint_of[int(j)] for j in model.actuator_trnid[self._act_ids, 0]])
         self._ctrl_range = model.actuator_ctrlrange[self._act_ids].copy()
         spec = self._hand_spec
-        self._tip_ids = np.asarray(physics.bind(hand.fingertip_sites[:N_GRASP_TIPS]).element_id)
+        tips = list(spec.fingertips)
+        self._tip_ids = np.asarray(physics.bind([hand.fingertip_sites[tips.index(t)]
+                                                 for t in self._grasp_tips]).element_id)
         self._frame_id = int(physics.bind(hand.mjcf_model.find("body", spec.frame_body)).element_id)
         self._palm_normal = np.asarray(spec.palm_normal, dtype=float)
         self._prop_joints = [physics.bind(f.freejoint) for f in self._prop_frames]
         self._prop_bodies = [int(physics.bind(f).element_id) for f in self._prop_frames]
-        # Which digit each geom of the hand belongs to (-1: palm, wrist, forearm or not the hand);
-        # the thumb is the digit of the first fingertip
-        digits = list(spec.digits)
-        self._thumb = digits.index(next(iter(spec.fingertips)))
+        # Which digit each geom of the hand belongs to (-1: palm, wrist, forearm or not the hand)
+        self._thumb = list(spec.digits).index(spec.role_digit("thumb"))
         body_digit = np.full(model.nbody, -1)
         for i, bodies in enumerate(spec.digits.values()):
             body_digit[np.asarray(physics.bind([hand.mjcf_model.find("body", b) for b in bodies]).element_id)] = i

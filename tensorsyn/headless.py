@@ -4,8 +4,9 @@ MuJoCo (``mujoco.GLContext``) and dm_control read ``MUJOCO_GL`` once, at import.
 and no ``MUJOCO_GL`` set, the default backend is GLFW, which needs an X server: a headless machine
 trains, then dies at the first render. So ``import tensorsyn`` (and ``import tasks``) sets
 ``MUJOCO_GL=egl`` when an EGL device initialises (a GPU, or Mesa's software EGL), else ``osmesa``.
-A ``MUJOCO_GL`` the user set, or a ``DISPLAY``, is left alone. :data:`CHOICE` says what was decided;
-:func:`tensorsyn.runs.start_run` logs it and records it in ``run.json``.
+A ``MUJOCO_GL`` the user set, or a ``DISPLAY``, is left alone. :data:`CHOICE` says what was decided
+and by whom (the user, the Makefile -- which marks its default with ``TENSORSYN_GL_SOURCE=Makefile`` --
+or this module); :func:`tensorsyn.runs.start_run` logs it and records it in ``run.json``.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import logging
 import os
 
 _EGL_PLATFORM_DEVICE_EXT = 0x313F
+GL_SOURCE = "TENSORSYN_GL_SOURCE"  # who set MUJOCO_GL when it was not the user (the Makefile exports it)
 
 
 def _egl_works() -> bool:
@@ -51,7 +53,7 @@ def choose_backend() -> str:
     """Set ``MUJOCO_GL`` (and ``PYOPENGL_PLATFORM``) if unset on a machine without a display; return
     a sentence saying which backend is used and why."""
     if os.environ.get("MUJOCO_GL"):
-        return f"MUJOCO_GL={os.environ['MUJOCO_GL']} (set by the user)"
+        return f"MUJOCO_GL={os.environ['MUJOCO_GL']} (set by the {os.environ.get(GL_SOURCE) or 'user'})"
     if os.environ.get("DISPLAY"):
         return f"MuJoCo's default GL backend (DISPLAY={os.environ['DISPLAY']})"
     backend = "egl" if _egl_works() else "osmesa"

@@ -52,8 +52,8 @@ def departures_table(rows: list[Departure]) -> str:
     return "\n".join(lines)
 
 
-def render(title: str, intro: str, parts: list[PagePart]) -> str:
-    out = [f"# {title}", "", "*Written by `python launchers/report.py report=thesis`; do not edit by hand.*", "",
+def render(title: str, intro: str, parts: list[PagePart], command: str = "launchers/report.py report=thesis") -> str:
+    out = [f"# {title}", "", f"*Written by `python {command}`; do not edit by hand.*", "",
            intro, "", VERDICT_RULE, ""]
     departures = [d for p in parts for d in p.departures]
     if departures:
@@ -70,5 +70,7 @@ def render(title: str, intro: str, parts: list[PagePart]) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
-def write_page(path: str | Path, title: str, intro: str, parts: list[PagePart]) -> Path:
-    return atomic_write_text(Path(path), render(title, intro, parts))
+def write_page(path: str | Path, title: str, intro: str, parts: list[PagePart],
+               command: str = "launchers/report.py report=thesis") -> Path:
+    """``command``: the report command named at the top of the page (the one that rewrites it)."""
+    return atomic_write_text(Path(path), render(title, intro, parts, command))

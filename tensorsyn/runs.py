@@ -7,11 +7,14 @@ The run preamble every launcher uses::
         run.finish(metrics, manifest)               # metrics.json + run.json status=ok, logger closed
         ...figures...                               # after the record: a crash here keeps the metrics
 
-``run.json``: status (``ok`` | ``failed`` with the error), the seed, the composed config and the job's
-overrides, the data manifest, the metrics, git commit and dirty flag, Python, numpy and package
-versions, the GL backend. A run that raises, before or after :meth:`Run.finish`, is recorded as
-``failed``, so a folder never looks like a finished run when it is not. Every file is written
-atomically, so a crash never leaves a half-written record.
+``run.json``: status (``running`` from the start, then ``ok`` | ``failed`` with the error), the seed,
+the composed config and the job's overrides, the data manifest, the metrics, git commit and dirty
+flag, Python, numpy and package versions, the GL backend. A run that raises, before or after :meth:`Run.finish`, is recorded as
+``failed``; one killed outright stays ``running``; a rerun into a folder that holds a finished run
+first marks it ``running`` and renames the old ``metrics.json`` / ``model.pt`` to ``*.previous``, so a
+folder never looks like a finished run when it is not. Every file is written atomically, readable as
+the umask allows (a lab's group), so a crash never leaves a half-written record. JSON is strict: a
+NaN or infinite metric is written as ``null`` and named, with why, under ``"nulls"``.
 """
 
 from __future__ import annotations
@@ -42,12 +45,29 @@ log = logging.getLogger(__name__)
 
 RUN_RECORD = "run.json"
 METRICS = "metrics.json"
+RUNNING, OK, FAILED = "running", "ok", "failed"
+STALE_ON_RERUN = (METRICS, "model.pt")  # a previous run's results in a reused dir; model.pt: synergy._io.CHECKPOINT_NAME
+NULLS = "nulls"  # key of the {"a/b": reason} map of the values written as null
 _PACKAGES = ("tensorsyn", "torch", "torchrl", "tensordict", "mujoco", "dm-control", "hydra-core", "numpy")
 _REPO = Path(__file__).resolve().parents[1]
 
 
+def _umask() -> int:
+    """The process umask, read from /proc where possible (setting it to read it is racy with threads)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``write(file)`` on a temporary file beside ``path``, fsync, then rename it into place."""
+    """Call ``write(file)`` on a temporary file beside ``path``, fsync, then rename it into place, with
+    the mode a plain ``open`` would give (``0o666 & ~umask``; mkstemp's own 0600 hides runs from a group)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -55,6 +75,7 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
         with os.fdopen(fd, "wb") as f:
             write(f)
             f.flush()
+            os.fchmod(f.fileno(), 0o666 & ~_umask())
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
@@ -65,6 +86,58 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> Path:
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def _finite(value: Any, where: str, nulls: dict[str, str]) -> Any:
+    """``value`` with every NaN / infinite float (also numpy and 0-d tensors) replaced by None; each
+    one's key path and reason go into ``nulls``."""
+    if isinstance(value, (np.generic, torch.Tensor)) and getattr(value, "ndim", 0) == 0:
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        nulls[where] = ("NaN: undefined for this run (e.g. a rate or mean over no cases)" if np.isnan(value)
+                        else f"{value}: not representable in JSON")
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v, f"{where}/{k}" if where else str(k), nulls) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v, f"{where}/{i}" if where else str(i), nulls) for i, v in enumerate(value)]
+    return value
+
+
+def json_text(obj: Any) -> str:
+    """Strict JSON (``allow_nan=False``) of ``obj``: non-finite numbers become ``null``, and a dict gets a
+    ``"nulls": {"a/b": reason}`` entry naming them, so every JSON parser reads the file."""
+    nulls: dict[str, str] = {}
+    clean = _finite(obj, "", nulls)
+    if nulls and isinstance(clean, dict):
+        clean[NULLS] = {**clean.get(NULLS, {}), **nulls}
+    return json.dumps(clean, indent=2, default=str, allow_nan=False)
+
+
+def read_json(path: str | Path) -> Any:
+    """The parsed JSON file at ``path``; a truncated or corrupt file is a ValueError naming it."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not valid JSON ({e}); the file is truncated or corrupt") from None
+
+
+def read_metrics(path: str | Path) -> dict[str, Any]:
+    """A ``metrics.json`` (``path`` or its run dir) with the values listed under ``"nulls"`` back as NaN,
+    so a report computes with them as before."""
+    path = Path(path)
+    metrics = read_json(path / METRICS if path.is_dir() else path)
+    for key in metrics.pop(NULLS, {}):
+        *parents, leaf = key.split("/")
+        node = metrics
+        try:
+            for part in parents:
+                node = node[int(part)] if isinstance(node, list) else node[part]
+            node[int(leaf) if isinstance(node, list) else leaf] = float("nan")
+        except (KeyError, IndexError, TypeError, ValueError):  # a key with "/" in its name: stays None
+            continue
+    return metrics
 
 
 def package_versions() -> dict[str, str]:
@@ -118,23 +191,62 @@ def write_run_record(run_dir: str | Path, cfg: DictConfig, data_manifest: dict |
         "render": headless.CHOICE,
         **(extra or {}),
     }
-    return atomic_write_text(Path(run_dir) / RUN_RECORD, json.dumps(record, indent=2, default=str))
+    return atomic_write_text(Path(run_dir) / RUN_RECORD, json_text(record))
 
 
-def finished_runs(sweep_dir: str | Path, marker: str) -> tuple[list[Path], list[Path]]:
-    """The run dirs below ``sweep_dir`` that hold ``marker`` (a results file), split into finished ones
-    and those whose ``run.json`` says the run failed (or is unreadable), so a report skips them and
-    can say so. A dir without ``run.json`` (results written by hand or by an older tensorsyn) counts
-    as finished."""
-    ok, failed = [], []
-    for run_dir in sorted({p.parent for p in Path(sweep_dir).rglob(marker)}):
-        record = run_dir / RUN_RECORD
+@dataclass(frozen=True)
+class SkippedRun:
+    """A run dir a report did not count, and why."""
+
+    dir: Path
+    reason: str
+
+
+def _not_finished(run_dir: Path, marker: str) -> str | None:
+    """Why ``run_dir`` does not count as a finished run with results file ``marker``, or None. A dir without
+    ``run.json`` (results written by hand or by an older tensorsyn) counts as finished."""
+    record = run_dir / RUN_RECORD
+    if record.exists():
         try:
-            status = json.loads(record.read_text()).get("status", "ok") if record.exists() else "ok"
-        except (OSError, json.JSONDecodeError):
-            status = "unreadable"
-        (ok if status == "ok" else failed).append(run_dir)
-    return ok, failed
+            fields = read_json(record)
+            status = fields.get("status", OK)
+        except (OSError, ValueError, AttributeError) as e:
+            return f"{RUN_RECORD} unreadable: {e}"
+        if status == RUNNING:
+            return f"{RUN_RECORD} status {RUNNING}: killed, or still running"
+        if status != OK:
+            return f"{RUN_RECORD} status {status}" + (f": {fields['error']}" if fields.get("error") else "")
+    if not (run_dir / marker).is_file():
+        return f"no {marker}"
+    return None
+
+
+def finished_runs(sweep_dir: str | Path, marker: str) -> tuple[list[Path], list[SkippedRun]]:
+    """The run dirs below ``sweep_dir`` (those holding ``marker``, a results file, or a ``run.json``), split
+    into finished ones and the skipped ones with why (status running, i.e. killed; failed; unreadable
+    record; no ``marker``), so a report counts only finished runs and names every other one
+    (:func:`skipped_note`)."""
+    root = Path(sweep_dir)
+    ok, skipped = [], []
+    for run_dir in sorted({p.parent for p in root.rglob(marker)} | {p.parent for p in root.rglob(RUN_RECORD)}):
+        reason = _not_finished(run_dir, marker)
+        if reason is None:
+            ok.append(run_dir)
+        else:
+            skipped.append(SkippedRun(run_dir, reason))
+    return ok, skipped
+
+
+def skipped_note(skipped: list[SkippedRun], root: str | Path, logger: logging.Logger | None = None) -> str:
+    """One line naming every skipped run and why (dirs relative to ``root``), logged as a warning on
+    ``logger`` and returned for the report's page; empty when none was skipped."""
+    if not skipped:
+        return ""
+    def name(d: Path) -> str:
+        return str(d.relative_to(root)) if d.is_relative_to(root) else str(d)
+    note = f"Skipped {len(skipped)} run(s) under {root}: " + "; ".join(f"`{name(s.dir)}` ({s.reason})" for s in skipped)
+    (logger or log).warning("%s", note)
+    return note
 
 
 def seed_everything(seed: int) -> None:
@@ -164,8 +276,8 @@ class Run:
             for key, value in _scalars(metrics):
                 self.logger.log_scalar(f"{self.name}/{key}", value)
             self.close_logger()
-        atomic_write_text(self.dir / METRICS, json.dumps(metrics, indent=2, default=str))
-        self._record("ok")
+        atomic_write_text(self.dir / METRICS, json_text(metrics))
+        self._record(OK)
 
     def close_logger(self) -> None:
         if self.logger is not None:
@@ -191,7 +303,8 @@ def _scalars(metrics: dict[str, Any], prefix: str = "") -> Iterator[tuple[str, f
 def start_run(cfg: DictConfig, name: str, run_dir: str | Path | None = None) -> Iterator[Run]:
     """Open a run: its dir (Hydra's output dir unless ``run_dir`` is given), seeds from ``cfg.seed``,
     the ``cfg.logger`` logger (if the config has one) as one dashboard run named after the job's
-    overrides. On an exception, ``run.json`` gets ``status: failed`` and the error, then it re-raises."""
+    overrides. ``run.json`` says ``status: running`` from the start (a killed run keeps it); on an exception
+    it gets ``status: failed`` and the error, then it re-raises. Logs the run dir first and prints it last."""
     from tensorsyn.logging import build_logger, job_identity
 
     job = _hydra_job()
@@ -201,18 +314,32 @@ def start_run(cfg: DictConfig, name: str, run_dir: str | Path | None = None) -> 
     if seed is not None:
         seed_everything(int(seed))
     headless.quiet_noise()  # Hydra's logging set-up may have reset the levels
+    log.info("run dir: %s", path)
     log.info("rendering: %s", headless.CHOICE)
-    logger = None
+    run = Run(cfg, name, path, None, seed)
+    _retire_previous(path)
+    run._record(RUNNING)
     if cfg.get("logger") is not None:
-        logger = build_logger(cfg.logger, path, name, job=job_identity(cfg, name, job))
-    run = Run(cfg, name, path, logger, seed)
+        run.logger = build_logger(cfg.logger, path, name, job=job_identity(cfg, name, job))
     try:
         yield run
     except BaseException as e:
         run.close_logger()
-        run._record("failed", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=-4))
+        run._record(FAILED, error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=-4))
         raise
     else:
         if run.metrics is None:  # a with-block that never called finish() did not finish
             run.close_logger()
-            run._record("failed", error="the run ended without run.finish(metrics)")
+            run._record(FAILED, error="the run ended without run.finish(metrics)")
+    finally:
+        print(f"run dir: {path}")  # every launcher says where its run went, finished or not
+
+
+def _retire_previous(run_dir: Path) -> None:
+    """Rename a previous run's results in ``run_dir`` (:data:`STALE_ON_RERUN`) to ``<name>.previous``, so
+    a rerun killed before it writes its own never shows the old ones as its results."""
+    for name in STALE_ON_RERUN:
+        old = run_dir / name
+        if old.is_file():
+            os.replace(old, old.with_name(f"{name}.previous"))
+            log.info("run dir held a previous run's %s: renamed to %s.previous", name, name)

@@ -3,7 +3,8 @@
 Layout read below ``sweep_dir`` (each a Hydra multirun or run dir; a missing folder gives a page that
 says which command fills it):
 ``chapter3/synergy`` (synergy models), ``chapter3/regrasp`` (regrasp runs),
-``chapter4`` (force runs), ``chapter5`` (sampler and heuristic runs).
+``chapter4`` (force runs), ``chapter5`` (sampler and heuristic runs), ``chapter6`` (tog runs: the
+``benchmark=chapter6`` benchmark). A page's figures go into a folder named after it, next to it.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from tensorsyn.control.results import thesis_parts as chapter4_parts
 from tensorsyn.data import bundled_dataset_path, load_dataset, schema, summarize
 from tensorsyn.hands import HandSpec
 from tensorsyn.regrasp.report import thesis_parts as regrasp_parts
+from tensorsyn.rl.report import thesis_parts as chapter6_parts
 from tensorsyn.results_page import Departure, PagePart, write_page
 from tensorsyn.sampling.report import thesis_parts as chapter5_parts
 from tensorsyn.synergy.report import dataset_spread, thesis_parts as synergy_parts
@@ -45,14 +47,18 @@ PAGES = {
     "chapter3": ("Chapter 3: postural synergies and in-hand regrasping",
                  "Table 3.1 (smoothness), Figure 3.5 (reconstruction error against latent dimension), Figure 3.7 "
                  "(regrasp success against smoothness), on the bundled synthetic Shadow-hand dataset and MuJoCo regrasps.",
-                 lambda d, grids, hand: [dataset_part(hand), *synergy_parts(d / "chapter3" / "synergy", grids),
-                                         *regrasp_parts(d / "chapter3" / "regrasp", grids)]),
+                 lambda d, grids, hand, figures: [dataset_part(hand), *synergy_parts(d / "chapter3" / "synergy", grids),
+                                                  *regrasp_parts(d / "chapter3" / "regrasp", grids)]),
     "chapter4": ("Chapter 4: tactile grasp-size control",
                  "The five experiments, the ten-prop table and the mass growth, in MuJoCo with the Shadow hand.",
-                 lambda d, grids, hand: chapter4_parts(d / "chapter4")),
+                 lambda d, grids, hand, figures: chapter4_parts(d / "chapter4")),
     "chapter5": ("Chapter 5: cascaded 6-DoF grasp sampling",
                  "Tables 5.2, 5.3 and 5.5 and the heuristic, every method under one evaluation protocol.",
-                 lambda d, grids, hand: chapter5_parts(d / "chapter5")),
+                 lambda d, grids, hand, figures: chapter5_parts(d / "chapter5")),
+    "chapter6": ("Chapter 6: task-oriented grasping with PPO in the synergy space",
+                 "Tables 6.1-6.4 and Figures 6.6-6.9: the Shadow hand on a floating 6-DoF palm in MuJoCo, three tools, "
+                 "PPO in the joint, PCA and VAE action spaces.",
+                 lambda d, grids, hand, figures: chapter6_parts(d / "chapter6", figures)),
 }
 
 
@@ -64,5 +70,6 @@ def write_report(sweep_dir: Path, hand: HandSpec, out_dir: str | Path = "docs/re
     out = {}
     for name in chapters:
         title, intro, parts = PAGES[name]
-        out[name] = write_page(Path(out_dir) / f"{name}.md", title, intro, parts(Path(sweep_dir), tuple(smoothness_grids), hand))
+        out[name] = write_page(Path(out_dir) / f"{name}.md", title, intro, parts(Path(sweep_dir), tuple(smoothness_grids), hand,
+                                                                               Path(out_dir) / name))
     return out

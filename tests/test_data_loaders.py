@@ -2,6 +2,7 @@
 
 import csv
 import math
+import warnings
 
 import hydra
 import numpy as np
@@ -30,11 +31,12 @@ def limits(hand):
 
 
 @pytest.fixture
-def grasps(limits):
+def grasps(hand, limits):
+    """Six grasps within the joint limits whose coupled joints follow their drivers, as a real hand's do."""
     n = 6
     g = torch.Generator().manual_seed(0)
     return TensorDict({
-        "posture": limits[:, 0] + torch.rand(n, len(limits), generator=g) * (limits[:, 1] - limits[:, 0]),
+        "posture": hand.apply_coupling(limits[:, 0] + torch.rand(n, len(limits), generator=g) * (limits[:, 1] - limits[:, 0])),
         "grasp_type": torch.eye(len(GRASP_TYPES))[torch.arange(n)],
         "object_shape": torch.eye(len(OBJECT_SHAPES))[torch.arange(n) % 3],
         "object_size": torch.tensor([0.0, 0.5, 1.0, 0.25, 0.5, 0.0]),
@@ -329,6 +331,32 @@ def test_degrees_flag_on_a_radians_file_warns(tmp_path, hand, grasps):
 def test_radians_flag_on_a_degrees_file_says_so(tmp_path, hand, grasps):
     path = write_grasps_csv(grasps, tmp_path / "deg.csv", hand, "deg")
     expect_error(path, hand, "the file looks like degrees; pass angle_unit=deg")
+
+
+def test_clip_refuses_a_degrees_file_and_says_how_to_convert(tmp_path, hand, grasps):
+    """data.clip=true on a degrees file would clip nearly every angle to a limit: refused, not warned."""
+    path = write_grasps_csv(grasps, tmp_path / "deg.csv", hand, "deg")
+    message = expect_error(path, hand, "more than a full turn: the file looks like degrees; pass angle_unit=deg",
+                           "radians = degrees * pi / 180", "clip=True would only clip them", clip=True)
+    assert message.count("\n") == 0  # that one problem, not a line per clipped angle
+    good = write_grasps_csv(grasps, tmp_path / "rad.csv", hand)
+    torch.testing.assert_close(load_grasps(good, hand, clip=True)["posture"], grasps["posture"])
+    torch.testing.assert_close(load_grasps(path, hand, angle_unit="deg", clip=True)["posture"], grasps["posture"])
+
+
+def test_swapped_coupled_joint_headers_warn(table, hand):
+    """Swapped headers are invisible in the values except where a coupled joint stops following its driver."""
+    for row in table.rows:
+        row[table.header.index("robot0:FFJ1")], row[table.header.index("robot0:FFJ0")] = "0.8", repr(1.1418 * 0.8)
+    table.save()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_grasps(table.save(), hand)  # coupled as the hand config says: no warning
+    i, k = table.header.index("robot0:FFJ1"), table.header.index("robot0:FFJ0")
+    table.header[i], table.header[k] = "robot0:FFJ0", "robot0:FFJ1"
+    with pytest.warns(UserWarning, match=r"column 'robot0:FFJ0' does not follow 'robot0:FFJ1' \(robot0:FFJ0 = 1.1418 x "
+                                         r"robot0:FFJ1 in hand 'shadow'\) in 6 of 6 grasps .*check the column names"):
+        load_grasps(table.save(), hand)
 
 
 def test_coupled_joint_stays_within_its_mjcf_limit(hand, limits):

@@ -1,5 +1,6 @@
 """launchers/datagen.py resumes: kill -9 in the middle, rerun the same command, get the same dataset."""
 
+import csv
 import json
 import os
 import signal
@@ -34,6 +35,10 @@ def test_datagen_killed_then_rerun_gives_the_identical_dataset(tmp_path):
     ref = subprocess.run(_cmd(tmp_path / "ref_shards", tmp_path / "ref"), cwd=ROOT, env=env, capture_output=True,
                          text=True, timeout=600)
     assert ref.returncode == 0, ref.stderr[-3000:]
+    manifest = json.loads((tmp_path / "ref" / "dataset" / "manifest.json").read_text())  # the yield table, saved twice
+    with open(tmp_path / "ref" / "yield.csv") as f:
+        assert [int(r["verified"]) for r in csv.DictReader(f)] == [c["verified"] for c in manifest["yield"]]
+    assert sum(c["verified"] for c in manifest["yield"]) == manifest["verified"]
 
     shards = tmp_path / "shards"
     proc = subprocess.Popen(_cmd(shards, tmp_path / "killed"), cwd=ROOT, env=env, stdout=subprocess.DEVNULL,

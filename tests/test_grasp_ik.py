@@ -44,6 +44,20 @@ def test_feasibility_is_gated_by_torque_and_penetration(solved):
     assert (sol.penetration[sol.feasible] < ik_cfg.tol_penetration).all()
 
 
+def test_each_check_is_its_statistic_within_its_tolerance(solved):
+    """The rejection reasons are explicit: one column per IK check, feasible = all of them."""
+    from tensorsyn.data.grasp_ik import IK_CHECKS
+
+    ik_cfg, _, sol = solved
+    stats = {"surface": sol.surface_error, "normal": -sol.normal_alignment, "penetration": sol.penetration,
+             "imbalance": sol.imbalance, "torque": sol.torque}
+    bounds = {k: getattr(ik_cfg, tol) for k, tol in IK_CHECKS.items()}
+    for j, check in enumerate(IK_CHECKS):
+        within = stats[check] > bounds[check] if check == "normal" else stats[check] < bounds[check]
+        assert torch.equal(sol.checks[:, j], within), check
+    assert torch.equal(sol.feasible, sol.checks.all(-1)) and not sol.checks.all()  # some try fails some check
+
+
 def test_a_tighter_torque_tolerance_rejects_twisting_grasps(shadow, thesis_objects, one_thread, solved):
     ik_cfg, problem, loose = solved
     strict = dataclasses.replace(ik_cfg, tol_torque=1e-7)

@@ -29,19 +29,23 @@ _LINKS = (0.04, 0.03, 0.025)
 _R = 0.008
 
 
-def _digit(name: str, pos: str, axes: tuple[str, str, str], ranges: tuple[str, str, str]) -> str:
+def _digit(name: str, pos: str, axes: tuple[str, str, str], ranges: tuple[str, str, str], mesh: bool = False) -> str:
+    """A digit of capsules and a tip site; ``mesh``: capsule-shaped meshes ``link<k>`` and no site."""
     xml, close = "", ""
     for k, length in enumerate(_LINKS):
+        shape = f'type="mesh" mesh="link{k}"' if mesh else f'type="capsule" fromto="0 0 0 0 0 {length}" size="{_R}"'
         xml += (f'<body name="{name}{k}" pos="{pos if k == 0 else f"0 0 {_LINKS[k - 1]}"}">'
                 f'<joint name="{name}_j{k}" axis="{axes[k]}" range="{ranges[k]}"/>'
-                f'<geom name="{name}{k}_c" type="capsule" fromto="0 0 0 0 0 {length}" size="{_R}" contype="1" conaffinity="0"/>')
+                f'<geom name="{name}{k}_c" {shape} contype="1" conaffinity="0"/>')
         close += "</body>"
-    site = f'<site name="{name}_tipsite" pos="0 0 {_LINKS[-1] + _R}" size="0.002"/>'
+    site = "" if mesh else f'<site name="{name}_tipsite" pos="0 0 {_LINKS[-1] + _R}" size="0.002"/>'
     return xml + site + close
 
 
 _FLEX = ("1 0 0",) * 3
 _BEND = ("0 1.4",) * 3
+_GAMMA_AXES, _GAMMA_RANGES = ("0 1 0", "-1 0 0", "-1 0 0"), ("-0.6 0.6", "0 1.4", "0 1.4")
+_BASE_SIZE, _BASE_POS = (0.035, 0.015, 0.04), (0.0, -0.02, -0.04)
 SYNTH_MJCF = f"""<mujoco model="tri">
   <compiler angle="radian"/>
   <option timestep="0.002"/>
@@ -50,10 +54,10 @@ SYNTH_MJCF = f"""<mujoco model="tri">
     <body name="mount">
       <body name="base" pos="0 0 0">
         <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
-        <geom name="base_c" type="box" size="0.035 0.015 0.04" pos="0 -0.02 -0.04" contype="1" conaffinity="0"/>
+        <geom name="base_c" type="box" size="{' '.join(map(str, _BASE_SIZE))}" pos="{' '.join(map(str, _BASE_POS))}" contype="1" conaffinity="0"/>
         {_digit("alpha", "-0.018 0 0", _FLEX, _BEND)}
         {_digit("beta", "0.018 0 0", _FLEX, _BEND)}
-        {_digit("gamma", "0 -0.075 0", ("0 1 0", "-1 0 0", "-1 0 0"), ("-0.6 0.6", "0 1.4", "0 1.4"))}
+        {_digit("gamma", "0 -0.075 0", _GAMMA_AXES, _GAMMA_RANGES)}
       </body>
     </body>
   </worldbody>
@@ -94,6 +98,66 @@ def tri(tmp_path_factory):
     path = tmp_path_factory.mktemp("tri") / "tri.xml"
     path.write_text(SYNTH_MJCF)
     return HandSpec(**synthetic_hand_config(path))
+
+
+# ---- its low-DoF variant, as a hand from another package would come -------------------------------
+# The same geometry, but: each digit's distal joint coupled to the middle one (equality), 6 actuators,
+# collision geoms that are meshes only (capsule-shaped ones on the links, a box-shaped one on the
+# base), no fingertip sites, and the hand modelled with fingers along +x and the palm facing +z of its
+# root body ("frame" turns the tri's geometry so), which `mount` undoes.
+def _capsule_mesh(length: float, r: float = _R, n: int = 12) -> str:
+    """Vertices of a capsule surface from z=0 to z=length (a ring every quarter, two rings per cap)."""
+    rings = [(z, r) for z in np.linspace(0, length, 5)]
+    rings += [(z, r * np.cos(phi)) for phi in (np.pi / 6, np.pi / 3) for z in (-r * np.sin(phi), length + r * np.sin(phi))]
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    v = [(rr * np.cos(a), rr * np.sin(a), z) for z, rr in rings for a in t] + [(0, 0, -r), (0, 0, length + r)]
+    return " ".join(f"{x:.6g}" for p in v for x in p)
+
+
+def _box_mesh(size=_BASE_SIZE, pos=_BASE_POS) -> str:
+    corners = np.stack(np.meshgrid(*[[-1, 1]] * 3), -1).reshape(-1, 3) * size + pos
+    return " ".join(f"{x:.6g}" for x in corners.ravel())
+
+
+_COUPLED = {f"{d}_j2": {"driver": f"{d}_j1", "ratio": 1.0} for d in ("gamma", "alpha", "beta")}
+LODO_ASSETS = (f'<mesh name="palm" vertex="{_box_mesh()}"/>'
+               + "".join(f'<mesh name="link{k}" vertex="{_capsule_mesh(length)}"/>' for k, length in enumerate(_LINKS)))
+LODO_MJCF = f"""<mujoco model="lodo">
+  <compiler angle="radian"/>
+  <option timestep="0.002"/>
+  <default><joint damping="0.1" armature="0.001"/><position kp="1" forcerange="-1 1"/></default>
+  <asset>{LODO_ASSETS}</asset>
+  <worldbody>
+    <body name="mount">
+      <body name="frame" xyaxes="0 -1 0 0 0 -1">
+        <body name="base">
+          <inertial pos="0 0 0" mass="0.2" diaginertia="1e-4 1e-4 1e-4"/>
+          <geom name="base_c" type="mesh" mesh="palm" contype="1" conaffinity="0"/>
+          {_digit("alpha", "-0.018 0 0", _FLEX, _BEND, mesh=True)}
+          {_digit("beta", "0.018 0 0", _FLEX, _BEND, mesh=True)}
+          {_digit("gamma", "0 -0.075 0", _GAMMA_AXES, _GAMMA_RANGES, mesh=True)}
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>{"".join(f'<joint joint1="{j}" joint2="{c["driver"]}" polycoef="0 {c["ratio"]} 0 0 0"/>' for j, c in _COUPLED.items())}</equality>
+  <actuator>{"".join(f'<position name="act_{d}{k}" joint="{d}_j{k}" ctrlrange="{"-0.6 0.6" if (d, k) == ("gamma", 0) else "0 1.4"}"/>'
+                     for d in ("alpha", "beta", "gamma") for k in range(2))}</actuator>
+</mujoco>"""
+
+
+def lodo_hand_config(mjcf: Path) -> dict:
+    cfg = synthetic_hand_config(mjcf)
+    return {**cfg, "name": "lodo", "coupled": _COUPLED, "collision_boxes": ["base"],
+            "fingertips": {tip: f"{tip}_derived_tip" for tip in cfg["fingertips"]},
+            "mount": {"fingers": [1, 0, 0], "palm": [0, 0, 1]}}
+
+
+@pytest.fixture(scope="module")
+def lodo(tmp_path_factory):
+    path = tmp_path_factory.mktemp("lodo") / "lodo.xml"
+    path.write_text(LODO_MJCF)
+    return HandSpec(**lodo_hand_config(path))
 
 
 @pytest.fixture(scope="module", params=["adroit", "icub"])
@@ -151,6 +215,170 @@ def test_synthetic_hand_fk_and_points(tri):
     _points_on_their_geoms(tri)
 
 
+def _set_posture(model, data, hand, q) -> None:
+    for j, value in zip(hand.joints, q.tolist()):
+        data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]] = value
+    mujoco.mj_kinematics(model, data)
+
+
+def test_low_dof_hand_fk_points_mount_and_actuators(lodo, tri):
+    _fk_matches_mujoco(lodo)
+    _points_on_their_geoms(lodo)
+    model, ref = hand_model(lodo), hand_model(tri)
+    assert model.nu == 6 and model.neq == 3 and lodo.independent_joints == [0, 1, 3, 4, 6, 7]
+    data, ref_data = mujoco.MjData(model), mujoco.MjData(ref)
+    # `mount` undoes the modelled frame: every body is where the tri hand has it, at any posture
+    for q in lodo.apply_coupling(random_postures(lodo, 4)):
+        _set_posture(model, data, lodo, q)
+        _set_posture(ref, ref_data, tri, q)
+        for b in range(1, ref.nbody):
+            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, ref.body(b).name)
+            np.testing.assert_allclose(data.xpos[i], ref_data.xpos[b], atol=1e-9)
+            np.testing.assert_allclose(data.xmat[i], ref_data.xmat[b], atol=1e-9)
+    # ... so the fingers point along +z and the palm faces -y, with the root body as the hand frame
+    _set_posture(model, data, lodo, torch.zeros(lodo.n_joints))
+    finger = data.xpos[model.body("alpha2").id] - data.xpos[model.body("alpha0").id]
+    np.testing.assert_allclose(finger / np.linalg.norm(finger), [0, 0, 1], atol=1e-9)
+    np.testing.assert_allclose(data.xmat[model.body("base").id].reshape(3, 3) @ lodo.palm_normal, [0, -1, 0], atol=1e-9)
+    np.testing.assert_allclose(data.xmat[model.body("mount").id], np.eye(3).ravel())
+    assert lodo.frame_body == lodo.root_body
+
+
+def test_mesh_collision_geoms_become_fitted_primitives_that_cover_them(lodo, tri):
+    """Each mesh collision geom is now a capsule (a box for `collision_boxes`) of the same name, as
+    the tri hand's; the mesh stays, visual only; the fit covers the mesh's vertices."""
+    from tensorsyn.hands import fitting
+
+    model, ref = hand_model(lodo), hand_model(tri)
+    data, ref_data = mujoco.MjData(model), mujoco.MjData(ref)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_kinematics(ref, ref_data)
+    names = lambda m: sorted(m.geom(g).name for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g])  # noqa: E731
+    assert names(model) == names(ref)
+    for name in names(ref):
+        g, r, visual = model.geom(name).id, ref.geom(name).id, model.geom(f"{name}_visual").id
+        assert model.geom_type[g] == ref.geom_type[r] and model.geom_type[visual] == mujoco.mjtGeom.mjGEOM_MESH
+        assert model.geom_contype[visual] == model.geom_conaffinity[visual] == 0
+        assert model.geom_bodyid[g] == model.geom_bodyid[visual] and model.geom_contype[g] == 1
+        np.testing.assert_allclose(model.geom_size[g], ref.geom_size[r], atol=1e-4)
+        np.testing.assert_allclose(data.geom_xpos[g], ref_data.geom_xpos[r], atol=1e-4)
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        fit = {"type": "box" if name == "base_c" else "capsule", "size": model.geom_size[g][:3 if name == "base_c" else 2],
+               "pos": model.geom_pos[g], "rot": rot.reshape(3, 3)}
+        covered, volume = fitting.coverage(fitting.geom_vertices(model, visual), fit, 1e-4)
+        assert covered == 1.0 and volume <= 1.0 + 1e-9, (name, covered, volume)  # a box fits exactly
+
+
+def test_mesh_fits_are_cached(tmp_path, monkeypatch):
+    from tensorsyn.hands import fitting
+
+    monkeypatch.setenv("TENSORSYN_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "lodo.xml").write_text(LODO_MJCF)
+    first = hand_model(HandSpec(**lodo_hand_config(tmp_path / "lodo.xml")))
+    assert len(list((tmp_path / "cache" / "hands").glob("lodo-fits-*.json"))) == 1
+
+    def refit(*args, **kwargs):
+        raise AssertionError("fitted again despite the cache")
+
+    monkeypatch.setattr(fitting, "fit_primitive", refit)
+    second = hand_model(HandSpec(**lodo_hand_config(tmp_path / "lodo.xml")))
+    np.testing.assert_array_equal(first.geom_size, second.geom_size)
+    np.testing.assert_array_equal(first.geom_quat, second.geom_quat)
+
+
+def test_a_mesh_its_primitive_does_not_cover_is_an_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("TENSORSYN_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "lodo.xml").write_text(LODO_MJCF)
+    cfg = lodo_hand_config(tmp_path / "lodo.xml")
+    with pytest.raises(ValueError, match=r"capsule fitted to mesh collision geom 'base_c' .*does not cover.*collision_boxes"):
+        hand_model(HandSpec(**{**cfg, "collision_boxes": []}))  # a box-shaped palm mesh as a capsule
+    with pytest.raises(ValueError, match=r"collision_boxes names \['nowhere'\]"):
+        hand_model(HandSpec(**{**cfg, "collision_boxes": ["nowhere"]}))
+
+
+def test_missing_fingertip_sites_are_derived_at_the_pads(tmp_path, caplog):
+    import logging
+
+    (tmp_path / "lodo.xml").write_text(LODO_MJCF)
+    hand = HandSpec(**lodo_hand_config(tmp_path / "lodo.xml"))
+    with caplog.at_level(logging.INFO, logger="tensorsyn.hands.mjcf"):
+        model = hand_model(hand)
+    for tip, site in hand.fingertips.items():
+        pad = hand.contact_points[hand.pads[tip]]
+        s = model.site(site).id
+        assert model.site_bodyid[s] == model.body(pad.body).id
+        np.testing.assert_allclose(model.site_pos[s], pad.pos)
+        assert f"fingertip site {site!r} derived at pad point {hand.pads[tip]!r}" in caplog.text
+
+
+def _box_stl(size=_BASE_SIZE, pos=_BASE_POS) -> bytes:
+    """A binary STL of a box: two triangles per face."""
+    import struct
+
+    triangles = []
+    for axis in range(3):
+        u, v = [a for a in range(3) if a != axis]
+        for sign in (-1, 1):
+            def corner(su, sv):
+                c = np.zeros(3)
+                c[axis], c[u], c[v] = sign, su, sv
+                return c * size + pos
+            triangles += [(corner(-1, -1), corner(1, -1), corner(1, 1)), (corner(-1, -1), corner(1, 1), corner(-1, 1))]
+    out = b"\0" * 80 + struct.pack("<I", len(triangles))
+    for t in triangles:
+        out += struct.pack("<12fH", 0, 0, 0, *np.ravel(t), 0)
+    return out
+
+
+def test_removed_attribute_is_dropped_with_a_warning_and_paths_still_resolve(tmp_path, monkeypatch):
+    """`<option apirate>` (gone from MuJoCo) is dropped with a warning; the cleaned copy, written to
+    the cache, still finds the included file and the meshes of a relative meshdir."""
+    monkeypatch.setenv("TENSORSYN_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "model").mkdir()
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "palm.stl").write_bytes(_box_stl())
+    assets = LODO_ASSETS.replace(f'<mesh name="palm" vertex="{_box_mesh()}"/>', '<mesh name="palm" file="palm.stl"/>')
+    (tmp_path / "model" / "assets.xml").write_text(f"<mujoco><asset>{assets}</asset></mujoco>")
+    text = (LODO_MJCF.replace(f"<asset>{LODO_ASSETS}</asset>", '<include file="assets.xml"/>')
+            .replace('<compiler angle="radian"/>', '<compiler angle="radian" meshdir="../meshes"/>')
+            .replace('<option timestep="0.002"/>', '<option apirate="50" timestep="0.002"/>'))
+    (tmp_path / "model" / "hand.xml").write_text(text)
+    with pytest.raises(ValueError, match="apirate"):
+        mujoco.MjSpec.from_file(str(tmp_path / "model" / "hand.xml"))
+    hand = HandSpec(**lodo_hand_config(tmp_path / "model" / "hand.xml"))
+    with pytest.warns(UserWarning, match=r"hand.xml: dropped the attribute apirate= of <option>"):
+        model = hand_model(hand)
+    assert model.opt.timestep == 0.002 and model.geom_type[model.geom("base_c").id] == mujoco.mjtGeom.mjGEOM_BOX
+    np.testing.assert_allclose(model.geom_size[model.geom("base_c").id], _BASE_SIZE, atol=1e-6)
+    assert len(list((tmp_path / "cache" / "hands").glob("hand-clean-*.xml"))) == 1
+
+
+def test_mount_forms_agree_and_bad_ones_are_errors():
+    cfg = synthetic_hand_config(Path("unused.xml"))
+    axes = HandSpec(**{**cfg, "mount": {"fingers": [1, 0, 0], "palm": [0, 0, 2], "pos": [0, 0, 0.1]}}).mount
+    quat = HandSpec(**{**cfg, "mount": {"pos": [0, 0, 0.1], "quat": axes["quat"]}}).mount
+    assert axes["pos"] == (0, 0, 0.1) and np.allclose(axes["quat"], quat["quat"])
+    assert HandSpec(**cfg).mount is None
+    with pytest.raises(ValueError, match="not parallel"):
+        HandSpec(**{**cfg, "mount": {"fingers": [1, 0, 0], "palm": [2, 0, 0]}})
+    with pytest.raises(ValueError, match=r"`mount` must be"):
+        HandSpec(**{**cfg, "mount": {"fingers": [1, 0, 0]}})
+
+
+def test_grasp_ik_samples_spheres_and_names_a_hand_without_collision_primitives(tmp_path):
+    from tensorsyn.data.grasp_ik import GraspIK
+
+    box = f'type="box" size="{" ".join(map(str, _BASE_SIZE))}"'
+    (tmp_path / "sphere.xml").write_text(SYNTH_MJCF.replace(box, 'type="sphere" size="0.02"'))
+    ik = GraspIK(HandSpec(**synthetic_hand_config(tmp_path / "sphere.xml")))
+    radii = [r for g, r in zip(ik.sample_geom, ik.sample_radius.tolist()) if g == "base_c"]
+    assert radii == [0.02]
+    (tmp_path / "none.xml").write_text(SYNTH_MJCF.replace('contype="1"', 'contype="0"'))
+    with pytest.raises(ValueError, match=r"hand 'tri': no collision capsule, box or sphere"):
+        GraspIK(HandSpec(**synthetic_hand_config(tmp_path / "none.xml")))
+
+
 def test_synthetic_hand_unknown_type_is_an_error_before_physics(tri, thesis_objects, grasp_physics):
     from tensorsyn.data.synthesizer import SynthesisConfig, synthesize
 
@@ -159,44 +387,47 @@ def test_synthetic_hand_unknown_type_is_an_error_before_physics(tri, thesis_obje
 
 
 @pytest.mark.slow
-def test_synthetic_hand_datagen_store_and_synergy_fit(tri, thesis_objects, grasp_physics, tmp_path):
-    """A few grasps synthesized and physics-verified with the synthetic hand, stored with its own
-    two-type vocabulary, and synergy models fitted on them."""
+@pytest.mark.parametrize("name", ["tri", "lodo"])
+def test_synthetic_hand_datagen_store_and_synergy_fit(name, request, thesis_objects, grasp_physics, tmp_path):
+    """A few grasps synthesized and physics-verified with the synthetic hand (and its low-DoF, mesh-only
+    variant), stored with its own two-type vocabulary, and synergy models fitted on them."""
     from tensorsyn.data.synthesizer import SynthesisConfig, dataset_manifest, synthesize
     from tensorsyn.synergy import CVAE, PCA
 
+    tri = request.getfixturevalue(name)
     cfg = SynthesisConfig(grasps_per_cell=3, habits=8, objects=["ball_small", "ball_medium"])
     td, report = synthesize(tri, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
-    assert report.n_verified >= 2, report
+    assert report.n_verified >= 3, report  # latent_dim + 2 for the fits below
     assert td[schema.GRASP_TYPE].shape[1] == 2 and td[schema.POSTURE].shape[1] == 9
     manifest = dataset_manifest(tri, thesis_objects, grasp_physics, cfg, 0, report)
     loaded, m = load_dataset(save_dataset(td, tmp_path / "ds", manifest), tri)
     assert m["grasp_types"] == ["two_jaw", "three_jaw"] and set(m["counts"]["grasp_type"]) == {"two_jaw", "three_jaw"}
     held = loaded[loaded[schema.VERIFIED]]
-    pca = PCA(tri, latent_dim=2).fit(held, seed=0, progress=False)
+    pca = PCA(tri, latent_dim=1).fit(held, seed=0, progress=False)
     z = pca.encode(held[schema.POSTURE], pca.condition_of(held))[2]
-    assert z.shape == (len(held), 2)
-    cvae = CVAE(tri, latent_dim=2, condition_keys=[schema.GRASP_TYPE], hidden=[16], epochs=5, batch_size=8, lr=1e-3,
+    assert z.shape == (len(held), 1)
+    cvae = CVAE(tri, latent_dim=1, condition_keys=[schema.GRASP_TYPE], hidden=[16], epochs=5, batch_size=8, lr=1e-3,
                 kl_weight=0.05).fit(held, seed=0, progress=False)
-    decoded = cvae.decode(torch.zeros(2, 2), schema.one_hot(["two_jaw", "three_jaw"], tri.grasp_type_names))
+    decoded = cvae.decode(torch.zeros(2, 1), schema.one_hot(["two_jaw", "three_jaw"], tri.grasp_type_names))
     assert decoded.shape == (2, 9) and torch.isfinite(decoded).all()
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, grasp_type, obj", [("adroit", "tip_pinch", "ball_small"), ("icub", "adduction_grip", "ball_small")])
 def test_shipped_hand_datagen_and_synergy_smoke(name, grasp_type, obj, thesis_objects, grasp_physics):
-    """The datagen + synergy smoke in miniature: a few grasps synthesized and verified, a PCA fitted."""
+    """The datagen + synergy smoke in miniature: a few grasps synthesized and verified, a PCA fitted
+    (on latent_dim + 2 = 3 grasps, the fewest a fit accepts)."""
     from tensorsyn.data.synthesizer import SynthesisConfig, synthesize
     from tensorsyn.synergy import PCA
 
     hand = instantiate(OmegaConf.load(CONF / "hand" / f"{name}.yaml"))
-    cfg = SynthesisConfig(grasps_per_cell=2, habits=8, grasp_types=[grasp_type], objects=[obj])
+    cfg = SynthesisConfig(grasps_per_cell=3, habits=8, grasp_types=[grasp_type], objects=[obj])
     td, report = synthesize(hand, thesis_objects, grasp_physics, cfg, seed=0, progress=False)
     assert report.n_verified >= 1, report
     assert td[schema.GRASP_TYPE].shape[1] == len(hand.grasp_type_names)
     assert set(schema.decode(td[schema.GRASP_TYPE], hand.grasp_type_names)) == {grasp_type}
     held = td[td[schema.VERIFIED]]
-    model = PCA(hand, latent_dim=1).fit(held if len(held) > 1 else td, seed=0, progress=False)
+    model = PCA(hand, latent_dim=1).fit(held, seed=0, progress=False)
     assert torch.isfinite(model.decode(torch.zeros(1, 1))).all()
 
 

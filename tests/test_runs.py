@@ -111,6 +111,6 @@ def test_reports_skip_failed_runs_and_say_so(tmp_path, caplog):
         (tmp_path / name / "metrics.json").write_text(json.dumps({"model": name, "latent_dim": 2}))
         (tmp_path / name / "run.json").write_text(json.dumps({"status": status}))
     with caplog.at_level("WARNING"):
-        rows = collect_metrics(tmp_path)
+        rows, note = collect_metrics(tmp_path)
     assert [r["model"] for r in rows] == ["good"]
-    assert "skipping 1 failed run(s)" in caplog.text and "crashed" in caplog.text
+    assert note == f"Skipped 1 run(s) under {tmp_path}: `crashed` (run.json status failed)" and note in caplog.text

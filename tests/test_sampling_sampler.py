@@ -99,6 +99,16 @@ def test_cascade_samples_complete_grasps_and_learns_rotations(trained, tmp_path,
     torch.testing.assert_close(again[schema.POSITION], out[schema.POSITION])
 
 
+def test_positions_come_out_in_metres(trained):
+    """The stages work in normalised units (positions in the unit sphere); the samples must be metres in
+    the hand frame: near the training positions (centre [0, -5, 10] cm, 1 cm spread), not near 0 +- 1."""
+    pos = trained.sample(trained.condition("tripod", "box_medium", 0.026, n=500), torch.Generator().manual_seed(1))
+    pos, data = pos[schema.POSITION], _data()[schema.POSITION]
+    assert float((pos.mean(0) - data.mean(0)).norm()) < 0.01
+    assert 0.002 < float(pos.std(0).max()) < 0.03
+    assert float((pos - data.mean(0)).norm(dim=-1).max()) < 0.1
+
+
 def test_test_time_offsets_data_per_type_and_thesis(trained, shadow):
     """Default: the data's median Gs - s and Os - s per grasp type; ``thesis``: its constants for all."""
     assert trained.test_offsets == "data"

@@ -102,3 +102,21 @@ def test_load_errors(tmp_path):
 def test_untrained_model_cannot_be_saved(tmp_path):
     with pytest.raises(RuntimeError, match="not trained"):
         instantiate(OmegaConf.load(CONF / "model/pca.yaml"), hand=HAND).save(tmp_path)
+
+
+def test_load_checks_the_target_by_name_before_importing_it(tmp_path, monkeypatch):
+    """A checkpoint naming another module's class: refused with the allowed ones, and the module is never
+    imported (its import side effect, creating a file, does not happen)."""
+    import sys
+
+    marker = tmp_path / "imported"
+    (tmp_path / "evil_model.py").write_text(f"open({str(marker)!r}, 'w').close()\nclass Model:\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    run = tmp_path / "run"
+    run.mkdir()
+    torch.save({"format": 1, "config": {"_target_": "evil_model.Model"}, "hand": "shadow",
+                "joints": list(HAND.joints), "dims": {}, "state_dict": {}}, run / "model.pt")
+    with pytest.raises(ValueError, match=r"_target_ 'evil_model.Model' is not a synergy model; allowed .*"
+                                         r"tensorsyn\.synergy\.CVAE.*tensorsyn\.synergy\.pca\.PCA"):
+        load(run)
+    assert not marker.exists() and "evil_model" not in sys.modules

@@ -34,11 +34,35 @@ def _verify(shadow, objects, physics, grasp, posture, command, position, **confi
                                position[None].double().numpy(), grasp[schema.ROTATION][None].double().numpy())
 
 
+def _failed(result):
+    """The checks (``VERIFY_CHECKS``) the one verified grasp of ``result`` failed."""
+    from tensorsyn.data.verify import VERIFY_CHECKS
+
+    assert result.held[0] == result.checks[0].all()
+    return [k for k, ok in zip(VERIFY_CHECKS, result.checks[0]) if not ok]
+
+
 def test_small_synthesis_mostly_verifies(small_run):
     td, report = small_run
     assert report.n_candidates == len(td) > 0
     assert report.n_verified == int(td[schema.VERIFIED].sum())
     assert report.n_verified >= 0.5 * report.n_candidates
+
+
+def test_yield_table_counts_match_the_dataset(small_run, shadow, thesis_objects):
+    """Per type x object x side: the dataset's rows and verified grasps; habits, then repeats of a held one, tried."""
+    td, report = small_run
+    types = schema.decode(td[schema.GRASP_TYPE], shadow.grasp_type_names)
+    names = thesis_objects.names()
+    cell_of = [(t, names[int(o)], thesis_objects[names[int(o)]].sides[int(s)])
+               for t, o, s in zip(types, td[schema.OBJECT_ID], td[schema.SIDE_ID])]
+    assert len(report.cells) == 10  # 2 types x (3 box sides + 2 cylinder sides)
+    for c in report.cells:
+        rows = [i for i, cell in enumerate(cell_of) if cell == (c.grasp_type, c.object, c.side)]
+        assert c.candidates == len(rows) and c.verified == int(td[schema.VERIFIED][rows].sum()), c
+        assert c.tried == SMALL["habits"] + (SMALL["grasps_per_cell"] - 1 if c.candidates else 0), c
+        assert c.candidates <= c.ik_feasible <= c.tried and c.simulated >= min(1, c.ik_feasible), c
+    assert sum(c.candidates for c in report.cells) == len(td) == report.n_candidates
 
 
 def test_recorded_fields_are_consistent(small_run, shadow):
@@ -77,6 +101,7 @@ def test_six_direction_disturbance_separates_light_and_heavy_loads(small_run, sh
     assert off.directions_held is None and off.held[0] and light.held[0]
     assert light.directions_held[0] == 6 and light.worst_displacement[0] < 0.005
     assert heavy.directions_held[0] == 0 and not heavy.held[0]
+    assert _failed(heavy) == ["disturbance"] and _failed(light) == [] and _failed(off) == []
     assert 0.02 < heavy.worst_displacement[0] <= DISPLACEMENT_CAP
 
 
@@ -94,7 +119,7 @@ def test_verification_rejects_grasp_whose_contact_segments_miss(small_run, shado
     shifted = g[schema.POSITION] + torch.tensor([0.0, -0.04, -0.02])
     result = _verify(shadow, thesis_objects, grasp_physics, g, g[schema.MEASURED_POSTURE], g[schema.POSTURE], shifted)
     assert not result.held[0]
-    assert not result.contacts_ok[0]
+    assert not result.contacts_ok[0] and "contacts" in _failed(result)
 
 
 def test_verification_prechecks_the_start_penetration(small_run, shadow, thesis_objects, grasp_physics):
@@ -106,6 +131,7 @@ def test_verification_prechecks_the_start_penetration(small_run, shadow, thesis_
     loose, strict = _verify(*args, max_penetration=1.0), _verify(*args, max_penetration=0.001)
     assert 0.001 < loose.penetration[0] == strict.penetration[0] < 1.0
     assert loose.held[0] and not strict.held[0]
+    assert _failed(strict) == ["start_penetration"] and _failed(loose) == []
 
 
 def test_same_seed_regenerates_bit_for_bit(small_run, shadow, thesis_objects, grasp_physics, tmp_path):

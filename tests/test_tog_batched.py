@@ -76,3 +76,31 @@ def test_batched_env_takes_the_floating_robot_only(shadow, parts):
     with pytest.raises(ValueError, match="env=composer"):
         make_batched_tog_env(partial(TogTask, robot=partial(JacoRobot)), hand=shadow, physics=PhysicsOptions(timestep=0.005),
                              hand_action=JointActionHead(shadow), targets=targets, episode_steps=4, n_envs=2, seed=0)
+
+
+def test_threaded_worlds_equal_one_thread(shadow, parts):
+    """``nthread`` > 1 steps chunks of the worlds on a thread pool (5 worlds on 3 threads: uneven chunks);
+    each world's physics is its own ``MjData``, so every observation, reward and done flag equals the
+    one-thread env's bitwise, through episode ends, restarts and a lone reset."""
+    import threading
+
+    targets, pca = parts
+    task = partial(TogTask, robot=partial(FloatingRobot), tools=["hammer", "flashlight", "bulb"])
+    kw = dict(hand=shadow, physics=PhysicsOptions(timestep=0.005), hand_action=pca, targets=targets, episode_steps=6,
+              n_envs=5, seed=2)
+    one, threaded = make_batched_tog_env(task, nthread=1, **kw), make_batched_tog_env(task, nthread=3, **kw)
+    stepped_on, advance = set(), threaded.base_env._advance
+
+    def recording(worlds):
+        stepped_on.add(threading.get_ident())
+        advance(worlds)
+
+    threaded.base_env._advance = recording
+    actions = torch.rand(14, 5, one.action_spec.shape[-1], generator=torch.Generator().manual_seed(1)) * 2 - 1
+    expected, got = _rollout(one, actions, reset_at=3), _rollout(threaded, actions, reset_at=3)
+    assert len(stepped_on) == 3 and threading.get_ident() not in stepped_on
+    assert expected["done"].sum() >= 5
+    for key in expected.keys(True, True):
+        assert torch.equal(got[key], expected[key]), key
+    one.close()
+    threaded.close()

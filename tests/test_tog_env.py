@@ -131,6 +131,26 @@ def test_only_thumb_and_finger_contacts_make_a_grasp(shadow, targets):
     assert not task.grasped(physics.data.ptr, task.episode[0])  # the open hand starts above the tool
 
 
+def test_rewarded_tips_and_thumb_follow_the_roles_not_the_fingertip_order(shadow, targets):
+    """The hand YAML's ``roles`` name the thumb, index and middle tips: with ``fingertips`` and
+    ``digits`` listed little finger first, the task rewards and checks the same digits as the
+    shipped Shadow hand (where the roles are the first three fingertips)."""
+    from dataclasses import replace
+
+    def bound(hand):
+        env = tog_env(hand, JointActionHead(hand), targets, 2)
+        env.reset()
+        task, physics = env.base_env._env.task, env.base_env._env.physics
+        model = physics.model.ptr
+        sites = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i).split("/")[-1] for i in task._tip_ids]
+        return sites, list(hand.digits)[task._thumb]
+
+    reordered = replace(shadow, fingertips=dict(reversed(list(shadow.fingertips.items()))),
+                        digits=dict(reversed(list(shadow.digits.items()))))
+    assert list(reordered.fingertips)[:3] == ["lf", "rf", "mf"]
+    assert bound(reordered) == bound(shadow) == (["robot0:S_thtip", "robot0:S_fftip", "robot0:S_mftip"], "th")
+
+
 def test_category_ablation_and_synergy_action(shadow, targets):
     grasps, _ = generate_demonstrations(("hammer",), n_participants=4, grasps_per_session=2)
     from hydra.utils import instantiate

@@ -1,6 +1,7 @@
 """report=tog: Tables 6.1-6.4 and the figures from a sweep's run dirs."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -78,3 +79,81 @@ def test_robots_tool_sets_and_budgets_are_not_pooled(tmp_path):
     table63 = text.split("Table 6.3")[1].split("###")[0]
     assert "| with category | floating, hammer+flashlight+bulb, 3k frames | 1 | 10% |" in table63
     assert "| without category | floating, hammer+flashlight+bulb, 3k frames | 1 | 30% |" in table63
+
+
+def _page(tmp_path, runs):
+    """Fake tog runs below <tmp>/thesis/chapter6 (the benchmark's layout), then the chapter-6 page."""
+    from tensorsyn.thesis_report import write_report as write_pages
+
+    root = tmp_path / "thesis" / "chapter6"
+    for step, space, dim, cat, seed, success in runs:
+        fake_run(root / step / f"s{seed}" / (space + ("" if cat else "_nocat")), space, dim, cat, success, seed=seed,
+                 tools=("hammer", "flashlight", "bulb"), frames=2_048_000)
+    page = write_pages(tmp_path / "thesis", hand=None, out_dir=tmp_path / "docs", chapters=["chapter6"])["chapter6"]
+    return root, page, page.read_text()
+
+
+def test_chapter6_page_intervals_verdicts_and_missing_runs(tmp_path):
+    success = {"joint": (0.40, 0.42, 0.44), "pca": (0.60, 0.61, 0.65), "vae": (0.80, 0.82, 0.84)}
+    runs = [("table61", space, None if space == "joint" else 2, True, seed, rates[seed])
+            for seed in range(3) for space, rates in success.items()]
+    root, page, text = _page(tmp_path, runs)
+    table = text.split("### Table 6.1, floating, hammer+flashlight+bulb, 2048k frames\n")[1].split("###")[0]
+    # mean 82.0, sd 2.0 over 3 seeds: t(0.975, 2) * 2 / sqrt(3) = 4.97
+    assert "| vae | 3 | 82.0 [77.0, 87.0] | 25.0 [25.0, 25.0] | 75.0 [75.0, 75.0] |" in table
+    assert "| 83% |" in table.split("| vae |")[1].splitlines()[0]  # the thesis' number beside ours
+    assert "- **Table 6.1 (floating, hammer+flashlight+bulb, 2048k frames): VAE lifts more often than PCA" in text
+    assert text.count("*holds* (") == 3  # VAE > PCA, PCA > joint, VAE > joint: each interval above 0
+    # fewer seeds than the protocol's: the page names the command that runs the rest
+    assert f"Table 6.1: fewer than the protocol's 5 seeds for joint (3), pca (3), vae (3); " \
+           f"`python launchers/benchmark.py benchmark=chapter6 out_dir={root}` runs what is missing" in text
+    assert f"Table 6.2: fewer than the protocol's 2 seeds for 1 (0), 2 (3)" not in text  # dim 2 has three seeds
+    assert "Table 6.2: fewer than the protocol's 2 seeds for 1 (0), 3 (0), 4 (0), 5 (0)" in text
+    # Figures 6.6 and 6.7 next to the page, linked relative to it
+    for name in ("fig6_6_action_spaces", "fig6_7_target_distances"):
+        png = page.parent / "chapter6" / f"{name}_floating_hammer-flashlight-bulb_2048k_frames.png"
+        assert png.stat().st_size > 1000 and f"](chapter6/{png.name})" in text
+    assert "| table61/s0/vae |" in text and "## The thesis' protocol and our departures" in text
+
+
+def test_chapter6_overlapping_seeds_are_unresolved_and_similarity_is_never_held(tmp_path):
+    runs = [("table61", "pca", 2, True, s, r) for s, r in enumerate((0.5, 0.7, 0.6))]
+    runs += [("table61", "joint", None, True, s, r) for s, r in enumerate((0.6, 0.5, 0.7))]
+    runs += [("table63", "vae", 2, cat, s, r) for s in range(2) for cat, r in ((True, 0.5 + 0.1 * s), (False, 0.5 + 0.1 * s))]
+    _, _, text = _page(tmp_path, runs)
+    assert "PCA lifts more often than joint (thesis 71% vs 66%)**: *unresolved* (0.0 [" in text
+    # a claim of no difference: an interval covering 0 leaves it unresolved, never holds
+    assert "success is the same with and without the category (thesis 83% vs 82%; with - without)**: *unresolved*" in text
+    assert "No run of the proposed policy (VAE d2, category observed) evaluated the unseen variants" in text
+
+
+def test_chapter6_without_runs_names_the_benchmark(tmp_path):
+    from tensorsyn.thesis_report import write_report as write_pages
+
+    text = write_pages(tmp_path, hand=None, out_dir=tmp_path / "docs", chapters=["chapter6"])["chapter6"].read_text()
+    assert f"python launchers/benchmark.py benchmark=chapter6 out_dir={tmp_path / 'chapter6'}" in text
+    assert "No finished tog run under" in text
+
+
+def test_chapter6_benchmark_has_the_protocols_seeds_and_frames():
+    """conf/benchmark/chapter6.yaml runs what the page calls the protocol: seeds and frames per table."""
+    from omegaconf import OmegaConf
+
+    from tensorsyn.benchmark import Benchmark
+    from tensorsyn.rl.report import PROTOCOL_FRAMES, PROTOCOL_SEEDS
+
+    cfg = OmegaConf.load("conf/benchmark/chapter6.yaml")
+    plan = Benchmark(cfg.name, cfg.axes, cfg.steps).plan(Path("out"))
+    seeds = {}
+    for step, values, _, _ in plan:
+        seeds.setdefault(step.name, set()).add(values["seed"])
+    seeds = {name: len(v) for name, v in seeds.items()}
+    assert seeds == {"table61": PROTOCOL_SEEDS["Table 6.1"], "table61_vae": PROTOCOL_SEEDS["Table 6.4"],
+                     "table62": PROTOCOL_SEEDS["Table 6.2"], "table63": PROTOCOL_SEEDS["Table 6.3"]}
+    frames = {"table61": "Table 6.1", "table61_vae": "Table 6.4", "table62": "Table 6.2", "table63": "Table 6.3"}
+    for step in cfg.steps:
+        iterations = int(cfg.steps[step].args.split("train.iterations=")[1].split()[0])
+        assert iterations * 32 * 40 >= PROTOCOL_FRAMES[frames[step]], step  # conf/tog.yaml: 32 envs x 40 steps
+    # seeds outermost: a cut-short benchmark has whole seeds of every table
+    order = [v["seed"] for _, v, _, _ in plan]
+    assert order == sorted(order)

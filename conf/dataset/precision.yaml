@@ -22,6 +22,15 @@ ik:
   tol_imbalance: 0.3    # |sum of the two sides' mean pad normals| (net force of a unit squeeze)
   tol_torque: 0.006     # m, net torque of a unit squeeze about the object centre (twist)
   w_torque: 5000.0      # weight of the torque term in the IK energy
+# The IK length tolerances above are the Shadow hand's; another hand gets them scaled by its size
+# (tensorsyn/data/tolerances.py): each tolerance of `scale` x (hand's measure / `reference` measure).
+# Measures: finger_width = median radius of the fingertip pads' collision geoms, span = thumb-tip to
+# index-tip (grasp_size_tips) at the zero pose, both rounded to 0.01 mm. `reference` is the Shadow's,
+# so its factors are exactly 1. null: the absolute tolerances above for every hand.
+tolerance_scaling:
+  reference: {finger_width: 0.00705, span: 0.11672}   # m, the Shadow hand (conf/hand/shadow.yaml)
+  scale: {tol_surface: finger_width, tol_penetration: finger_width, contact_slack: finger_width,
+          squeeze: finger_width, tol_torque: span}
 verify:
   close_time: 0.3        # s, gravity off, actuators press
   hold_time: 2.0         # s, gravity on

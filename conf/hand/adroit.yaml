@@ -47,6 +47,9 @@ digits:
 pads: {th: th_pad, ff: ff_pad, mf: mf_pad, rf: rf_pad, lf: lf_pad}
 # Grasp size = distance between these two fingertip sites (thumb tip to index tip).
 grasp_size_tips: [th, ff]
+# Which fingertip plays each digit role a task asks for (the TOG reward's thumb, index and middle tips,
+# the thumb of a grasp): by name, never by the order of `fingertips`.
+roles: {thumb: th, index: ff, middle: mf}
 # Contact points on the hand's segments: body, point and outward surface normal in the body frame.
 # The synthesizer puts these on the object surface; physics verification checks the named geoms touch it.
 points:

@@ -48,6 +48,9 @@ fixed_joints: []
 # Sites added by the conversion at the end of each fingertip capsule.
 fingertips: {th: S_thtip, ff: S_fftip, mf: S_mftip, lf: S_lftip}
 grasp_size_tips: [th, ff]
+# Which fingertip plays each digit role a task asks for (the TOG reward's thumb, index and middle tips,
+# the thumb of a grasp): by name, never by the order of `fingertips`.
+roles: {thumb: th, index: ff, middle: mf}
 palm_body: l_hand_palm_link
 palm_normal: [0, -1, 0]   # the conversion orients the palm so that it faces the mount's -y
 digits:

@@ -43,10 +43,11 @@ from tensordict import TensorDict, TensorDictBase
 from tensorsyn.control.calibration import RecordedGrasp, recorded_grasp
 from tensorsyn.control.grasp_size import RELEASE, GraspSizeController
 from tensorsyn.control.keys import (APERTURE_TABLE, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FINGERTIP_FORCE, FINGERTIP_ROTATION,
-                                    GRASP_SIZE, GRASP_STATE, POSTURE, RELEASE_ENABLED)
+                                    GRASP_SIZE, GRASP_STATE, GRASP_TYPE, POSTURE, RELEASE_ENABLED)
 from tensorsyn.control.plots import plot_signals
 from tensorsyn.control.policy import SynergyForcePolicy
 from tensorsyn.control.results import results_table, summary, write_report
+from tensorsyn.data import DatasetError
 from tensorsyn.hands import HandKinematics
 from tensorsyn.runs import atomic_write_text
 from tensorsyn.sim.osc import UnreachablePose
@@ -140,6 +141,11 @@ class NoAdmissibleLatent(ValueError):
     the reason in ``grasp_failure``, counted, never excluded."""
 
 
+class MissingPrerequisite(DatasetError):
+    """An experiment needs a grasp type, object or side the dataset lacks: found before any physics
+    (a :class:`DatasetError`: the launcher prints it as one line)."""
+
+
 class ForceExperimentRunner:
     """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
     episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
@@ -190,39 +196,38 @@ class ForceExperimentRunner:
         own grasp type), ``props`` prop names to ObjectSpecs; ``only_props`` restricts every experiment
         to those props."""
         rows = []
-        for experiment in experiments.values():
-            for prop in [p for p in experiment.props if only_props is None or p in only_props]:
-                obj, exp = props[prop], experiment.for_prop(prop)
-                task = self.task(obj=obj, experiment=exp)
-                recorded = recorded_grasp(td, manifest, exp.grasp_type, obj)
-                for method in self.methods:
-                    for seed in self.seeds:
-                        controller = None
-                        if method in ("feedback", "no_release"):
-                            controller = self.controller(n_tips=task.sensors.n_tips, tips=task.grasp_tips, g_min=0.0,
-                                                         g_max=1.0, release=method == "feedback")
-                        policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
-                                             grasp_types=manifest["grasp_types"], hand=task.hand)
-                        key = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed}
-                        try:
-                            signals, metrics = self.episode(task, policy, method, recorded, seed)
-                        except NoAdmissibleLatent as err:  # the method's sample cannot grasp: a failure, counted
-                            log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
-                            rows.append({**key, "valid": True, "latent_admissible": False, "grasp_failure": str(err), **_NO_GRASP})
-                            continue
-                        except UnreachablePose as err:  # the set-up failed, not the method
-                            log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
-                            rows.append({**key, "valid": False, "invalid_reason": str(err), **_FAILED_SETUP})
-                            continue
-                        row = {**key, **metrics}
-                        if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
-                            row.update(task.tracking_error())
-                        self._log(row, signals)
-                        if self.plots and self.out_dir is not None:
-                            row["plot"] = str(plot_signals(
-                                signals, self.out_dir / "plots" / f"{exp.name}_{prop}_{method}_s{seed}.png",
-                                f"{exp.name} / {prop} ({obj.mass * 1000:.0f} g) / {method} / seed {seed}"))
-                        rows.append(row)
+        for exp, prop, recorded in self.prerequisites(experiments, props, td, manifest, only_props, model):
+            obj = props[prop]
+            task = self.task(obj=obj, experiment=exp)
+            for method in self.methods:
+                for seed in self.seeds:
+                    controller = None
+                    if method in ("feedback", "no_release"):
+                        controller = self.controller(n_tips=task.sensors.n_tips, tips=task.grasp_tips, g_min=0.0,
+                                                     g_max=1.0, release=method == "feedback")
+                    policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
+                                         grasp_types=manifest["grasp_types"], hand=task.hand)
+                    key = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed}
+                    try:
+                        signals, metrics = self.episode(task, policy, method, recorded, seed)
+                    except NoAdmissibleLatent as err:  # the method's sample cannot grasp: a failure, counted
+                        log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
+                        rows.append({**key, "valid": True, "latent_admissible": False, "grasp_failure": str(err), **_NO_GRASP})
+                        continue
+                    except UnreachablePose as err:  # the set-up failed, not the method
+                        log.warning("%s / %s / %s / seed %d: %s", exp.name, prop, method, seed, err)
+                        rows.append({**key, "valid": False, "invalid_reason": f"unreachable pose: {err}", **_FAILED_SETUP})
+                        continue
+                    row = {**key, **metrics, **({"gain": controller.gain} if controller is not None else {})}
+                    if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
+                        row.update(task.tracking_error())
+                    self._log(row, signals)
+                    if self.plots and self.out_dir is not None:
+                        row["plot"] = str(plot_signals(
+                            signals, self.out_dir / "plots" / f"{exp.name}_{prop}_{method}_s{seed}.png",
+                            f"{exp.name} / {prop} ({obj.mass * 1000:.0f} g) / {method}"
+                            + (f" (G = {controller.gain:g})" if controller is not None else "") + f" / seed {seed}"))
+                    rows.append(row)
         if self.out_dir is not None:
             atomic_write_text(self.out_dir / "results.md", results_table(rows))
             atomic_write_text(self.out_dir / "results.json", json.dumps(rows, indent=2))
@@ -231,6 +236,31 @@ class ForceExperimentRunner:
 
     def summary(self, rows: list[dict]) -> dict[str, float]:
         return summary(rows, self.methods)
+
+    @staticmethod
+    def prerequisites(experiments: Mapping[str, Any], props: Mapping[str, Any], td: TensorDictBase, manifest: dict,
+                      only_props: Sequence[str] | None = None, model=None) -> list[tuple[Any, str, RecordedGrasp]]:
+        """(experiment as run on the prop, prop, its recorded grasp) of every (experiment, prop) :meth:`run`
+        runs, before any physics: every prop must exist and the dataset must hold a verified grasp of the
+        experiment's type for it (:func:`recorded_grasp`); one error names every one that does not. A
+        ``model`` must have been trained on every grasp type asked (``SynergyModel.check_support``)."""
+        plan, missing = [], []
+        for experiment in experiments.values():
+            for prop in [p for p in experiment.props if only_props is None or p in only_props]:
+                exp = experiment.for_prop(prop)
+                try:
+                    plan.append((exp, prop, recorded_grasp(td, manifest, exp.grasp_type, props[prop])))
+                except KeyError as err:  # not a prop
+                    missing.append(f"{exp.name}: prop {prop!r}: {err.args[0]}")
+                except ValueError as err:
+                    missing.append(f"{exp.name}: {err}")
+        if missing:
+            raise MissingPrerequisite(f"the force experiments need what the dataset (hand {manifest.get('hand')!r}) or "
+                                      f"the props lack, {len(missing)} of {len(plan) + len(missing)} (experiment, prop): "
+                                      + "; ".join(missing))
+        if model is not None:
+            model.check_support({GRASP_TYPE: (manifest["grasp_types"], [exp.grasp_type for exp, _, _ in plan])})
+        return plan
 
     def _log(self, row: dict, signals: dict[str, np.ndarray]) -> None:
         if self.logger is None:
@@ -441,6 +471,9 @@ class ForceExperimentRunner:
             "lift_rise_mm": at_lift[2] if at_lift else float("nan"),
             **sizes,
         }
+        if not metrics["valid"]:  # "<kind>: <detail>", counted by kind (results.require_valid_episodes)
+            metrics["invalid_reason"] = (f"pre-contact movement: the prop moved {1000 * pre_contact:.1f} mm before the first "
+                                         f"hand contact (pre_contact_tolerance {1000 * self.pre_contact_tolerance:.1f} mm)")
         if error is not None:
             metrics["physics_error_at"] = f"step {step}, {task.phase}, t={task.time:.2f}s: {error}"
             log.warning("physics error in %s / %s / %s / seed %d at %s", task.experiment.name, task.obj.name, method,

@@ -8,16 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def save_figure(fig, path: str | Path) -> Path:
-    """Write ``fig`` to ``path`` (folders made as needed) and close it."""
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+from tensorsyn.plotting import save_figure
 
 
 def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -> Path:
@@ -70,4 +61,4 @@ def plot_signals(signals: dict[str, np.ndarray], path: str | Path, title: str) -
         axes[2].set_xlabel("time (s)")
         ax_g.set_xlabel("")
     fig.tight_layout()
-    return save_figure(fig, path)
+    return save_figure(fig, path, dpi=90)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 
 from tensorsyn.results_page import Departure, PagePart
-from tensorsyn.runs import RUN_RECORD, atomic_write_text, finished_runs
+from tensorsyn.runs import RUN_RECORD, atomic_write_text, finished_runs, read_json, skipped_note
 from tensorsyn.stats import clopper_pearson, judge, judge_seeds, mcnemar_exact, paired_bootstrap, t_interval
 
 MASS_GROWTH = "mass_growth"   # the experiment whose rows the mass-growth table and plot count
@@ -49,6 +48,25 @@ def summary(rows: list[dict], methods: list[str]) -> dict[str, float]:
         out[f"{method}/success_rate"] = sum(r["success"] for r in picked) / max(1, len(picked))
         out[f"{method}/drop_rate"] = sum(r["dropped"] for r in picked) / max(1, len(picked))
     return out
+
+
+class NoValidEpisodes(RuntimeError):
+    """Every episode of a force run was invalid (its set-up failed): there is no result to report."""
+
+
+def require_valid_episodes(rows: list[dict]) -> None:
+    """Raise :class:`NoValidEpisodes` naming the episode count and the invalid reasons counted by kind
+    (the part of ``invalid_reason`` before its first colon) when no episode of ``rows`` is valid."""
+    if any(r["valid"] for r in rows):
+        return
+    kinds: dict[str, int] = {}
+    for r in rows:
+        kind = str(r.get("invalid_reason") or "no reason recorded").split(":", 1)[0]
+        kinds[kind] = kinds.get(kind, 0) + 1
+    reasons = ", ".join(f"{n} x {kind}" for kind, n in sorted(kinds.items(), key=lambda kv: -kv[1]))
+    first = next((r["invalid_reason"] for r in rows if r.get("invalid_reason")), None)
+    raise NoValidEpisodes(f"all {len(rows)} force episodes are invalid" + (f" ({reasons}; first: {first})" if rows else
+                          " (no episode ran)") + ": the set-ups failed, there is no result to report")
 
 
 def _stat(values: list[float]) -> str:
@@ -104,7 +122,7 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from tensorsyn.control.plots import save_figure
+    from tensorsyn.plotting import save_figure
 
     coins = [r for r in rows if r["experiment"] == MASS_GROWTH]
     if not coins:
@@ -113,16 +131,19 @@ def mass_plot(rows: list[dict], path) -> "Path | None":
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, m in enumerate(methods):
         held = [1000 * held_mass(r) for r in coins if r["method"] == m]
-        ax.bar(i, sum(held) / len(held), color="0.85", edgecolor="0.3")
-        ax.scatter([i] * len(held), held, color="tab:red", zorder=3, s=18)
+        ax.bar(i, sum(held) / len(held), color="0.85", edgecolor="0.3", label="mean over seeds" if i == 0 else None)
+        ax.scatter([i] * len(held), held, color="tab:red", zorder=3, s=18, label="one seed" if i == 0 else None)
     finals = [r["final_mass_kg"] for r in coins if not math.isnan(r["final_mass_kg"])]
     if finals:
-        ax.axhline(1000 * max(finals), color="k", ls=":", lw=1)
+        ax.axhline(1000 * max(finals), color="k", ls=":", lw=1, label="all coins in")
     ax.set_xticks(range(len(methods)), methods)
-    ax.set_ylabel("mass held (g)")
-    ax.set_title("Mass growth: mass held before the cup slipped\n(dots: seeds; dotted: all coins in)", fontsize=10)
+    ax.set(xlabel="force method", ylabel="mass held (g)")
+    gains = sorted({r["gain"] for r in coins if "gain" in r})  # the controller's G (eq. 4.1), as run
+    gain = f" (G = {', '.join(f'{g:g}' for g in gains)})" if gains else ""
+    ax.set_title(f"Mass growth{gain}: mass held before the cup slipped", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return save_figure(fig, path, dpi=90)
 
 
 def write_report(rows: list[dict], out_dir) -> str:
@@ -200,17 +221,17 @@ def configuration(config: dict) -> str:
 def load_runs(sweep_dir) -> tuple[dict[str, list[dict]], dict[str, list[str]], list[str]]:
     """({configuration: episode rows}, {configuration: the commands that made them}, notes) from
     every finished force run below ``sweep_dir``; a later run's episode replaces an earlier one with
-    the same (experiment, prop, method, seed), and failed runs are named in the notes."""
-    ok, failed = finished_runs(sweep_dir, "results.json")
+    the same (experiment, prop, method, seed), and the skipped runs (killed, failed) are named in the notes."""
+    ok, skipped = finished_runs(sweep_dir, "results.json")
     rows: dict[str, dict[tuple, dict]] = {}
     commands: dict[str, list[str]] = {}
-    notes = [f"Skipped a failed run: `{d}`." for d in failed]
+    notes = [note] if (note := skipped_note(skipped, sweep_dir)) else []
     for run_dir in ok:
-        record = json.loads((run_dir / RUN_RECORD).read_text()) if (run_dir / RUN_RECORD).exists() else {}
+        record = read_json(run_dir / RUN_RECORD) if (run_dir / RUN_RECORD).exists() else {}
         config = record.get("config", {})
         name = configuration(config)
         props = _config_value(config, "props.objects") or {}
-        for r in json.loads((run_dir / "results.json").read_text()):
+        for r in read_json(run_dir / "results.json"):
             r = {**r, "mass_kg": (props.get(r["prop"]) or {}).get("mass", float("nan"))}
             rows.setdefault(name, {})[(r["experiment"], r["prop"], r["method"], int(r["seed"]))] = r
         overrides = " ".join(f"'{o}'" if any(c in o for c in "[]{}, ") else o for o in record.get("overrides", []))

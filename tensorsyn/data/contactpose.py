@@ -17,7 +17,6 @@ A grasp dataset here (also what :mod:`tensorsyn.data.demonstrations` generates) 
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 from typing import Sequence
@@ -28,6 +27,7 @@ from tensordict import TensorDict
 
 from tensorsyn.data.store import DatasetError
 from tensorsyn.rotations import matrix_to_quat, quat_to_matrix
+from tensorsyn.runs import read_json
 from tensorsyn.tools import INTENTS
 
 KEYPOINTS = "keypoints"               # [21, 3] f32, hand keypoints in the object frame (m)
@@ -57,9 +57,9 @@ def pose_matrix(pose: dict, where: str) -> np.ndarray:
 def _session_grasps(path: Path, frame: int, hands: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray]]:
     """(keypoints in the object frame [21, 3], object pose in the world 4x4) per valid hand."""
     try:
-        ann = json.loads(path.read_text())
+        ann = read_json(path)
         frames, hand_entries = ann["frames"], ann["hands"]
-    except (OSError, json.JSONDecodeError, KeyError) as e:
+    except (OSError, ValueError, KeyError, TypeError) as e:
         raise DatasetError(f"{path}: not a ContactPose annotations file ({e!r})") from None
     if not 0 <= frame < len(frames):
         raise DatasetError(f"{path}: frame={frame} but the session has {len(frames)} frames")

@@ -51,6 +51,12 @@ class IKConfig:
     tol_torque: float = 0.006
 
 
+# The tolerance checks of a solved grasp, in the order of ``IKSolution.checks``: statistic -> its bound
+# (``normal``: the worst pad normal must face the object by more than ``tol_normal``).
+IK_CHECKS = {"surface": "tol_surface", "normal": "tol_normal", "penetration": "tol_penetration",
+             "imbalance": "tol_imbalance", "torque": "tol_torque"}
+
+
 @dataclass
 class IKProblem:
     """A batch of grasp problems, one row per candidate grasp."""
@@ -68,6 +74,7 @@ class IKSolution:
     position: torch.Tensor  # [B, 3] object centre, hand frame
     rotation: torch.Tensor  # [B, 3, 3] object rotation, hand frame
     feasible: torch.Tensor  # [B] bool: all tolerances met
+    checks: torch.Tensor  # [B, len(IK_CHECKS)] bool: within each of the IK_CHECKS tolerances
     surface_error: torch.Tensor  # [B] worst contact-point distance to the surface (m)
     normal_alignment: torch.Tensor  # [B] worst pad-normal alignment (-1 = facing the object)
     imbalance: torch.Tensor  # [B] norm of the sum of the two sides' mean pad normals (0 = antipodal)
@@ -103,10 +110,11 @@ class GraspIK:
         self._collision_samples(hand)
 
     def _collision_samples(self, hand: HandSpec) -> None:
-        """Points on the axes of the hand's collision capsules (and box corners), with their radii.
+        """Points on the axes of the hand's collision capsules (sphere centres, box corners), with radii.
 
         These keep every segment out of the object: the designated contact segments too at the
-        contact posture (they touch, within ``contact_slack``), all but those when squeezing."""
+        contact posture (they touch, within ``contact_slack``), all but those when squeezing. Other
+        collision geoms (meshes above the palm, like the Shadow forearm's) are left to physics."""
         import mujoco
         import numpy as np
 
@@ -127,6 +135,8 @@ class GraspIK:
             elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
                 offsets = [tuple(np.array(c) * size) for c in np.stack(np.meshgrid(*[[-1, 0, 1]] * 3), -1).reshape(-1, 3)]
                 r = 0.0
+            elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
+                offsets, r = [(0.0, 0.0, 0.0)], float(size[0])
             else:
                 continue
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
@@ -135,6 +145,9 @@ class GraspIK:
                 local.append(pos + rot @ torch.tensor(o, dtype=torch.float64))
                 radius.append(r)
                 geom_names.append(name)
+        if not local:
+            raise ValueError(f"hand {hand.name!r}: no collision capsule, box or sphere in {hand.mjcf_path} (after "
+                             f"fitting its mesh collision geoms) for the grasp IK to keep out of the object")
         self.sample_body = bodies
         self.sample_local = torch.stack(local)
         self.sample_radius = torch.tensor(radius, dtype=torch.float64)
@@ -273,8 +286,8 @@ class GraspIK:
             opt2.step()
         with torch.no_grad():
             q_command = self._posture(u2)
-        feasible = ((stats["surface"] < cfg.tol_surface) & (stats["normal"] < -cfg.tol_normal) & (stats["penetration"] < cfg.tol_penetration)
-                    & (stats["imbalance"] < cfg.tol_imbalance) & (stats["torque"] < cfg.tol_torque))
-        return IKSolution(q_contact.float(), q_command.float(), pos.float(), rot.float(), feasible,
+        checks = torch.stack([stats[k] < (-cfg.tol_normal if k == "normal" else getattr(cfg, tol))
+                              for k, tol in IK_CHECKS.items()], -1)
+        return IKSolution(q_contact.float(), q_command.float(), pos.float(), rot.float(), checks.all(-1), checks,
                           stats["surface"].float(), stats["normal"].float(), stats["imbalance"].float(),
                           stats["torque"].float(), stats["penetration"].float())

@@ -5,7 +5,12 @@ File schema, one grasp per CSV row / NPZ array entry:
 - one column per joint, named exactly as in ``hand.joints`` (``robot0:FFJ3``) or without the
   prefix before ``:`` (``FFJ3``); every joint must be present. Angles in radians, or degrees with
   ``angle_unit="deg"``, within the hand's MJCF joint limits (1e-6 rad tolerance; ``clip=True``
-  clips instead of failing).
+  clips instead of failing). A radians file with an angle beyond 2*pi looks like degrees and is
+  refused even with ``clip=True`` (clipping would turn it into garbage).
+- Joint names are trusted: two swapped headers (``FFJ3`` / ``MFJ3``) cannot be told from the values.
+  What can be checked is: every angle within its joint's range, and each ``coupled`` joint of the
+  hand config following its driver (``J0 = ratio * J1``, within :data:`COUPLING_TOLERANCE`): a file
+  where it does not gets a warning naming the joints (swapped headers, or another hand's order).
 - ``grasp_type``: one of the hand's grasp types (``hand.grasp_type_names``, its YAML's ``grasp_types``).
 - ``object_shape``: one of :data:`~tensorsyn.data.schema.OBJECT_SHAPES`.
 - ``object_size``: a number in [0, 1] or ``small`` / ``medium`` / ``large`` (0, 0.5, 1).
@@ -46,6 +51,7 @@ OPTIONAL_COLUMNS = (S.SIDE_SIZE, S.GRASP_SIZE)
 ANGLE_UNITS = ("rad", "deg")
 LIMIT_TOLERANCE = 1e-6  # rad: MJCF limits are float32 in the model, users write them in decimal
 MAX_PROBLEMS = 20       # problems listed in one error; the count says how many there are in all
+COUPLING_TOLERANCE = 0.15  # rad: Shadow's J0-J1 tendon has +-1 mm of slack, 0.001 / 0.00705 = 0.14 rad of J0
 
 
 @dataclass
@@ -193,17 +199,38 @@ def _posture(table: _Table, hand: HandSpec, columns: dict[str, str], angle_unit:
     posture = raw * to_rad
     low, high = limits[:, 0] - LIMIT_TOLERANCE, limits[:, 1] + LIMIT_TOLERANCE
     bad = (posture < low) | (posture > high)
-    if bad.any() and clip:
+    degrees = angle_unit == "rad" and largest > 2 * math.pi  # no hand joint turns more than once
+    if degrees:
+        table.note(f"angles up to {largest:g} rad, more than a full turn: the file looks like degrees; pass "
+                   "angle_unit=deg (data.angle_unit=deg) if it is, or convert it (radians = degrees * pi / 180)"
+                   + ("; clip=True would only clip them to the joint limits" if clip else ""))
+    if bad.any() and clip and not degrees:
         warnings.warn(f"{table.path}: clipped {int(bad.sum())} joint angles in {int(bad.any(1).sum())} grasps "
                       f"to the joint limits of hand {hand.name!r}", stacklevel=3)
-    elif bad.any():
-        if angle_unit == "rad" and largest > 2 * math.pi:
-            table.note(f"angles up to {largest:g}: the file looks like degrees; pass angle_unit=deg if it is")
+    elif bad.any() and not clip:
         for i, j in np.argwhere(bad).tolist():
             lo, hi = limits[j] / to_rad
             table.note(f"{raw[i, j]:g} {angle_unit} is outside the joint limits [{lo:g}, {hi:g}] {angle_unit} "
                        f"of hand {hand.name!r} (pass clip=True to clip)", columns[hand.joints[j]], i)
+    if not degrees:
+        _check_coupling(table, hand, posture, limits, columns)
     return np.clip(posture, limits[:, 0], limits[:, 1])
+
+
+def _check_coupling(table: _Table, hand: HandSpec, posture: np.ndarray, limits: np.ndarray,
+                    columns: dict[str, str]) -> None:
+    """Warn where a ``coupled`` joint does not follow its driver (``J0 = ratio * J1``, or that clamped to
+    J0's range, within :data:`COUPLING_TOLERANCE`): the one value check that can catch swapped headers."""
+    for name, c in dict(hand.coupled).items():
+        j, d = hand.joint_index(name), hand.joint_index(c["driver"])
+        follows = c["ratio"] * posture[:, d]
+        off = np.minimum(np.abs(posture[:, j] - follows), np.abs(posture[:, j] - np.clip(follows, *limits[j])))
+        wrong = off > COUPLING_TOLERANCE  # NaN (an unreadable cell, already reported) compares False
+        if wrong.any():
+            warnings.warn(f"{table.path}: column {columns[name]!r} does not follow {columns[c['driver']]!r} "
+                          f"({name} = {c['ratio']:g} x {c['driver']} in hand {hand.name!r}) in {int(wrong.sum())} of "
+                          f"{len(wrong)} grasps (up to {float(np.nanmax(off)):.3g} rad off): check the column names "
+                          "(swapped headers cannot be detected otherwise) and the joint order", stacklevel=4)
 
 
 def _match_columns(table: _Table, hand: HandSpec) -> dict[str, str]:

@@ -22,7 +22,7 @@ from typing import Any, Iterator
 
 import torch
 
-from tensorsyn.runs import atomic_write, atomic_write_text
+from tensorsyn.runs import atomic_write, atomic_write_text, read_json
 
 log = logging.getLogger(__name__)
 
@@ -82,7 +82,7 @@ class ShardDir:
                 atomic_write_text(path, json.dumps({"run": self.identity, "shards": {}}, indent=2, sort_keys=True))
 
     def _read(self) -> dict:
-        return json.loads((self.dir / MANIFEST).read_text())
+        return read_json(self.dir / MANIFEST)
 
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:

@@ -20,6 +20,7 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 
 from tensorsyn.data import schema as S
+from tensorsyn.runs import read_json
 
 MANIFEST_FILE = "manifest.json"
 TENSORS_DIR = "tensors"
@@ -213,9 +214,9 @@ def load_dataset(path: str | Path, hand=None) -> tuple[TensorDict, dict[str, Any
     if not manifest_file.is_file():
         raise FileNotFoundError(f"{path}: not a tensorsyn dataset (no {MANIFEST_FILE})")
     try:
-        manifest = json.loads(manifest_file.read_text())
-    except json.JSONDecodeError as e:
-        raise DatasetError(f"{manifest_file}: not valid JSON ({e})") from None
+        manifest = read_json(manifest_file)
+    except ValueError as e:  # names the file
+        raise DatasetError(str(e)) from None
     _check_manifest(manifest, manifest_file, hand)
     try:
         stored = TensorDict.load_memmap(path / TENSORS_DIR, mode="r", allow_pickle=False)

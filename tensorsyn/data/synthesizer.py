@@ -12,6 +12,9 @@ uniform spin each, the first feasible ``grasps_per_cell`` kept, generator precis
 (:mod:`tensorsyn.data.verify`); a candidate whose start state penetrates deeper than
 ``verify.max_penetration`` is rejected before simulation and not kept. Cells where no attempt meets the tolerances (a type the hand cannot
 form on that object) are reported and skipped, never forced. Same seed -> bit-identical dataset.
+The IK length tolerances are scaled to the hand's size (:mod:`tensorsyn.data.tolerances`; the Shadow
+hand's are the configured ones); the report's yield table counts each cell's tries, IK-feasible tries,
+candidates and verified grasps, and the tries each IK or physics check rejected (:mod:`tensorsyn.data.yields`).
 """
 
 from __future__ import annotations
@@ -27,23 +30,26 @@ from tensordict import TensorDict
 from tqdm.auto import tqdm
 
 from tensorsyn.data import schema
-from tensorsyn.data.grasp_ik import GraspIK, IKConfig, IKProblem
+from tensorsyn.data.grasp_ik import IK_CHECKS, GraspIK, IKConfig, IKProblem
 from tensorsyn.data.shards import ShardDir
-from tensorsyn.data.verify import GraspVerifier, VerifyConfig, VerifyResult
+from tensorsyn.data.tolerances import EffectiveTolerances, ToleranceScaling, effective_tolerances
+from tensorsyn.data.verify import VERIFY_CHECKS, GraspVerifier, VerifyConfig, VerifyResult
+from tensorsyn.data.yields import CellYield, check_bounds, count_cell_yields, format_yields, type_summary, yield_rows
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import canonical, matrix_to_quat
 
 GENERATOR_VERSION = "precision-synth-5"
-_IK_FIELDS = ("posture", "command", "position", "rotation", "feasible")  # what synthesis keeps of an IK batch
+_IK_FIELDS = ("posture", "command", "position", "rotation", "feasible", "checks")  # what synthesis keeps of an IK batch
 
 
 @dataclass
 class SynthesisConfig:
     """What to generate. ``habits`` approaches are tried per cell, the first within the IK tolerances
     that holds in physics is repeated up to ``grasps_per_cell`` times; ``habits=None``: ``attempts_per_grasp`` independent IK
-    tries for every wanted grasp (generator precision-synth-3's scheme)."""
+    tries for every wanted grasp (generator precision-synth-3's scheme). ``tolerance_scaling``: the
+    IK length tolerances scaled to the hand's size (:mod:`tensorsyn.data.tolerances`), None: absolute."""
 
     grasps_per_cell: int = 8
     attempts_per_grasp: int = 4
@@ -53,8 +59,11 @@ class SynthesisConfig:
     ik_batch: int = 512
     ik: IKConfig = field(default_factory=IKConfig)
     verify: VerifyConfig = field(default_factory=VerifyConfig)
+    tolerance_scaling: ToleranceScaling | None = field(default_factory=ToleranceScaling)
 
     def __post_init__(self) -> None:
+        if isinstance(self.tolerance_scaling, dict) or hasattr(self.tolerance_scaling, "keys"):
+            self.tolerance_scaling = ToleranceScaling(**dict(self.tolerance_scaling))
         if isinstance(self.ik, dict) or hasattr(self.ik, "keys"):
             self.ik = IKConfig(**dict(self.ik))
         if isinstance(self.verify, dict) or hasattr(self.verify, "keys"):
@@ -66,6 +75,10 @@ class SynthesisConfig:
         if self.habits is not None and self.habits < 1:
             raise ValueError(f"dataset.habits must be >= 1 or null (independent tries), got {self.habits}")
 
+    def tolerances(self, hand: HandSpec) -> EffectiveTolerances:
+        """The IK settings ``hand`` is synthesized with (length tolerances scaled to its size)."""
+        return effective_tolerances(hand, self.ik, self.tolerance_scaling)
+
 
 @dataclass
 class Cell:
@@ -76,18 +89,21 @@ class Cell:
 
 @dataclass
 class SynthesisReport:
-    """What happened: per-cell candidate and verified counts, infeasible cells."""
+    """What happened: per-cell yield (tries, IK-feasible, candidates, verified, rejections per check),
+    cells without a candidate, the tolerances used and each check's bound."""
 
-    cells: list[tuple[str, str, str, int, int]]  # type, object, side, candidates, verified
+    cells: list[CellYield]
     infeasible: list[tuple[str, str, str]]
+    tolerances: EffectiveTolerances | None = None
+    bounds: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_candidates(self) -> int:
-        return sum(c[3] for c in self.cells)
+        return sum(c.candidates for c in self.cells)
 
     @property
     def n_verified(self) -> int:
-        return sum(c[4] for c in self.cells)
+        return sum(c.verified for c in self.cells)
 
 
 def enumerate_cells(hand: HandSpec, objects: ObjectSet, grasp_types: list[str] | None = None,
@@ -122,14 +138,16 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     torch.set_num_threads(1)  # bit-for-bit reproducible reductions
     generator = torch.Generator().manual_seed(seed)
     cells = enumerate_cells(hand, objects, config.grasp_types, config.objects)
-    ik = GraspIK(hand, config.ik)
+    tolerances = config.tolerances(hand)
+    ik = GraspIK(hand, tolerances.ik)
 
     def solve_rows(row_cells: list[int], spin: torch.Tensor | None, stage: str) -> SimpleNamespace:
         """IK for one cell per row, in ``ik_batch`` shards named ``<stage>_<batch>``."""
         if not row_cells:
             n = hand.n_joints
             return SimpleNamespace(posture=torch.zeros(0, n), command=torch.zeros(0, n), position=torch.zeros(0, 3),
-                                   rotation=torch.zeros(0, 3, 3), feasible=torch.zeros(0, dtype=torch.bool))
+                                   rotation=torch.zeros(0, 3, 3), feasible=torch.zeros(0, dtype=torch.bool),
+                                   checks=torch.zeros(0, len(IK_CHECKS), dtype=torch.bool))
         parts = []
         for start in tqdm(range(0, len(row_cells), config.ik_batch), desc=f"grasp IK ({stage})", disable=not progress):
             part = slice(start, start + config.ik_batch)
@@ -165,9 +183,23 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
                                     posture[part].numpy(), command[part].numpy(), position[part].numpy(), quat[part])
                 return {k: torch.as_tensor(v) for k, v in dataclasses.asdict(r).items() if v is not None}
             parts.append(_cached(checkpoint, f"{stage}_{start // config.verify.chunk:05d}", check))
-        return VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
+        result = VerifyResult(**{k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]})
+        simulated.append((rows, result.checks))
+        return result
 
+    def report(dataset_rows: list[int], held: np.ndarray, infeasible=()) -> SynthesisReport:
+        """The yield of every IK try so far (``cell_of_row``), the rows of the dataset and their verdicts."""
+        ik_checks = solved_so_far().checks.numpy()
+        was_simulated, physics_checks = np.zeros(len(ik_checks), bool), np.ones((len(ik_checks), len(VERIFY_CHECKS)), bool)
+        for rows, checks in simulated:
+            was_simulated[rows], physics_checks[rows] = True, checks
+        counts = count_cell_yields([(c.grasp_type, c.obj.name, c.side) for c in cells], cell_of_row.numpy(), ik_checks,
+                                   was_simulated, physics_checks, cell_of_row[dataset_rows].numpy(), held)
+        return SynthesisReport(counts, list(infeasible), tolerances, bounds)
+
+    bounds = check_bounds(tolerances.ik, config.verify)
     stages: list[SimpleNamespace] = []
+    simulated: list[tuple[list[int], np.ndarray]] = []  # rows simulated in physics, their checks (the yield table)
     solved_so_far = lambda: SimpleNamespace(**{k: torch.cat([getattr(st, k) for st in stages]) for k in _IK_FIELDS})
     with GraspVerifier(hand, physics, config.verify) as verifier:
         if config.habits is None:  # independent tries, uniform spin: the first feasible ones of each cell
@@ -198,7 +230,8 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
                 infeasible.append((cell.grasp_type, cell.obj.name, cell.side))
             chosen.extend(keep[c].tolist())
         if not chosen:
-            raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances")
+            raise RuntimeError("grasp synthesis: no cell produced a grasp within the IK tolerances (or one that held)\n"
+                               + format_yields(report([], np.zeros(0, bool)).cells, bounds))
         result = verify_rows(verifier, chosen, cell_of_row, "verify")
     # The start-penetration pre-check (``verify.max_penetration``) rejects a candidate before any
     # simulation, as the IK tolerances do: such rows are not candidates of the dataset.
@@ -231,22 +264,26 @@ def synthesize(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, conf
     if result.directions_held is not None:
         td[schema.DIRECTIONS_HELD] = torch.as_tensor(result.directions_held, dtype=torch.int64)
         td[schema.WORST_DISPLACEMENT] = torch.as_tensor(result.worst_displacement, dtype=torch.float32)
-    counts = []
-    for c, cell in enumerate(cells):
-        members = [k for k, i in enumerate(chosen) if int(cell_of_row[i]) == c]
-        counts.append((cell.grasp_type, cell.obj.name, cell.side, len(members), int(result.held[members].sum()) if members else 0))
-    return td, SynthesisReport(counts, infeasible)
+    return td, report(chosen, result.held, infeasible)
 
 
 def format_report(report: SynthesisReport) -> str:
-    """Candidates, verified fraction, and the cells the hand cannot form."""
+    """Candidates, verified fraction, and the yield table (with what rejected each type without a grasp)."""
     lines = [f"physics verification: {report.n_verified}/{report.n_candidates} candidate grasps held "
              f"({100.0 * report.n_verified / max(1, report.n_candidates):.1f}%)"]
     if report.infeasible:
-        lines.append(f"{len(report.infeasible)} grasp type x object x side combinations the hand cannot form "
-                     "(no IK solution within tolerance; skipped, not forced):")
-        lines += [f"  {t:20s} {o:16s} side {s}" for t, o, s in report.infeasible]
+        lines.append(f"{len(report.infeasible)} grasp type x object x side combinations gave no candidate (no IK "
+                     "solution within tolerance, or none that held; skipped, not forced): cand 0 below")
+    lines.append(format_yields(report.cells, report.bounds))
     return "\n".join(lines)
+
+
+def synthesis_metrics(report: SynthesisReport) -> dict:
+    """The run's metrics: totals, the yield per grasp type and the tolerance factors of the hand."""
+    return {"candidates": report.n_candidates, "verified": report.n_verified,
+            "verified_fraction": report.n_verified / max(1, report.n_candidates),
+            "yield": type_summary(report.cells),
+            "tolerance_factors": {} if report.tolerances is None else report.tolerances.factors}
 
 
 def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions, config: SynthesisConfig,
@@ -268,6 +305,9 @@ def dataset_manifest(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptions
         "candidates": report.n_candidates,
         "verified": report.n_verified,
         "infeasible_cells": [list(c) for c in report.infeasible],
+        "tolerances": None if report.tolerances is None else report.tolerances.manifest(),
+        "yield": yield_rows(report.cells),
+        "yield_per_type": type_summary(report.cells),
         "synthetic": True,
     }
 

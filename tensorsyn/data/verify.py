@@ -28,6 +28,11 @@ from tensorsyn.sim.rollouts import CTRL_AND_FORCES, BatchedPhysics
 DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [0, 0, 1.0], [0, 0, -1.0]])
 # Recorded displacements stop here (m): past the drift bound the distance says nothing more.
 DISPLACEMENT_CAP = 0.05
+# The checks a grasp passes to be verified, in the order of ``VerifyResult.checks``: check -> its
+# VerifyConfig bound (``contacts``: both virtual fingers touch after the hold, no bound;
+# ``disturbance``: all six directions held, failed only by grasps that held the gravity hold).
+VERIFY_CHECKS = {"start_penetration": "max_penetration", "contacts": None, "hold_drift": "max_drift",
+                 "hold_rotation": "max_rotation", "disturbance": "disturb_load"}
 
 
 @dataclass
@@ -60,6 +65,7 @@ class VerifyResult:
     directions_held: np.ndarray | None = None  # [B] int: disturbance directions (of 6) held; None when off
     worst_displacement: np.ndarray | None = None  # [B] largest object drift over the six directions (m, capped)
     penetration: np.ndarray | None = None  # [B] deepest contact of the start state (m): the pre-check
+    checks: np.ndarray | None = None  # [B, len(VERIFY_CHECKS)] bool: passed each check (held = all)
 
 
 class GraspVerifier(BatchedPhysics):
@@ -74,7 +80,8 @@ class GraspVerifier(BatchedPhysics):
         """Verify B grasps; arrays are [B, ...] in the hand frame (quaternions w, x, y, z)."""
         B = len(objects)
         out = VerifyResult(np.zeros(B, bool), np.zeros(B), np.zeros(B), np.zeros(B, bool),
-                           np.zeros((B, self.hand.n_joints)), penetration=np.zeros(B))
+                           np.zeros((B, self.hand.n_joints)), penetration=np.zeros(B),
+                           checks=np.ones((B, len(VERIFY_CHECKS)), bool))
         if self.cfg.disturb_time > 0:
             out.directions_held, out.worst_displacement = np.zeros(B, int), np.zeros(B)
         for start in range(0, B, self.cfg.chunk):
@@ -105,8 +112,9 @@ class GraspVerifier(BatchedPhysics):
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(quat_difference(q1, q0))
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
-            out.held[i] = (out.penetration[i] <= self.cfg.max_penetration and out.contacts_ok[i]
-                           and out.drift[i] < self.cfg.max_drift and out.rotation[i] < self.cfg.max_rotation)
+            out.checks[i, :4] = (out.penetration[i] <= self.cfg.max_penetration, out.contacts_ok[i],
+                                 out.drift[i] < self.cfg.max_drift, out.rotation[i] < self.cfg.max_rotation)
+            out.held[i] = out.checks[i].all()
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
         if self.cfg.disturb_time > 0:
             self._disturb(idx, scenes, [p[1] for p in pairs], state, control, grasp_types, out)
@@ -157,7 +165,8 @@ class GraspVerifier(BatchedPhysics):
             mine = worlds == k
             i = idx[k]
             out.directions_held[i], out.worst_displacement[i] = int(ok[mine].sum()), float(displacement[mine].max())
-            out.held[i] = bool(out.directions_held[i] == len(DIRECTIONS))
+            out.checks[i, list(VERIFY_CHECKS).index("disturbance")] = out.directions_held[i] == len(DIRECTIONS)
+            out.held[i] = out.checks[i].all()
 
 
 def deepest_penetration(data) -> float:

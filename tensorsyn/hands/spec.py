@@ -14,6 +14,9 @@ import torch
 from tensorsyn.paths import resolve_path
 
 
+ROLES = ("thumb", "index", "middle")  # the digit roles a task may ask a hand for (``HandSpec.roles``)
+
+
 @dataclass(frozen=True)
 class ContactPoint:
     """A point on a hand segment with its outward surface normal, both in the body frame."""
@@ -35,6 +38,35 @@ class GraspTypeSpec:
     rest: dict[str, float]
 
 
+def _mount_pose(hand: str, mount: Mapping[str, Any] | None) -> dict | None:
+    """``mount`` as ``{pos: (3,), quat: (4,) wxyz}`` (from either form), or None."""
+    if mount is None:
+        return None
+    import numpy as np
+
+    from tensorsyn.hands.fitting import mat_quat, mount_rotation
+
+    m = {str(k): v for k, v in dict(mount).items()}
+    vec = {k: np.asarray(list(v), dtype=float) for k, v in m.items()}
+    forms = ({"quat"}, {"fingers", "palm"})
+    form = next((f for f in forms if set(m) - {"pos"} == f), None)
+    sizes = {"pos": 3, "quat": 4, "fingers": 3, "palm": 3}
+    if form is None or any(v.shape != (sizes[k],) or not np.isfinite(v).all() for k, v in vec.items()):
+        raise ValueError(f"hand {hand!r}: `mount` must be {{pos: [3], quat: [w, x, y, z]}} or "
+                         f"{{fingers: [3], palm: [3]}} (pos optional), got {m}")
+    if "quat" in form:
+        if np.linalg.norm(vec["quat"]) < 1e-9:
+            raise ValueError(f"hand {hand!r}: mount.quat is zero")
+        quat = vec["quat"] / np.linalg.norm(vec["quat"])
+    else:
+        f, p = vec["fingers"], vec["palm"]
+        if np.linalg.norm(np.cross(f, p)) < 1e-6 * np.linalg.norm(f) * np.linalg.norm(p) or np.linalg.norm(f) < 1e-9:
+            raise ValueError(f"hand {hand!r}: mount.fingers {f.tolist()} and mount.palm {p.tolist()} must be "
+                             f"non-zero and not parallel")
+        quat = mat_quat(mount_rotation(f, p))
+    return {"pos": tuple(vec.get("pos", np.zeros(3)).tolist()), "quat": tuple(quat.tolist())}
+
+
 @dataclass
 class HandSpec:
     """A hand: MJCF source, joint order, couplings, fingertips, contact points and grasp types.
@@ -46,6 +78,14 @@ class HandSpec:
     ``actuator`` ({kp: N m/rad, force_range: N m, source: str}) is the finger servo strength, set on
     every position actuator of the hand when the model is built, so every chapter grips with the same
     hand; left out, the MJCF's own gains and force ranges are used unchanged.
+    ``mount`` makes the ``root_body`` frame the mount frame launchers assume (fingers +z, palm -y, the
+    Shadow's): ``{pos, quat}`` (wxyz, the MJCF root frame's pose in it) or named axes ``{fingers, palm}``
+    (optionally ``pos``) in the MJCF's root frame, turned into the rotation taking the fingers to +z and
+    the outward palm normal to -y; the loader re-expresses the root's contents by it. Left out, the
+    root body is only put at the origin with identity orientation. ``collision_boxes`` names mesh collision
+    geoms (or bodies) that are fitted with a box, not a capsule (:mod:`tensorsyn.hands.mjcf`).
+    ``roles`` maps a digit role of :data:`ROLES` to the fingertip playing it (``{thumb: th, index: ff,
+    middle: mf}``): what a task asks for by role (:meth:`role_tips`) never depends on the order of ``fingertips``.
     Body names are checked against the MJCF when it is compiled (:func:`tensorsyn.hands.hand_model`).
     """
 
@@ -66,9 +106,14 @@ class HandSpec:
     fixed_joints: Sequence[str] = ()
     gravcomp: bool = True
     actuator: Mapping[str, Any] | None = None
+    mount: Mapping[str, Any] | None = None
+    collision_boxes: Sequence[str] = ()
+    roles: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.joints = list(self.joints)
+        self.mount = _mount_pose(self.name, self.mount)
+        self.collision_boxes = [str(n) for n in self.collision_boxes]
         if self.actuator is not None:
             a = dict(self.actuator)
             if set(a) != {"kp", "force_range", "source"} or not float(a["kp"]) > 0 or not float(a["force_range"]) > 0:
@@ -108,6 +153,15 @@ class HandSpec:
                 raise ValueError(f"hand {self.name!r}: `pads` names unknown fingertip {tip!r}")
             if point not in self.points:
                 raise ValueError(f"hand {self.name!r}: pads.{tip} names unknown point {point!r} (not in `points`)")
+        self.roles = {str(r): str(t) for r, t in dict(self.roles).items()}
+        for role, tip in self.roles.items():
+            if role not in ROLES:
+                raise ValueError(f"hand {self.name!r}: roles.{role} is not a digit role; the roles are {list(ROLES)}")
+            if tip not in self.fingertips:
+                raise ValueError(f"hand {self.name!r}: roles.{role} names unknown fingertip {tip!r} "
+                                 f"(fingertips: {list(self.fingertips)})")
+        if len(set(self.roles.values())) != len(self.roles):
+            raise ValueError(f"hand {self.name!r}: `roles` gives one fingertip more than one role: {self.roles}")
         self.contact_points = {
             n: ContactPoint(n, p["body"], p["geom"], tuple(p["pos"]), tuple(p["normal"]))
             for n, p in dict(self.points).items()
@@ -127,6 +181,24 @@ class HandSpec:
     @property
     def n_joints(self) -> int:
         return len(self.joints)
+
+    def role_tips(self, *roles: str) -> list[str]:
+        """The fingertips (keys of ``fingertips``) playing ``roles`` (of :data:`ROLES`), from the YAML's
+        ``roles``, never from the order of ``fingertips``; a role the hand does not declare is an error
+        naming the roles asked for."""
+        missing = [r for r in roles if r not in self.roles]
+        if missing:
+            raise ValueError(f"hand {self.name!r}: conf/hand/{self.name}.yaml `roles` must map {list(roles)} to "
+                             f"fingertips (of {list(self.fingertips)}); it lacks {missing} (has {self.roles})")
+        return [self.roles[r] for r in roles]
+
+    def role_digit(self, role: str) -> str:
+        """The digit (key of ``digits``) of the fingertip playing ``role``: the one holding its pad's body."""
+        body = self.contact_points[self.pads[self.role_tips(role)[0]]].body
+        digit = next((d for d, bodies in self.digits.items() if body in bodies), None)
+        if digit is None:
+            raise ValueError(f"hand {self.name!r}: the {role} pad's body {body!r} is in no entry of `digits`")
+        return digit
 
     @property
     def independent_joints(self) -> list[int]:

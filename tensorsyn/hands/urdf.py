@@ -41,12 +41,11 @@ from typing import Mapping, Sequence
 import mujoco
 import numpy as np
 
+from tensorsyn.hands.fitting import (BOX_QUANTILES, CAPSULE_RADIUS_QUANTILE, cache_dir, fit_primitive, geom_vertices,
+                                     mat_quat, mount_rotation)
+
 CONVERTER_VERSION = 2
 _PACKAGE_URI = re.compile(r'filename="package://([^/"]+)/([^"]+)"')
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("TENSORSYN_CACHE", Path.home() / ".cache" / "tensorsyn")) / "hands"
 
 
 def convert_urdf_hand(urdf: str | Path, *, name: str, mount: str, reference_finger: Mapping[str, str],
@@ -64,7 +63,8 @@ def convert_urdf_hand(urdf: str | Path, *, name: str, mount: str, reference_fing
     params = dict(name=name, mount=mount, reference_finger=dict(reference_finger),
                   coupled={k: dict(v) for k, v in dict(coupled).items()}, tips=dict(tips), boxes=list(boxes),
                   kp=float(kp), force_range=float(force_range), damping=float(damping), armature=float(armature))
-    key = hashlib.sha256(json.dumps([CONVERTER_VERSION, text, params], sort_keys=True).encode()).hexdigest()[:16]
+    fit = [CAPSULE_RADIUS_QUANTILE, BOX_QUANTILES]
+    key = hashlib.sha256(json.dumps([CONVERTER_VERSION, text, params, fit], sort_keys=True).encode()).hexdigest()[:16]
     out = cache_dir() / f"{name}-{key}.xml"
     if out.is_file():
         return str(out)
@@ -98,46 +98,6 @@ def _compile_urdf(text: str) -> tuple[mujoco.MjSpec, mujoco.MjModel]:
     return spec, spec.compile()
 
 
-def _link_vertices(model: mujoco.MjModel, body: int) -> np.ndarray:
-    """All mesh vertices of a body, in the body frame."""
-    out = []
-    for g in np.flatnonzero(model.geom_bodyid == body):
-        if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
-            continue
-        m = model.geom_dataid[g]
-        v = model.mesh_vert[model.mesh_vertadr[m]: model.mesh_vertadr[m] + model.mesh_vertnum[m]]
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
-        out.append(v @ rot.reshape(3, 3).T + model.geom_pos[g])
-    return np.concatenate(out) if out else np.zeros((0, 3))
-
-
-def _principal_frame(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centre of the vertices' extent and a right-handed frame (columns) with the longest axis as z."""
-    mean = v.mean(0)
-    _, _, vt = np.linalg.svd(v - mean, full_matrices=False)
-    axes = vt[[2, 1, 0]].T  # smallest, middle, largest variance -> x, y, z
-    if np.linalg.det(axes) < 0:
-        axes[:, 0] *= -1
-    local = (v - mean) @ axes
-    centre = mean + axes @ ((local.max(0) + local.min(0)) / 2)
-    return centre, axes
-
-
-def _fit(v: np.ndarray, box_axes: np.ndarray | None) -> dict:
-    """A capsule, or a box with the given axes (columns), fitted to a link's vertices: type, size,
-    pos, rotation matrix (body frame)."""
-    if box_axes is not None:
-        local = v @ box_axes
-        lo, hi = np.quantile(local, 0.02, axis=0), np.quantile(local, 0.98, axis=0)
-        return {"type": "box", "size": (hi - lo) / 2, "pos": box_axes @ ((hi + lo) / 2), "rot": box_axes}
-    centre, axes = _principal_frame(v)
-    local = (v - centre) @ axes
-    radius = float(np.quantile(np.linalg.norm(local[:, :2], axis=1), 0.8))
-    half = max(float(local[:, 2].max() - local[:, 2].min()) / 2 - radius, 1e-4)
-    return {"type": "capsule", "size": np.array([radius, half]), "pos": centre, "rot": axes}
-
-
 def _primitive_inertia(fit: dict, mass: float) -> tuple[np.ndarray, np.ndarray]:
     """Principal inertia (solid box / cylinder approximation of the capsule) and its frame."""
     if fit["type"] == "box":
@@ -148,12 +108,6 @@ def _primitive_inertia(fit: dict, mass: float) -> tuple[np.ndarray, np.ndarray]:
         length = 2 * (h + r)
         diag = mass * np.array([(3 * r * r + length * length) / 12] * 2 + [r * r / 2])
     return diag, fit["rot"]
-
-
-def _mat_quat(rot: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.asarray(rot, dtype=float).reshape(-1))
-    return q
 
 
 def _fmt(values) -> str:
@@ -172,12 +126,8 @@ def _mount_rotation(model: mujoco.MjModel, root: int, joint: str, tip: str) -> n
     base, tip0 = data.xanchor[j].copy(), data.xpos[t].copy()
     data.qpos[model.jnt_qposadr[j]] = 0.2
     mujoco.mj_kinematics(model, data)
-    fingers = root_rot.T @ (tip0 - base)
-    flex = root_rot.T @ (data.xpos[t] - tip0)
-    z = fingers / np.linalg.norm(fingers)
-    normal = flex - (flex @ z) * z
-    y = -normal / np.linalg.norm(normal)
-    return np.stack([np.cross(y, z), y, z])  # rows: mount axes in root-link coordinates
+    # the tip flexes towards the palm: its motion is the outward palm normal's direction
+    return mount_rotation(root_rot.T @ (tip0 - base), root_rot.T @ (data.xpos[t] - tip0))
 
 
 def _convert(text: str, *, name: str, mount: str, reference_finger: dict, coupled: dict, tips: dict,
@@ -201,11 +151,12 @@ def _convert(text: str, *, name: str, mount: str, reference_finger: dict, couple
     for b in range(1, model.nbody):
         link = model.body(b).name
         body = links[link]
-        v = _link_vertices(model, b)
+        meshes = [g for g in np.flatnonzero(model.geom_bodyid == b) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH]
+        v = np.concatenate([geom_vertices(model, g) for g in meshes]) if meshes else np.zeros((0, 3))
         if len(v) < 4:
             raise ValueError(f"hand {name!r}: link {link!r} has no collision mesh to fit a primitive to")
         mount_axes = (rot @ zero.xmat[b].reshape(3, 3)).T  # the mount's axes in link coordinates
-        fit = fits[link] = _fit(v, mount_axes if link in boxes else None)
+        fit = fits[link] = fit_primitive(v, mount_axes if link in boxes else None)
         for geom in body.findall("geom"):
             geom.attrib.update(contype="0", conaffinity="0", group="1")
         mass = float(model.body_mass[b])
@@ -213,14 +164,14 @@ def _convert(text: str, *, name: str, mount: str, reference_finger: dict, couple
         inertial = body.find("inertial")
         inertial.attrib.clear()
         inertial.attrib.update(pos=_fmt(model.body_ipos[b]), mass=f"{mass:.6g}", diaginertia=_fmt(diag),
-                               quat=_fmt(_mat_quat(frame)))
+                               quat=_fmt(mat_quat(frame)))
         index = list(body).index(inertial) + 1
         for joint in body.findall("joint"):
             joint.attrib.pop("actuatorfrcrange", None)
             joint.attrib.update(damping=f"{damping:g}", armature=f"{armature:g}")
             index = list(body).index(joint) + 1
         geom = ET.Element("geom", name=f"C_{link}", type=fit["type"], size=_fmt(fit["size"]), pos=_fmt(fit["pos"]),
-                          quat=_fmt(_mat_quat(fit["rot"])), contype="1", conaffinity="0", group="3",
+                          quat=_fmt(mat_quat(fit["rot"])), contype="1", conaffinity="0", group="3",
                           condim="4" if link in tips.values() else "3", rgba="0.4 0.5 0.6 0.3")
         body.insert(index, geom)
     for key, link in tips.items():
@@ -231,7 +182,7 @@ def _convert(text: str, *, name: str, mount: str, reference_finger: dict, couple
     worldbody.remove(palm)
     mount_body = ET.SubElement(worldbody, "body", name=mount)
     ET.SubElement(mount_body, "inertial", pos="0 0 0", mass="0.01", diaginertia="1e-6 1e-6 1e-6")
-    palm.set("quat", _fmt(_mat_quat(rot)))
+    palm.set("quat", _fmt(mat_quat(rot)))
     palm.attrib.pop("pos", None)
     mount_body.append(palm)
     joints = {model.joint(j).name: j for j in range(model.njnt)}

@@ -7,9 +7,9 @@ every synergy model executed by the Shadow hand's position actuators in MuJoCo.
 """
 
 from tensorsyn.regrasp.execute import RegraspExecutor
-from tensorsyn.regrasp.experiment import run_experiment, trajectories
+from tensorsyn.regrasp.experiment import NoValidExecutions, require_executions, run_experiment, trajectories
 from tensorsyn.regrasp.grasps import GraspSet, ordered_pairs, select_grasps
 from tensorsyn.regrasp.protocol import HoldOutcome, RegraspConfig, StartPerturbation, run_seed
 
-__all__ = ["RegraspExecutor", "run_experiment", "trajectories", "ordered_pairs", "select_grasps", "GraspSet",
+__all__ = ["RegraspExecutor", "NoValidExecutions", "require_executions", "run_experiment", "trajectories", "ordered_pairs", "select_grasps", "GraspSet",
            "HoldOutcome", "RegraspConfig", "StartPerturbation", "run_seed"]

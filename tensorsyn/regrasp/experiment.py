@@ -82,7 +82,7 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
     pos, quat = grasps[schema.POSITION].double().numpy(), grasps[schema.ROTATION].double().numpy()
     rows = {k: [] for k in ("variant", "pair", "start", "goal", "run", "start_seed", "noise_seed", "excluded",
                             "success", "contacts_ok", "drift", "rotation")}
-    settle = {k: [] for k in ("start", "run", "seed", "friction_scale", "held", "drift", "rotation")}
+    settle = {k: [] for k in ("start", "run", "seed", "friction_scale", "held", "contacts_ok", "drift", "rotation")}
     bar = tqdm(total=len(names) * len(pairs) * runs, desc="regrasp executions", disable=not progress)
     for g in np.unique(pairs[:, 0]):
         perts = [StartPerturbation.sample(run_seed(seed, _START, g, r), cfg) for r in range(runs)]
@@ -90,7 +90,7 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
         settled = executor.settle(worlds, perts, q0[[g] * runs], command[[g] * runs], pos[[g] * runs],
                                   quat[[g] * runs], [types[g]] * runs)
         for r, (p, o) in enumerate(zip(perts, settled.outcome)):
-            for k, v in zip(settle, (g, r, p.seed, p.friction_scale, o.success, o.drift, o.rotation)):
+            for k, v in zip(settle, (g, r, p.seed, p.friction_scale, o.success, o.contacts_ok, o.drift, o.rotation)):
                 settle[k].append(v)
         jobs = [(v, p, r) for p in np.flatnonzero(pairs[:, 0] == g) for v in range(len(names)) for r in range(runs)]
         start_ctrl = targets(scene, command[g])
@@ -125,3 +125,25 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
     out["thumb_opposed"] = np.asarray([thumb_opposed(scene.hand, t) for t in types])
     return out
 
+
+
+class NoValidExecutions(RuntimeError):
+    """Every regrasp execution was excluded (no start grasp held through the settle phase): no result."""
+
+
+def require_executions(results: Mapping[str, np.ndarray]) -> None:
+    """Raise :class:`NoValidExecutions` naming the execution count and why the settles failed, counted,
+    when every execution of ``results`` (:func:`run_experiment`) is excluded."""
+    excluded = np.asarray(results["excluded"], dtype=bool)
+    if len(excluded) and not excluded.all():
+        return
+    failed = ~np.asarray(results["settle_held"], dtype=bool)
+    loose = failed & ~np.asarray(results["settle_contacts_ok"], dtype=bool)
+    moved = failed & ~loose
+    drift, rotation = np.asarray(results["settle_drift"])[moved], np.asarray(results["settle_rotation"])[moved]
+    raise NoValidExecutions(
+        f"all {len(excluded)} regrasp executions are excluded: no start grasp held through the settle phase "
+        f"({int(failed.sum())} of {failed.size} settles (start grasp x run) failed: {int(loose.sum())} x not pinched, "
+        f"{int(moved.sum())} x pinched but moved past regrasp.protocol.max_drift / max_rotation"
+        + (f", largest drift {1000 * drift.max():.1f} mm, rotation {np.degrees(rotation.max()):.1f} deg" if moved.any() else "")
+        + "): there is no result to report")

@@ -32,15 +32,18 @@ def select_grasps(td: TensorDictBase, manifest: dict, obj: str, side: str, n: in
     mask = (td[schema.OBJECT_ID] == names.index(obj)) & (td[schema.SIDE_ID] == sides.index(side))
     if schema.VERIFIED in td.keys():
         mask &= td[schema.VERIFIED]
+    vocabulary = list(manifest["grasp_types"])
+    have = {t: c for t, c in zip(vocabulary, td[schema.GRASP_TYPE][mask].sum(0).int().tolist()) if c > 0}
     if grasp_types is not None:
-        vocabulary = list(manifest["grasp_types"])
         schema.check_labels(list(grasp_types), vocabulary, "grasp_set.grasp_types")
         mask &= torch.isin(td[schema.GRASP_TYPE].argmax(-1), torch.tensor([vocabulary.index(t) for t in grasp_types]))
     rows = torch.nonzero(mask).squeeze(-1)
     if len(rows) < n:
         which = f" of types {list(grasp_types)}" if grasp_types is not None else ""
+        lacking = [t for t in grasp_types or () if t not in have]
         raise DatasetError(f"grasp_set.n_grasps={n}: the dataset has only {len(rows)} verified grasps{which} "
-                           f"of {obj!r} side {side!r}")
+                           f"of {obj!r} side {side!r} (it has there, per type: {have or 'none'}"
+                           + (f"; none of {lacking})" if lacking else ")"))
     if selection == "dataset_order":
         return rows[:n].clone()
     types = td[schema.GRASP_TYPE][rows].argmax(-1)
@@ -99,9 +102,8 @@ def grasp_type_names(td: TensorDictBase, vocabulary: list[str]) -> list[str]:
 
 
 def thumb_opposed(hand, grasp_type: str) -> bool:
-    """Whether ``grasp_type`` touches the object with the thumb: the digit of the grasp size's first
-    fingertip (``grasp_size_tips``: thumb tip to index tip). A grasp without it (adduction grip)
-    holds the object between two fingers."""
-    thumb = set(hand.digits.get(hand.grasp_size_tips[0], ()))
+    """Whether ``grasp_type`` touches the object with the thumb (the digit of the hand YAML's
+    ``roles.thumb``). A grasp without it (adduction grip) holds the object between two fingers."""
+    thumb = set(hand.digits[hand.role_digit("thumb")])
     spec = hand.grasp_type_specs[grasp_type]
     return any(hand.contact_points[p].body in thumb for p in spec.contacts)

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from pathlib import Path
@@ -14,7 +13,7 @@ import torch
 from hydra.utils import instantiate
 from tensordict import TensorDictBase
 
-from tensorsyn.runs import RUN_RECORD, finished_runs
+from tensorsyn.runs import RUN_RECORD, finished_runs, read_json, skipped_note
 from tensorsyn.synergy import SynergyModel, load
 from tensorsyn.synergy._io import CHECKPOINT_NAME
 from tensorsyn.synergy.evaluation import evaluate
@@ -60,10 +59,11 @@ def train_models(names: Sequence[str], model_cfgs: Mapping[str, Any], hand, td: 
 def _synergy_runs(sweep_dir: Path, seed: int, fingerprint: str | None) -> list[tuple[Path, dict]]:
     """(run dir, model constructor config) of the finished synergy runs below ``sweep_dir`` with this
     training seed and dataset fingerprint."""
-    ok, _ = finished_runs(sweep_dir, CHECKPOINT_NAME)
+    ok, skipped = finished_runs(sweep_dir, CHECKPOINT_NAME)
+    skipped_note(skipped, sweep_dir, log)
     out = []
     for run in ok:
-        record = json.loads((run / RUN_RECORD).read_text()) if (run / RUN_RECORD).exists() else {}
+        record = read_json(run / RUN_RECORD) if (run / RUN_RECORD).exists() else {}
         if record.get("seed") == seed and record.get("data_manifest", {}).get("fingerprint") == fingerprint:
             out.append((run, torch.load(run / CHECKPOINT_NAME, map_location="cpu", weights_only=True)["config"]))
     return out

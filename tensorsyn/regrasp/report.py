@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -14,8 +13,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from tensorsyn.plotting import save_figure  # noqa: E402
 from tensorsyn.regrasp.models import JOINT  # noqa: E402
-from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs  # noqa: E402
+from tensorsyn.runs import (  # noqa: E402
+    RUN_RECORD, atomic_write, atomic_write_text, finished_runs, json_text, read_json, read_metrics, skipped_note,
+)
 from tensorsyn.stats import wilson_interval  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -26,7 +28,7 @@ MODEL_METRICS = "regrasp_models.json"
 
 def save_results(run_dir: Path, results: dict[str, np.ndarray], model_metrics: dict[str, dict]) -> Path:
     """``regrasp_results.npz`` (one row per execution, seeds included) and ``regrasp_models.json``."""
-    atomic_write_text(Path(run_dir) / MODEL_METRICS, json.dumps(model_metrics, indent=2))
+    atomic_write_text(Path(run_dir) / MODEL_METRICS, json_text(model_metrics))
     return atomic_write(Path(run_dir) / RESULTS, lambda f: np.savez_compressed(f, **results))
 
 
@@ -34,7 +36,7 @@ def load_results(run_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, dict]]
     with np.load(Path(run_dir) / RESULTS) as f:
         results = {k: f[k] for k in f.files}
     path = Path(run_dir) / MODEL_METRICS
-    return results, (json.loads(path.read_text()) if path.exists() else {})
+    return results, (read_metrics(path) if path.exists() else {})
 
 
 def success_by_run(results: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -178,11 +180,10 @@ def box_plot(rates: dict[str, np.ndarray], path: Path) -> Path:
     else:
         ax.text(0.5, 0.5, "no executions: every start grasp was excluded", ha="center", va="center",
                 transform=ax.transAxes)
-    ax.set(ylabel="successful regrasps (%)", title="Regrasp success per model over the perturbed runs")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    runs = max((len(r) for r in rates.values()), default=0)
+    ax.set(xlabel="model (variant)", ylabel="successful regrasps (%)",
+           title=f"Regrasp success per model over {runs} perturbed run(s)")
+    return save_figure(fig, path, dpi=120)
 
 
 def correlation_plot(rows: list[dict], path: Path, grid: int = 15) -> Path | None:
@@ -202,9 +203,7 @@ def correlation_plot(rows: list[dict], path: Path, grid: int = 15) -> Path | Non
     fig.suptitle(f"Does smoothness (N={grid}) or reconstruction error predict regrasp success? One point per model",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def smoothness_success_verdict(points: list[tuple[str, float, float]], grid: int = 15, n_boot: int = 10_000,
@@ -301,12 +300,11 @@ def _points(rows: list[dict], grid: int) -> list[tuple[str, float, float]]:
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid: int = 15) -> dict[str, Path]:
     """Report of every regrasp run dir below ``sweep_dir``, written into that run dir."""
     sweep_dir = Path(sweep_dir)
-    found, failed = finished_runs(sweep_dir, RESULTS)
-    if failed:
-        log.warning("skipping %d failed regrasp run(s) (run.json status is not ok): %s", len(failed),
-                    ", ".join(str(p) for p in failed))
+    found, skipped = finished_runs(sweep_dir, RESULTS)
+    note = skipped_note(skipped, sweep_dir, log)
     if not found:
-        raise FileNotFoundError(f"{sweep_dir}: no finished run with {RESULTS} (run launchers/regrasp.py first)")
+        raise FileNotFoundError(f"{sweep_dir}: no finished run with {RESULTS} (run launchers/regrasp.py first)"
+                                f"{'. ' + note if note else ''}")
     outputs: dict[str, Path] = {}
     for run_dir in found:
         prefix = "" if run_dir == sweep_dir else f"{run_dir.relative_to(sweep_dir)}: "
@@ -326,8 +324,8 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25), correlation_grid
         if "thumb_opposed" in results:
             text += f"\n## Success by pair class (95% Wilson intervals; paired bootstrap over pairs against joint)\n\n" \
                     f"{pair_class_table(results)}\n"
-        outputs[prefix + "success table"] = atomic_write_text(run_dir / "regrasp_report.md", text)
-        atomic_write_text(run_dir / "regrasp_summary.json", json.dumps({"rows": rows, "correlations": corr}, indent=2))
+        outputs[prefix + "success table"] = atomic_write_text(run_dir / "regrasp_report.md", (f"{note}\n\n" if note else "") + text)
+        atomic_write_text(run_dir / "regrasp_summary.json", json_text({"rows": rows, "correlations": corr}))
         outputs[prefix + "box plot"] = box_plot(success_by_run(results), run_dir / "regrasp_success_box.png")
         plot = correlation_plot(rows, run_dir / "regrasp_correlation.png", correlation_grid)
         if plot is not None:
@@ -347,10 +345,11 @@ def load_runs(sweep_dir: Path) -> dict[str, dict[int, tuple[dict, dict]]]:
     """anchor -> training seed -> (results, model metrics) of every finished regrasp run below
     ``sweep_dir``; anchor and seed are read from each run's ``run.json`` (runs recorded before the
     anchor option existed used ``start``; a grasp set over every type is its own entry)."""
-    found, _ = finished_runs(sweep_dir, RESULTS)
+    found, skipped = finished_runs(sweep_dir, RESULTS)
+    skipped_note(skipped, sweep_dir, log)
     runs: dict[str, dict[int, tuple[dict, dict]]] = {}
     for run_dir in found:
-        record = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").exists() else {}
+        record = read_json(run_dir / RUN_RECORD) if (run_dir / RUN_RECORD).exists() else {}
         config = record.get("config", {})
         anchor, seed = str(config.get("regrasp", {}).get("anchor", "start")), int(record.get("seed", 0) or 0)
         if config.get("grasp_set", {}).get("grasp_types", ()) is None:  # grasp_set=thesis_round_robin: every type
@@ -373,7 +372,7 @@ def _rates(seeds: dict[int, tuple[dict, dict]]) -> tuple[list[str], np.ndarray, 
     return names, np.stack([trajectory_rates(r) for r, _ in seeds.values()], axis=-1), pairs
 
 
-def _success_cells(seeds: dict[int, tuple[dict, dict]]) -> dict[str, tuple[float, float, float, int]]:
+def success_cells(seeds: dict[int, tuple[dict, dict]]) -> dict[str, tuple[float, float, float, int]]:
     """variant -> mean over training seeds of its success % (each seed: mean over runs), 95% t interval."""
     from tensorsyn.stats import t_interval
 
@@ -415,7 +414,7 @@ def thesis_parts(sweep_dir: Path, grids=(5, 15, 25), correlation_grid: int = 15)
                          notes=[f"No finished regrasp run with the thesis' `anchor: {DEFAULT_ANCHOR}` under `{sweep_dir}`: "
                                 "the command above fills it (anchors found: " + (", ".join(sorted(runs)) or "none") + ")."])]
     anchors = [a for a in (DEFAULT_ANCHOR, ANCHOR_VARIANT, *sorted(set(runs) - {DEFAULT_ANCHOR, ANCHOR_VARIANT})) if a in runs]
-    cells = {a: _success_cells(runs[a]) for a in anchors}
+    cells = {a: success_cells(runs[a]) for a in anchors}
     smooth = _metric_means(runs[DEFAULT_ANCHOR], f"smoothness_mean_n{correlation_grid}")
     mse = _metric_means(runs[DEFAULT_ANCHOR], "reconstruction_mse_deg2")
     names, rates, pairs = _rates(runs[DEFAULT_ANCHOR])

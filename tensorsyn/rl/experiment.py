@@ -12,9 +12,9 @@ resumes (``train.resume``); :meth:`dry_run` checks the pieces with one PPO updat
 
 from __future__ import annotations
 
-import json
 import logging
 import math
+import resource
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +30,7 @@ from tensorsyn.rl.action_space import HandActionHead
 from tensorsyn.rl.policy import count_parameters
 from tensorsyn.rl.ppo import evaluate, summarize as _summarize, train
 from tensorsyn.rl.targets import grasp_targets
-from tensorsyn.runs import atomic_write, atomic_write_text
+from tensorsyn.runs import atomic_write, atomic_write_text, json_text, read_metrics
 from tensorsyn.tools import CATEGORIES, INTENTS, tool, variants
 
 log = logging.getLogger(__name__)
@@ -188,11 +188,11 @@ class TogExperiment:
                          "iterations_planned": tr.iterations, "n_postures": self.n_postures}
         random_path = run_dir / "random_baseline.json"
         if ev.random_baseline and tr.resume and random_path.is_file():  # a resumed run keeps its first measurement
-            metrics["random"] = json.loads(random_path.read_text())
+            metrics["random"] = read_metrics(random_path)
         elif ev.random_baseline:
             rand = evaluate(eval_env, _Random(self.act_dim), ev.episodes, self.episode_steps, deterministic=False)
             metrics["random"] = summarize(rand)
-            atomic_write_text(random_path, json.dumps(metrics["random"], indent=2))
+            atomic_write_text(random_path, json_text(metrics["random"]))
         ppo = self.ppo_factory(self.actor, self.critic)
         rows, state = self._resume(run_dir, ppo) if tr.resume else ([], {"iteration": 0, "frames": 0, "best": None})
         t0 = time.perf_counter() - state.get("seconds", 0.0)
@@ -255,9 +255,16 @@ class TogExperiment:
                     env.close()
         for k in ("success_rate", "oriented_share", "mean_return"):
             logger.log_scalar(f"eval/{k}", float(metrics["trained"][k]), step=frames)
-        plot_curves({"trained": rows}, run_dir / "curve.png", random=metrics.get("random"))
-        plot_target_distances(final, run_dir / "target_distances.png", title=", ".join(self.tools))
+        who = (self.head.name + (f" d{self.head.latent_dim}" if self.head.latent_dim else "")
+               + f", tools {', '.join(self.tools)}, seed {self.seed}")
+        plot_curves({"trained": rows}, run_dir / "curve.png", f"TOG training: {who}", random=metrics.get("random"))
+        plot_target_distances(final, run_dir / "target_distances.png",
+                              title=f"Grasp point distance to the use and handoff targets: {who}")
         metrics["categories"], metrics["intents"] = list(CATEGORIES), list(INTENTS)
+        # CPU seconds (user + system) of this process since it started, setup included, and of its finished
+        # children (the collector workers of collector=process, joined at the end of training)
+        metrics["cpu_seconds"] = sum(u.ru_utime + u.ru_stime for u in map(resource.getrusage, (resource.RUSAGE_SELF,
+                                                                                                resource.RUSAGE_CHILDREN)))
         return metrics
 
     def _resume(self, run_dir: Path, ppo) -> tuple[list[dict], dict]:

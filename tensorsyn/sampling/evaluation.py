@@ -28,7 +28,7 @@ from tensorsyn.data.shards import run_identity
 from tensorsyn.data.store import dataset_fingerprint
 from tensorsyn.objects import ObjectSet
 from tensorsyn.sampling.execution import GraspExecutor
-from tensorsyn.runs import atomic_write_text
+from tensorsyn.runs import atomic_write_text, read_json
 from tensorsyn.sampling.generation import sample_prior, train_prior
 from tensorsyn.sampling.heuristic import OppositionHeuristic
 from tensorsyn.sampling.sampler import GraspSampler, check_offsets
@@ -166,7 +166,7 @@ def cached_heuristic(data_dir: Path, hand, prior_data: TensorDictBase, generatio
            "prior_data": dataset_fingerprint(prior_data)})  # thread counts left out: they change speed only
     path = Path(data_dir) / "heuristic_eval" / f"{hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]}.json"
     if path.is_file():
-        return json.loads(path.read_text())["table"]
+        return read_json(path)["table"]
     prior, _ = train_prior(hand, prior_data, list(generation.grasp_types), generation.prior, seed)
     table = evaluate_heuristic(prior, heuristic, executor, objects, object_names, grasp_types, per_cell, eval_seed)
     atomic_write_text(path, json.dumps({"key": key, "table": table}, indent=1))

@@ -14,7 +14,6 @@ at whatever sizes exist.
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from dataclasses import dataclass, field
@@ -22,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from tensorsyn.plotting import save_figure
 from tensorsyn.results_page import Departure, PagePart
-from tensorsyn.runs import atomic_write, atomic_write_text, finished_runs
+from tensorsyn.runs import atomic_write_text, finished_runs, read_metrics, skipped_note
 from tensorsyn.stats import NOT_ANSWERABLE, Verdict, judge_seeds, not_answerable, t_interval
 
 THESIS = {
@@ -44,22 +44,20 @@ def _per_cell(m: dict) -> int:
     return int(round(m["n_generated"] / cells)) if cells and "n_generated" in m else 0
 
 
-def _runs(sweep_dir: Path) -> dict[int, dict[str, dict]]:
-    """{per_cell: {"<sampler>/<head>": metrics}}; 0 = data size unknown."""
-    ok, failed = finished_runs(sweep_dir, "metrics.json")
-    if failed:
-        log.warning("skipping %d failed sampler run(s) (run.json status is not ok): %s", len(failed),
-                    ", ".join(str(p) for p in failed))
+def _runs(sweep_dir: Path) -> tuple[dict[int, dict[str, dict]], str]:
+    """{per_cell: {"<sampler>/<head>": metrics}} (0 = data size unknown), and the note naming the
+    skipped runs."""
+    ok, skipped = finished_runs(sweep_dir, "metrics.json")
     runs: dict[int, dict[str, dict]] = {}
     for run_dir in ok:
-        m = json.loads((run_dir / "metrics.json").read_text())
+        m = read_metrics(run_dir)
         if "success" in m and "sampler" in m:
             group = runs.setdefault(_per_cell(m), {})
             key = f"{m['sampler']}/{m['rotation_head']}"
             if key in group:
                 log.warning("two runs of %s with %d per cell: keeping %s", key, _per_cell(m), run_dir)
             group[key] = m
-    return dict(sorted(runs.items()))
+    return dict(sorted(runs.items())), skipped_note(skipped, sweep_dir, log)
 
 
 def ci95(table: dict) -> float:
@@ -100,11 +98,12 @@ def write_report(sweep_dir: Path, **_) -> dict[str, Path]:
     """Markdown tables (per data size) + a bar plot of average success per run + the data-size curve,
     written into ``sweep_dir``."""
     sweep_dir = Path(sweep_dir)
-    groups = _runs(sweep_dir)
+    groups, skipped = _runs(sweep_dir)
     if not groups:
-        raise FileNotFoundError(f"{sweep_dir}: no sampler runs (metrics.json from launchers/sampler.py)")
+        raise FileNotFoundError(f"{sweep_dir}: no sampler runs (metrics.json from launchers/sampler.py)"
+                                f"{'. ' + skipped if skipped else ''}")
     out: dict[str, Path] = {}
-    parts = []
+    parts = [f"{skipped}\n"] if skipped else []
     if len(groups) > 1 or 0 not in groups:
         parts.append(_size_table(groups))
     for per_cell, runs in groups.items():
@@ -215,12 +214,9 @@ def _size_plot(groups: dict[int, dict[str, dict]], path: Path) -> Path:
     ax.set_xlabel("generated grasps per object x grasp type")
     ax.set_ylabel("successful sampled grasps (%)")
     ax.set_ylim(0, 100)
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("Success against training-data size (95% intervals)", fontsize=9)
-    fig.tight_layout()
-    out = atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
-    plt.close(fig)
-    return out
+    ax.legend(fontsize=7, ncol=2, title="model", title_fontsize=7)
+    ax.set_title("Success of each model against training-data size (95% intervals)", fontsize=9)
+    return save_figure(fig, path, dpi=110)
 
 
 def _per_object(runs: dict, heuristic: dict) -> str:
@@ -248,15 +244,15 @@ def _plot(runs: dict, heuristic: dict, path: Path) -> Path:
     names = [*runs, "heuristic"]
     values = [m["success"]["average"] for m in runs.values()] + [heuristic["average"]]
     fig, ax = plt.subplots(figsize=(max(5, 0.7 * len(names)), 3.5))
-    ax.bar(range(len(names)), values, color=["tab:blue"] * len(runs) + ["tab:grey"])
+    ax.bar(range(len(runs)), values[:-1], color="tab:blue", label="sampler run")
+    ax.bar([len(runs)], values[-1:], color="tab:grey", label="opposition heuristic")
     ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize=8)
-    ax.set_ylabel("successful grasps (%)")
-    ax.set_ylim(0, 100)
-    ax.set_title("Grasp success of each sampler in physics, against the opposition heuristic", fontsize=9)
-    fig.tight_layout()
-    out = atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
-    plt.close(fig)
-    return out
+    ax.set(xlabel="sampler / rotation head", ylabel="successful grasps (%)", ylim=(0, 100))
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    per_cell = _per_cell(next(iter(runs.values())))
+    data = f", trained on {per_cell} generated grasps per object x grasp type" if per_cell else ""
+    ax.set_title(f"Grasp success in physics of each sampler and the opposition heuristic{data}", fontsize=9)
+    return save_figure(fig, path, dpi=110)
 
 
 # ---- the thesis page (launchers/report.py report=thesis): one protocol, training seeds, verdicts ----------
@@ -286,12 +282,11 @@ def _collect(sweep_dir: Path) -> tuple[dict, dict, list]:
     sampler runs below ``sweep_dir`` with a training ``seed`` (launchers/sampler.py)."""
     cells: dict = {}
     heuristic: dict = {}
-    ok, failed = finished_runs(sweep_dir, "metrics.json")
-    if failed:
-        log.warning("skipping %d failed run(s): %s", len(failed), ", ".join(map(str, failed)))
+    ok, skipped = finished_runs(sweep_dir, "metrics.json")
+    skipped_note(skipped, sweep_dir, log)
     runs = []
     for run_dir in ok:
-        m = json.loads((run_dir / "metrics.json").read_text())
+        m = read_metrics(run_dir)
         if "success" not in m or "sampler" not in m or m.get("seed") is None:
             continue
         runs.append(m)

@@ -6,7 +6,7 @@ TensorDict ``encoder``/``decoder`` modules with the keys of docs/design.md ("The
 """
 
 from tensorsyn.synergy.autoencoder import AE, CVAE, VAE
-from tensorsyn.synergy.base import JointLayout, SynergyModel
+from tensorsyn.synergy.base import JointLayout, SynergyModel, UnsupportedFit
 from tensorsyn.synergy.checkpoint import load
 from tensorsyn.synergy.conditioner import Conditioner, condition_tensor
 from tensorsyn.synergy.gplvm import BCGPLVM
@@ -23,7 +23,7 @@ from tensorsyn.synergy.pca import PCA
 from tensorsyn.synergy.trajectory import RegraspTrajectory, interpolate, joint_interpolation
 
 __all__ = [
-    "AE", "BCGPLVM", "CVAE", "PCA", "VAE", "SynergyModel", "JointLayout", "load",
+    "AE", "BCGPLVM", "CVAE", "PCA", "VAE", "SynergyModel", "JointLayout", "UnsupportedFit", "load",
     "Conditioner", "condition_tensor",
     "CONDITION", "SYNERGY_LOC", "SYNERGY_SCALE", "SYNERGY_Z", "TRAJECTORY",
     "ReconstructionError", "Smoothness", "reconstruction_error", "smoothness", "latent_grid", "grid_smoothness",

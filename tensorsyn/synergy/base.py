@@ -11,18 +11,26 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import InteractionType, TensorDictModule, interaction_type
 from torch import nn
 
+from tensorsyn.data.schema import check_labels
+from tensorsyn.data.store import DatasetError
 from tensorsyn.synergy._io import CHECKPOINT_NAME, atomic_torch_save
 from tensorsyn.synergy.conditioner import Conditioner, check_keys, check_module_inputs, condition_sizes, condition_tensor
 from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
 
 CHECKPOINT_FORMAT = 1
+Asked = Mapping[str, tuple[Sequence[str], Sequence[str]]]  # one-hot condition key -> (vocabulary, labels asked)
+
+
+class UnsupportedFit(DatasetError):
+    """A fit that cannot mean anything: too few grasps, or a condition it is asked about has none
+    (a :class:`DatasetError`: the launchers print it as one line)."""
 
 
 @dataclass(frozen=True)
@@ -117,12 +125,20 @@ class SynergyModel(nn.Module):
         return config
 
     # ---- training ------------------------------------------------------------------------------
-    def fit(self, td: TensorDictBase, *, seed: int, logger=None, progress: bool = True) -> "SynergyModel":
-        """Train on a grasp dataset (``posture`` + the condition keys); every check runs before training."""
+    def fit(self, td: TensorDictBase, *, seed: int, logger=None, progress: bool = True,
+            asked: Asked | None = None) -> "SynergyModel":
+        """Train on a grasp dataset (``posture`` + the condition keys); every check runs before training,
+        :meth:`check_support` (enough grasps, a grasp for every ``asked`` condition) included."""
         posture, condition, conditions, dims = self._check_dataset(td)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             self._setup(dims)
+            self.condition_values.copy_(conditions)
+            try:
+                self.check_support(asked)
+            except ValueError:
+                self.dims = None  # refused: not a trained model
+                raise
             mean = posture.mean(0)
             # One scale for all joints keeps the joint-space metric the thesis evaluates (and makes
             # PCA the classical covariance PCA); per-joint standardisation would blow up the noise of
@@ -130,7 +146,6 @@ class SynergyModel(nn.Module):
             scale = (posture - mean).pow(2).mean().sqrt().clamp_min(1e-6)
             self.posture_mean.copy_(mean)
             self.posture_std.fill_(scale)
-            self.condition_values.copy_(conditions)
             if self.standardize_condition:
                 self._fit_condition_standardization(condition)
             self.train()
@@ -146,6 +161,41 @@ class SynergyModel(nn.Module):
         self.latent_low.copy_(loc.min(0).values)
         self.latent_high.copy_(loc.max(0).values)
         return self
+
+    def check_support(self, asked: Asked | None = None) -> None:
+        """Raise :class:`UnsupportedFit` when this model's training set cannot mean anything: fewer than
+        ``latent_dim + 2`` grasps, or an ``asked`` condition value with no training grasp.
+
+        ``asked`` maps a one-hot condition key to (its vocabulary, the labels the model will be asked
+        about), e.g. ``{"grasp_type": (manifest["grasp_types"], ["tripod"])}``; keys the model is not
+        conditioned on are ignored. The rule: a one-hot value no training grasp has is refused only when
+        it is asked about. The one-hot spans the hand's whole vocabulary, and a dataset generated for a
+        subset of it (``dataset.grasp_types=[...]``), or without a type the hand cannot form, is legitimate.
+        Runs in :meth:`fit`; call it on a loaded model before asking it about conditions."""
+        self._require_fitted()
+        n, need = self.dims["n_train"], self.latent_dim + 2
+        conditioned = f", conditioned on {self.condition_keys}" if self.conditioned else ""
+        if n < need:
+            raise UnsupportedFit(f"{self.name} (latent_dim={self.latent_dim}{conditioned}) cannot be fit on {n} "
+                                 f"grasp{'s' if n != 1 else ''}: it needs at least {need} (latent_dim + 2)")
+        slices = self.condition_slices
+        for key, (vocabulary, labels) in dict(asked or {}).items():
+            if key not in slices:
+                continue
+            vocabulary = [str(v) for v in vocabulary]
+            width = slices[key].stop - slices[key].start
+            if width != len(vocabulary):
+                raise ValueError(f"{self.name}: condition {key!r} is a one-hot of width {width}, but its vocabulary "
+                                 f"has {len(vocabulary)} labels {vocabulary}")
+            check_labels(list(labels), vocabulary, f"the {key} values {self.name} is asked about")
+            seen = self.condition_values[:, slices[key]].sum(0) > 0
+            missing = [label for label in dict.fromkeys(labels) if not seen[vocabulary.index(label)]]
+            if missing:
+                have = [v for v, s in zip(vocabulary, seen.tolist()) if s]
+                raise UnsupportedFit(f"{self.name} (latent_dim={self.latent_dim}{conditioned}) is asked about "
+                                     f"{key}={missing}, with 0 of its {n} training grasps: a condition value the model "
+                                     f"is asked about needs at least 1 (one it is not asked about may have none); the "
+                                     f"training grasps have {key} {have}")
 
     def _check_dataset(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict[str, Any]]:
         """(postures, conditions, distinct conditions, tensor shapes), or a clear error."""

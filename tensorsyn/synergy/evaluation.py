@@ -13,6 +13,7 @@ import torch  # noqa: E402
 from tensordict import TensorDictBase  # noqa: E402
 
 from tensorsyn.data import schema  # noqa: E402
+from tensorsyn.plotting import save_figure  # noqa: E402
 from tensorsyn.synergy.base import SynergyModel  # noqa: E402
 from tensorsyn.synergy.metrics import latent_grid, metric_joints, reconstruction_error, smoothness  # noqa: E402
 
@@ -32,21 +33,25 @@ def evaluate(model: SynergyModel, td: TensorDictBase, hand, grids=(5, 15, 25), j
     return out
 
 
-def latent_scatter(model: SynergyModel, td: TensorDictBase, grasp_types: list[str], path: Path) -> Path:
+def _model_label(model: SynergyModel, seed: int | None) -> str:
+    """``cvae (seed 3)``: what a sweep varies, for a figure's title."""
+    return model.name + ("" if seed is None else f" (seed {seed})")
+
+
+def latent_scatter(model: SynergyModel, td: TensorDictBase, grasp_types: list[str], path: Path,
+                   seed: int | None = None) -> Path:
     """The encoded dataset in the 2-D latent space, coloured by grasp type (thesis Figure 3.1a);
-    ``grasp_types`` is the one-hot's vocabulary (the dataset manifest's)."""
+    ``grasp_types`` is the one-hot's vocabulary (the dataset manifest's), ``seed`` the training seed."""
     z = model.encode(td.get(schema.POSTURE), model.condition_of(td))[0].detach().numpy()
     types = np.asarray(schema.decode(td.get(schema.GRASP_TYPE), grasp_types))
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for t in dict.fromkeys(types.tolist()):
         ax.scatter(*z[types == t].T, s=10, label=t)
-    ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: the dataset's {len(z)} grasps in the latent space")
+    ax.set(xlabel="latent z1 (unitless)", ylabel="latent z2 (unitless)",
+           title=f"{_model_label(model, seed)}: the dataset's {len(z)} grasps in the latent space")
     ax.legend(fontsize=7, markerscale=1.5, title="grasp type", title_fontsize=7, loc="upper left",
               bbox_to_anchor=(1.01, 1.0), borderaxespad=0)  # outside the axes: never over the points
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def describe_condition(model: SynergyModel, td: TensorDictBase, row: int, grasp_types: list[str]) -> str:
@@ -60,12 +65,12 @@ def describe_condition(model: SynergyModel, td: TensorDictBase, row: int, grasp_
 
 
 def decoded_grid(model: SynergyModel, td: TensorDictBase, render, path: Path, grasp_types: list[str],
-                 n: int = 5) -> Path:
+                 n: int = 5, seed: int | None = None) -> Path:
     """Postures decoded from an n x n grid over the encoded dataset's box (thesis Figure 3.6), titled
     with the model and the condition, the latent coordinates on the axes.
 
     A conditioned model decodes with the dataset's most common condition. ``render`` maps postures
-    [B, n_joints] to images [B, H, W, 3]."""
+    [B, n_joints] to images [B, H, W, 3]; ``seed`` (the training seed) goes in the title."""
     condition = model.condition_of(td)
     z = model.encode(td.get(schema.POSTURE), condition)[0].detach()
     low, high = z.min(0).values, z.max(0).values
@@ -87,9 +92,6 @@ def decoded_grid(model: SynergyModel, td: TensorDictBase, render, path: Path, gr
     ax.imshow(mosaic)
     ax.set_xticks((np.arange(n) + 0.5) * w, [f"{v:.2f}" for v in z1])
     ax.set_yticks((np.arange(n) + 0.5) * h, [f"{v:.2f}" for v in z2[::-1]])
-    ax.set(xlabel="z1", ylabel="z2", title=f"{model.name}: postures decoded on a {n}x{n} latent grid\n"
-                                            f"condition: {label}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    ax.set(xlabel="latent z1 (unitless)", ylabel="latent z2 (unitless)",
+           title=f"{_model_label(model, seed)}: postures decoded on a {n}x{n} latent grid\ncondition: {label}")
+    return save_figure(fig, path, dpi=110)

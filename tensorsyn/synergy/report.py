@@ -13,7 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from tensorsyn.runs import atomic_write_text, finished_runs  # noqa: E402
+from tensorsyn.plotting import save_figure  # noqa: E402
+from tensorsyn.runs import atomic_write_text, finished_runs, read_metrics, skipped_note  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -36,17 +37,11 @@ def by_joint_set(rows: list[dict]) -> dict[str, list[dict]]:
     return dict(sorted(out.items(), key=lambda kv: kv[0] != DEFAULT_JOINTS))
 
 
-def collect_metrics(sweep_dir: Path) -> list[dict]:
-    """Every finished run's ``metrics.json`` below ``sweep_dir``; failed runs are skipped with a warning
-    naming them; a clear error if there is none."""
-    ok, failed = finished_runs(sweep_dir, "metrics.json")
-    if failed:
-        log.warning("skipping %d failed run(s) (run.json status is not ok): %s", len(failed),
-                    ", ".join(str(p.relative_to(sweep_dir)) for p in failed))
-    rows = [json.loads((p / "metrics.json").read_text()) for p in ok]
-    if not rows:
-        raise FileNotFoundError(f"{sweep_dir}: no finished run with a metrics.json (run launchers/synergy.py --multirun first)")
-    return rows
+def collect_metrics(sweep_dir: Path) -> tuple[list[dict], str]:
+    """Every finished run's ``metrics.json`` below ``sweep_dir``, and the note naming the runs skipped
+    and why (killed, failed, no metrics; also logged)."""
+    ok, skipped = finished_runs(sweep_dir, "metrics.json")
+    return [read_metrics(p) for p in ok], skipped_note(skipped, sweep_dir, log)
 
 
 def _by_point(rows: list[dict], key: str) -> dict[tuple[str, int], list[float]]:
@@ -121,7 +116,7 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
         errors = [float(np.std(cell[m, dims[0]], ddof=1)) if len(cell[m, dims[0]]) > 1 else 0.0 for m in models]
         bars = ax.barh(models, values, xerr=errors if seeds > 1 else None, color="tab:blue")
         ax.bar_label(bars, fmt="%.1f", padding=3, fontsize=8)
-        ax.set(xlabel=MSE_HEADER, xlim=(0, max(values) * 1.2))
+        ax.set(xlabel="reconstruction MSE (deg$^2$)", ylabel="model", xlim=(0, max(values) * 1.2))
         ax.invert_yaxis()
         title = f"Reconstruction error, {dims[0]}-D latent space"
     else:
@@ -137,12 +132,11 @@ def reconstruction_plot(rows: list[dict], path: Path) -> Path:
             ax.set_ylim(bottom=0.3 * min(resolved))  # an exact fit (PCA at full rank) runs off the bottom
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         title = "Reconstruction error against latent dimensions (thesis Figure 3.5)"
-    bars_note = f"\nmean of {seeds} seeds, error bars +-1 sd over seeds" if seeds > 1 else ""
+    used = ", ".join(str(v) for v in sorted({r["seed"] for r in rows if r.get("seed") is not None}))
+    bars_note = (f"\nmean of {seeds} seeds, error bars +-1 sd over seeds" if seeds > 1
+                 else f"\none run per point (seed {used})" if used else "")
     ax.set_title(f"{title}\n(squared joint errors summed over the joints, averaged over grasps){bars_note}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Path]:
@@ -151,9 +145,14 @@ def write_report(sweep_dir: Path, smoothness_grids=(5, 15, 25)) -> dict[str, Pat
     plain names, another set with its name appended, e.g. ``smoothness_table_all.md``)."""
     sweep_dir = Path(sweep_dir)
     outputs = {}
-    for joints, rows in by_joint_set(collect_metrics(sweep_dir)).items():
+    rows, skipped = collect_metrics(sweep_dir)
+    if not rows:
+        raise FileNotFoundError(f"{sweep_dir}: no finished run with a metrics.json (run launchers/synergy.py "
+                                f"--multirun first){'. ' + skipped if skipped else ''}")
+    for joints, rows in by_joint_set(rows).items():
         suffix, label = ("", "") if joints == DEFAULT_JOINTS else (f"_{joints}", f" ({joints} joints)")
         note = f"Metrics over the {joints} joints ({rows[0].get('n_metric_joints', '?')} posture entries).\n\n"
+        note += f"{skipped}\n\n" if skipped else ""
         smooth, rec = sweep_dir / f"smoothness_table{suffix}.md", sweep_dir / f"reconstruction_table{suffix}.md"
         if any(r.get("latent_dim") == 2 for r in rows):
             outputs[f"smoothness table{label}"] = atomic_write_text(smooth, note + smoothness_table(rows, smoothness_grids) + "\n")
@@ -292,8 +291,9 @@ def _runner_up(rows: list[dict], dim: int, key: str, winner: str) -> str | None:
     return min(means, key=means.get) if means else None
 
 
-def table31_verdicts(rows: list[dict], grids=(5, 15, 25)) -> list:
-    """The thesis' Table 3.1 / Figure 3.5 claims (3.2.2), each judged over training seeds."""
+def table31_verdicts(rows: list[dict], grids=(5, 15, 25), table: str = "Table 3.1") -> list:
+    """The thesis' Table 3.1 / Figure 3.5 claims (3.2.2), each judged over training seeds (``table``:
+    the smoothness table's name in the claims, "Table 3.2" for the iCub's)."""
     from tensorsyn.stats import judge, not_answerable, t_interval
 
     verdicts = []
@@ -301,12 +301,12 @@ def table31_verdicts(rows: list[dict], grids=(5, 15, 25)) -> list:
         key = f"smoothness_mean_n{n}"
         others = [m for m in ("pca", "ae", "vae") if _seed_values(rows, m, 2, key)]
         best = _runner_up(rows, 2, key, "cvae")
-        verdicts += _lower_is_better(f"Table 3.1: cVAE smoother (lower mean smoothness, N={n}, deg)", rows, 2, key,
+        verdicts += _lower_is_better(f"{table}: cVAE smoother (lower mean smoothness, N={n}, deg)", rows, 2, key,
                                      "cvae", others + ([best] if best and best not in others else []))
     for n in grids:
         key, best = f"smoothness_std_n{n}", _runner_up(rows, 2, f"smoothness_std_n{n}", "pca")
         if best:
-            verdicts += _lower_is_better(f"Table 3.1: PCA lowest smoothness std (N={n}, deg; against the runner-up)",
+            verdicts += _lower_is_better(f"{table}: PCA lowest smoothness std (N={n}, deg; against the runner-up)",
                                          rows, 2, key, "pca", [best])
     for dim in sorted({r["latent_dim"] for r in rows}):
         best = _runner_up(rows, dim, "reconstruction_mse_deg2", "bcgplvm_rbf")
@@ -353,13 +353,14 @@ def thesis_parts(sweep_dir: Path, grids=(5, 15, 25)) -> list:
 
     sweep_dir, grids = Path(sweep_dir), tuple(grids)
     title = "Table 3.1 and Figure 3.5: smoothness and reconstruction error of the synergy models"
-    try:
-        sets = by_joint_set(collect_metrics(sweep_dir))
-    except FileNotFoundError:
+    rows, skipped = collect_metrics(sweep_dir) if sweep_dir.is_dir() else ([], "")
+    if not rows:
         return [PagePart(title, commands=SYNERGY_COMMANDS,
-                         notes=[f"No finished synergy run under `{sweep_dir}`: the commands above fill it."])]
+                         notes=[f"No finished synergy run under `{sweep_dir}`: the commands above fill it.",
+                                *([skipped] if skipped else [])])]
+    sets = by_joint_set(rows)
     default, variant = sets.get(DEFAULT_JOINTS, []), sets.get("all", [])
-    tables, notes = [], []
+    tables, notes = [], [skipped] if skipped else []
     for joints, rows in sets.items():
         n_joints = rows[0].get("n_metric_joints", "?")
         label = (f"over the {n_joints} independent joints" if joints == DEFAULT_JOINTS

@@ -1,0 +1,116 @@
+# MPL (Modular Prosthetic Limb, JHU/APL) right hand, from the MJCF that the `dexterity` package ships
+# (models/vendor/mpl/.../mjcf/mpl_right.xml, Roboti's MJCF conversion, v1.31), loaded as published:
+# its `<option apirate>` (removed from MuJoCo) is dropped with a warning, its 24 unnamed mesh collision
+# geoms below the palm become fitted primitives named C_<body> (capsules; boxes for `collision_boxes`),
+# and the fingertip sites it lacks are derived from the pad points (tensorsyn/hands/mjcf.py).
+# 22 hinge joints, 13 position actuators (kp 10 in the MJCF): wrist x3, thumb x4, index ABD + MCP,
+# middle MCP, ring MCP, little ABD + MCP. Each finger's PIP and DIP follow its MCP (fixed tendons held
+# by equality constraints), the ring abduction follows the little finger's (a joint equality).
+_target_: tensorsyn.hands.HandSpec
+name: mpl
+mjcf: pkg://dexterity/models/vendor/mpl/mpl_hand_description/mjcf/mpl_right.xml
+root_body: forearm
+frame_body: forearm
+# In the MJCF the fingers point along the forearm's -y and the palm faces its -z; the mount turns
+# them to the Shadow convention (fingers +z, palm -y) the launchers assume.
+mount: {fingers: [0, -1, 0], palm: [0, 0, -1]}
+# The palm, the thumb's base segments and the finger knuckles are boxy: a capsule fitted to them
+# covers too little of the mesh (coverage check of the loader), so they get boxes.
+collision_boxes: [palm, thumb0, thumb1, thumb2, index0, middle0, ring0, pinky0]
+# All 22 hinge joints, in the order of the `posture` vector.
+joints: [wrist_PRO, wrist_UDEV, wrist_FLEX,
+         thumb_ABD, thumb_MCP, thumb_PIP, thumb_DIP,
+         index_ABD, index_MCP, index_PIP, index_DIP,
+         middle_MCP, middle_PIP, middle_DIP,
+         ring_ABD, ring_MCP, ring_PIP, ring_DIP,
+         pinky_ABD, pinky_MCP, pinky_PIP, pinky_DIP]
+# From the MJCF's equality constraints (joint = ratio * driver, the driver being the actuated joint):
+#   T_<f>21_cpl: 0.01 PIP - 0.01 MCP = 0            -> PIP = 1.0 x MCP
+#   T_<f>32_cpl: 0.00705 DIP - 0.00805 PIP = 0      -> DIP = 1.1418 x PIP = 1.1418 x MCP
+#   ring_pinky_cpl: ring_ABD = 0.5 x pinky_ABD
+coupled:
+  index_PIP: {driver: index_MCP, ratio: 1.0}
+  index_DIP: {driver: index_MCP, ratio: 1.1418}
+  middle_PIP: {driver: middle_MCP, ratio: 1.0}
+  middle_DIP: {driver: middle_MCP, ratio: 1.1418}
+  ring_PIP: {driver: ring_MCP, ratio: 1.0}
+  ring_DIP: {driver: ring_MCP, ratio: 1.1418}
+  pinky_PIP: {driver: pinky_MCP, ratio: 1.0}
+  pinky_DIP: {driver: pinky_MCP, ratio: 1.1418}
+  ring_ABD: {driver: pinky_ABD, ratio: 0.5}
+# Joints held at 0 by the grasp synthesizer (the wrist is not part of a precision grasp).
+fixed_joints: [wrist_PRO, wrist_UDEV, wrist_FLEX]
+# The MJCF has no fingertip sites: these are derived at the pad points (`pads`).
+fingertips: {th: S_thtip, ff: S_fftip, mf: S_mftip, rf: S_rftip, lf: S_lftip}
+grasp_size_tips: [th, ff]
+# The palm faces -z of the forearm (frame_body) frame.
+palm_body: palm
+palm_normal: [0, 0, -1]
+# Each digit's bodies, base to tip (the knuckles <f>0 carry the abduction and collide).
+digits:
+  th: [thumb0, thumb1, thumb2, thumb3]
+  ff: [index0, index1, index2, index3]
+  mf: [middle0, middle1, middle2, middle3]
+  rf: [ring0, ring1, ring2, ring3]
+  lf: [pinky0, pinky1, pinky2, pinky3]
+pads: {th: th_pad, ff: ff_pad, mf: mf_pad, rf: rf_pad, lf: lf_pad}
+# On the fitted capsules C_<body> (as the iCub's): pads 30% of the half-length towards the tip on the
+# flexion side (joint axis x capsule axis), tips 45 deg between pad normal and finger axis, mid and
+# radial/ulnar at the capsule's centre, radial = towards the thumb (+x of the finger bodies). The
+# thumb's distal mesh is short and wide: its capsule's axis leans 32 deg towards the thumb's back, so
+# its pad normal leans towards the tip by as much.
+points:
+  th_pad:    {body: thumb3, geom: C_thumb3, pos: [0.0190, -0.0087, -0.0001], normal: [0.5302, -0.8479, 0.0000]}
+  th_tip:    {body: thumb3, geom: C_thumb3, pos: [0.0276, 0.0009, -0.0006], normal: [0.9741, -0.2248, -0.0245]}
+  ff_pad:    {body: index3, geom: C_index3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
+  ff_tip:    {body: index3, geom: C_index3, pos: [0.0001, -0.0208, -0.0045], normal: [0.0063, -0.7527, -0.6583]}
+  ff_mid:    {body: index2, geom: C_index2, pos: [-0.0006, -0.0103, -0.0081], normal: [0.0000, 0.0673, -0.9977]}
+  ff_radial: {body: index2, geom: C_index2, pos: [0.0077, -0.0108, 0.0001], normal: [1.0000, -0.0018, -0.0001]}
+  ff_ulnar:  {body: index3, geom: C_index3, pos: [-0.0079, -0.0095, 0.0004], normal: [-1.0000, -0.0089, 0.0006]}
+  mf_pad:    {body: middle3, geom: C_middle3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
+  mf_tip:    {body: middle3, geom: C_middle3, pos: [0.0001, -0.0208, -0.0045], normal: [0.0063, -0.7527, -0.6583]}
+  mf_radial: {body: middle3, geom: C_middle3, pos: [0.0080, -0.0093, 0.0004], normal: [1.0000, 0.0089, -0.0006]}
+  rf_pad:    {body: ring3, geom: C_ring3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
+  lf_pad:    {body: pinky3, geom: C_pinky3, pos: [0.0000, -0.0113, -0.0076], normal: [0.0000, -0.0446, -0.9990]}
+# The eight precision grasp types (docs/grasp_types.md) with the Shadow hand's virtual fingers. The MPL
+# curls each finger by its MCP alone (PIP, DIP follow) and has no little-finger cupping (LFJ4);
+# thumb_ABD turns the thumb out of the palm plane (the Shadow's THJ4). `rest`: radians, drivers only.
+grasp_types:
+  tripod:
+    contacts: {th_pad: -1, ff_pad: 1, mf_pad: 1}
+    opposition: [th_tip, ff_tip]
+    rest: {ring_MCP: 1.0, pinky_MCP: 1.0}
+  palmar_pinch:
+    contacts: {th_pad: -1, ff_pad: 1}
+    opposition: [th_tip, ff_mid]
+    rest: {middle_MCP: 0.3, ring_MCP: 0.3, pinky_MCP: 0.3}
+  lateral:
+    contacts: {th_pad: -1, ff_radial: 1}
+    opposition: [th_tip, ff_radial]
+    rest: {index_MCP: 1.0, middle_MCP: 1.0, ring_MCP: 1.0, pinky_MCP: 1.0, thumb_ABD: 0.3}
+  writing_tripod:
+    contacts: {th_pad: -1, ff_pad: 1, mf_radial: 1}
+    opposition: [th_tip, ff_tip]
+    rest: {thumb_ABD: 1.3, ring_MCP: 1.0, pinky_MCP: 1.0}
+  parallel_extension:
+    contacts: {th_pad: -1, ff_pad: 1, mf_pad: 1, rf_pad: 1, lf_pad: 1}
+    opposition: [th_tip, ff_mid]
+    rest: {}
+  adduction_grip:
+    contacts: {ff_ulnar: -1, mf_radial: 1}
+    opposition: [ff_ulnar, mf_radial]
+    rest: {thumb_ABD: 0.0, thumb_MCP: 0.0, thumb_PIP: 0.0, thumb_DIP: 0.0, ring_MCP: 1.0, pinky_MCP: 1.0,
+           index_MCP: 0.3, middle_MCP: 0.3}
+  tip_pinch:
+    contacts: {th_tip: -1, ff_tip: 1}
+    opposition: [th_tip, ff_tip]
+    rest: {middle_MCP: 1.0, ring_MCP: 1.0, pinky_MCP: 1.0}
+  lateral_tripod:
+    contacts: {th_pad: -1, mf_radial: 1, ff_pad: 1}
+    opposition: [th_tip, ff_tip]
+    rest: {thumb_ABD: 0.3, ring_MCP: 1.0, pinky_MCP: 1.0}
+# Finger servo strength set on every position actuator (all chapters): the MJCF ships kp 10 N m/rad
+# without force limits; the hands share the Shadow's grasp-benchmark rule.
+actuator: {kp: 5.0, force_range: 3.0, source: "the Shadow hand's grasp-benchmark rule (kp 5 N m/rad, +-3 N m); the MPL MJCF ships kp 10 without force limits"}
+# Hand bodies get gravity compensation so the position-controlled hand does not sag.
+gravcomp: true
