@@ -56,8 +56,8 @@ PAGES = {
                  "Tables 5.2, 5.3 and 5.5 and the heuristic, every method under one evaluation protocol.",
                  lambda d, grids, hand, figures: chapter5_parts(d / "chapter5")),
     "chapter6": ("Chapter 6: task-oriented grasping with PPO in the synergy space",
-                 "Tables 6.1-6.4 and Figures 6.6-6.9: the Shadow hand on a floating 6-DoF palm in MuJoCo, three tools, "
-                 "PPO in the joint, PCA and VAE action spaces.",
+                 "Tables 6.1-6.4 and Figures 6.6-6.9: a dexterous hand on a floating 6-DoF palm in MuJoCo, three tools, "
+                 "PPO in the joint, PCA and VAE action spaces (the departures table names the hand).",
                  lambda d, grids, hand, figures: chapter6_parts(d / "chapter6", figures)),
 }
 

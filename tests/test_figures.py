@@ -21,7 +21,7 @@ from tensorsyn.control.results import MASS_GROWTH, mass_plot  # noqa: E402
 from tensorsyn.data import schema  # noqa: E402
 from tensorsyn.objects import ObjectSpec  # noqa: E402
 from tensorsyn.regrasp.report import box_plot, correlation_plot  # noqa: E402
-from tensorsyn.rl.report import plot_curves, plot_target_distances  # noqa: E402
+from tensorsyn.rl.report import plot_curves, plot_seed_curves, plot_target_distances  # noqa: E402
 from tensorsyn.sampling import report as sampling_report  # noqa: E402
 from tensorsyn.sampling.figures import object_pose_figure, pose_figure  # noqa: E402
 from tensorsyn.sampling.keys import OBJECT_TYPE  # noqa: E402
@@ -45,7 +45,7 @@ def _drawn_texts(fig):
     """Non-empty visible texts, tick labels only where their tick lies inside the axis' view."""
     texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
     for ax in fig.axes:
-        for axis in ax._axis_map.values():
+        for axis in (ax.xaxis, ax.yaxis) + ((ax.zaxis,) if hasattr(ax, "zaxis") else ()):
             lo, hi = sorted(axis.get_view_interval())
             for tick in axis.get_major_ticks() + axis.get_minor_ticks():
                 if not lo - 1e-9 * (hi - lo) <= tick.get_loc() <= hi + 1e-9 * (hi - lo):
@@ -62,7 +62,7 @@ def _labelled(ax, which: str) -> bool:
 def _check(fig, kwargs) -> None:
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    suptitle = fig.get_suptitle() if hasattr(fig, "get_suptitle") else (fig._suptitle.get_text() if fig._suptitle else "")
+    suptitle = fig.get_suptitle()
     titles = [suptitle] + [ax.get_title(loc) for ax in fig.axes for loc in ("left", "center", "right")]
     assert any(t.strip() for t in titles), "figure without a title"
     has_legend = bool(fig.legends) or any(ax.get_legend() is not None for ax in fig.axes)
@@ -150,6 +150,7 @@ def test_each_figure_type_reads_alone(tmp_path, checked, pca, shadow):
               "oriented_share": math.nan if i < 30 else 0.5} for i in range(40)]
     plot_curves({"vae d2 s0": curve, "pca s0": curve}, tmp_path / "curves.png", "TOG training: vae d2, seed 0",
                 random={"mean_return": 1.0, "success_rate": 0.0, "oriented_share": math.nan})
+    plot_seed_curves({"vae": [curve, curve[:30]], "pca": [curve]}, tmp_path / "seed_curves.png", "Figure 6.6: hammer")
     n = 12
     plot_target_distances({"target_distances": np.random.default_rng(0).random((n, 2)), "intent": np.arange(n) % 2,
                            "success": np.arange(n) % 3, "category": np.zeros(n, dtype=int)},
@@ -163,7 +164,7 @@ def test_each_figure_type_reads_alone(tmp_path, checked, pca, shadow):
                 held=torch.tensor([True, False] * 3))
     pose_figure(_box(), ["tripod"] * 6, position, rotation, tmp_path / "poses_one.png")
     object_pose_figure(td[:0], {"objects": ["box_medium"], "grasp_types": types}, {}, "cup", tmp_path / "none.png")
-    assert len(checked) == 17
+    assert len(checked) == 18
     assert all((tmp_path / p).stat().st_size for p in ("scatter.png", "poses.png", "curves.png", "none.png"))
 
 

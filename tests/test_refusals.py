@@ -158,7 +158,7 @@ def test_an_all_invalid_force_run_ends_failed_with_its_metrics_and_the_reasons(t
             _invalid("pre-contact movement: the prop moved 9.1 mm before the first hand contact"),
             _invalid("unreachable pose: jaco: no start pose for the palm")]
     require_valid_episodes(rows + [{"valid": True}])  # one valid episode: a result
-    with pytest.raises(NoValidEpisodes, match="all 0 force episodes are invalid"):
+    with pytest.raises(NoValidEpisodes, match="no force episode ran"):
         require_valid_episodes([])
     cfg = OmegaConf.create({"seed": 0})
     with pytest.raises(NoValidEpisodes):
@@ -184,7 +184,7 @@ def test_an_all_excluded_regrasp_run_names_why_the_settles_failed():
 
 
 # ---- digit roles ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("name", ["shadow", "adroit", "icub"])
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "hand").glob("*.yaml")))
 def test_shipped_roles_are_the_implicit_order_they_replace(name):
     """Today's behaviour: thumb, index, middle were the first three fingertips, and the thumb the
     digit of the first fingertip (and of grasp_size_tips[0])."""

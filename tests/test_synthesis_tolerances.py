@@ -85,7 +85,8 @@ def test_rejections_are_counted_per_check_physics_only_where_simulated():
     assert (cell.tried, cell.ik_feasible, cell.simulated, cell.candidates, cell.verified) == (3, 1, 1, 0, 0)
     assert {k: n for k, n in cell.rejected.items() if n} == {"surface": 1, "normal": 1, "torque": 1, "hold_drift": 1}
     assert dominant_rejection([cell]) == ("surface", 1)  # a tie goes to the first check, IK before physics
-    assert type_summary([cell])["pinch"]["main_rejection"] == "surface"
+    summary = type_summary([cell])["pinch"]
+    assert summary["main_rejection"] == "surface" and list(summary["rejections"]) == ["surface", "normal", "torque", "hold_drift"]
 
 
 @pytest.fixture(scope="module")

@@ -86,9 +86,11 @@ def _page(tmp_path, runs):
     from tensorsyn.thesis_report import write_report as write_pages
 
     root = tmp_path / "thesis" / "chapter6"
-    for step, space, dim, cat, seed, success in runs:
-        fake_run(root / step / f"s{seed}" / (space + ("" if cat else "_nocat")), space, dim, cat, success, seed=seed,
-                 tools=("hammer", "flashlight", "bulb"), frames=2_048_000)
+    for step, space, dim, cat, seed, success, *variants in runs:
+        name = space + ("" if cat else "_nocat") + (f"_d{dim}" if step == "table62" else "")
+        fake_run(root / step / f"s{seed}" / name, space, dim, cat, success, seed=seed,
+                 tools=("hammer", "flashlight", "bulb"), frames=1_024_000 if step == "table62" else 2_048_000,
+                 variants=variants[0] if variants else None)
     page = write_pages(tmp_path / "thesis", hand=None, out_dir=tmp_path / "docs", chapters=["chapter6"])["chapter6"]
     return root, page, page.read_text()
 
@@ -105,10 +107,9 @@ def test_chapter6_page_intervals_verdicts_and_missing_runs(tmp_path):
     assert "- **Table 6.1 (floating, hammer+flashlight+bulb, 2048k frames): VAE lifts more often than PCA" in text
     assert text.count("*holds* (") == 3  # VAE > PCA, PCA > joint, VAE > joint: each interval above 0
     # fewer seeds than the protocol's: the page names the command that runs the rest
-    assert f"Table 6.1: fewer than the protocol's 5 seeds for joint (3), pca (3), vae (3); " \
+    assert f"Table 6.1: fewer than the protocol's 5 seeds at >= 2M frames for joint (3), pca (3), vae (3); " \
            f"`python launchers/benchmark.py benchmark=chapter6 out_dir={root}` runs what is missing" in text
-    assert f"Table 6.2: fewer than the protocol's 2 seeds for 1 (0), 2 (3)" not in text  # dim 2 has three seeds
-    assert "Table 6.2: fewer than the protocol's 2 seeds for 1 (0), 3 (0), 4 (0), 5 (0)" in text
+    assert "Table 6.2: fewer than the protocol's 2 seeds at >= 1M frames for 1 (0), 3 (0), 4 (0), 5 (0);" in text  # dim 2: 3 seeds
     # Figures 6.6 and 6.7 next to the page, linked relative to it
     for name in ("fig6_6_action_spaces", "fig6_7_target_distances"):
         png = page.parent / "chapter6" / f"{name}_floating_hammer-flashlight-bulb_2048k_frames.png"
@@ -157,3 +158,25 @@ def test_chapter6_benchmark_has_the_protocols_seeds_and_frames():
     # seeds outermost: a cut-short benchmark has whole seeds of every table
     order = [v["seed"] for _, v, _, _ in plan]
     assert order == sorted(order)
+    # a smoke run: `extra` overrides come after each step's own, so they win
+    smoke = Benchmark(cfg.name, cfg.axes, cfg.steps, extra="train.iterations=2 eval.episodes=6").plan(Path("out"))
+    assert all(command[-2:] == ["train.iterations=2", "eval.episodes=6"] for _, _, _, command in smoke)
+    assert "train.iterations=1600" in smoke[0][3]
+
+
+def test_chapter6_latent_dims_and_unseen_variants(tmp_path):
+    runs = [("table62", "vae", d, True, s, r + 0.01 * s) for s in range(2) for d, r in ((1, 0.2), (2, 0.6), (3, 0.55))]
+    runs += [("table61", "vae", 2, True, s, 0.7, {"hammer_1": 0.3 + 0.02 * s, "hammer_2": 0.4, "flashlight_1": 0.6 + 0.01 * s})
+             for s in range(2)]
+    _, page, text = _page(tmp_path, runs)
+    table = text.split("### Table 6.2, floating, hammer+flashlight+bulb, 1024k frames (below the protocol's 1M frames)")
+    assert len(table) == 1  # 1.02M frames meets the protocol's 1M
+    table = text.split("### Table 6.2, floating, hammer+flashlight+bulb, 1024k frames\n")[1].split("###")[0]
+    assert "| 1 | 2 | 20.5 [14.1, 26.9] |" in table and "| 59% |" in table  # t(0.975, 1) * 0.5 / sqrt(2) * sqrt(2) = 6.35
+    assert "latent dim 2 lifts more often than dim 1 (thesis 83% vs 59%)**: *holds* (40.0 [40.0, 40.0]" in text
+    assert (page.parent / "chapter6" / "fig6_8_latent_dims_floating_hammer-flashlight-bulb_1024k_frames.png").is_file()
+    table = text.split("### Table 6.4, floating, hammer+flashlight+bulb, 2048k frames\n")[1].split("###")[0]
+    assert "| hammer_1 | 2 | 31.0 [18.3, 43.7] |" in table and "| 43% |" in table
+    # per seed the mean of the category's variants (0.35, 0.36), then the interval over seeds
+    assert "| **hammer average** | 2 | **35.5 [29.1, 41.9]** | | | **50%** |" in table
+    assert "the flashlight variants are lifted more often than the hammer's (thesis 66% vs 50%)**: *holds* (25.0 [25.0, 25.0]" in text

@@ -3,4 +3,5 @@
 # model, reward and resets, without composer's per-world Python. Observations and rewards equal
 # env=composer's for the same seeds and actions. The floating robot only (robot=jaco: env=composer).
 _target_: tasks.tog_batched.make_batched_tog_env
-nthread: 1                      # threads stepping the worlds (1 on a shared 2-core machine)
+nthread: 1                      # threads stepping the worlds' physics (the rest of a step holds the GIL); 1:
+                                # collector=process already runs a worker per core (docs/cluster.md)

@@ -43,9 +43,10 @@ fixed_joints: [wrist_PRO, wrist_UDEV, wrist_FLEX]
 # The MJCF has no fingertip sites: these are derived at the pad points (`pads`).
 fingertips: {th: S_thtip, ff: S_fftip, mf: S_mftip, rf: S_rftip, lf: S_lftip}
 grasp_size_tips: [th, ff]
-# The palm faces -z of the forearm (frame_body) frame.
+roles: {thumb: th, index: ff, middle: mf}   # digit roles by fingertip name (HandSpec.roles)
+# The palm faces -y of the mount frame (the forearm frame as the mount re-expresses it).
 palm_body: palm
-palm_normal: [0, 0, -1]
+palm_normal: [0, -1, 0]
 # Each digit's bodies, base to tip (the knuckles <f>0 carry the abduction and collide).
 digits:
   th: [thumb0, thumb1, thumb2, thumb3]

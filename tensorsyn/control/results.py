@@ -59,14 +59,16 @@ def require_valid_episodes(rows: list[dict]) -> None:
     (the part of ``invalid_reason`` before its first colon) when no episode of ``rows`` is valid."""
     if any(r["valid"] for r in rows):
         return
+    if not rows:
+        raise NoValidEpisodes("no force episode ran (no experiment x prop x method x seed): there is no result to report")
     kinds: dict[str, int] = {}
     for r in rows:
         kind = str(r.get("invalid_reason") or "no reason recorded").split(":", 1)[0]
         kinds[kind] = kinds.get(kind, 0) + 1
     reasons = ", ".join(f"{n} x {kind}" for kind, n in sorted(kinds.items(), key=lambda kv: -kv[1]))
     first = next((r["invalid_reason"] for r in rows if r.get("invalid_reason")), None)
-    raise NoValidEpisodes(f"all {len(rows)} force episodes are invalid" + (f" ({reasons}; first: {first})" if rows else
-                          " (no episode ran)") + ": the set-ups failed, there is no result to report")
+    raise NoValidEpisodes(f"all {len(rows)} force episodes are invalid ({reasons}; first: {first}): the set-ups failed, "
+                          f"there is no result to report")
 
 
 def _stat(values: list[float]) -> str:

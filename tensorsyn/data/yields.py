@@ -70,11 +70,16 @@ def check_bounds(ik: IKConfig, verify: VerifyConfig) -> dict[str, str]:
     return out
 
 
+def rejection_ranking(cells: list[CellYield]) -> list[tuple[str, int]]:
+    """The checks that rejected any of these cells' tries, most tries first (ties: IK checks first)."""
+    total = {k: sum(c.rejected[k] for c in cells) for k in CHECKS}
+    return sorted(((k, n) for k, n in total.items() if n), key=lambda kn: -kn[1])  # stable: CHECKS order on ties
+
+
 def dominant_rejection(cells: list[CellYield]) -> tuple[str, int] | None:
     """The check that rejected most of these cells' tries, and how many (None: nothing rejected)."""
-    total = {k: sum(c.rejected[k] for c in cells) for k in CHECKS}
-    best = max(CHECKS, key=lambda k: total[k])  # max keeps the first of equals: IK checks before physics
-    return (best, total[best]) if total[best] else None
+    ranking = rejection_ranking(cells)
+    return ranking[0] if ranking else None
 
 
 def type_summary(cells: list[CellYield]) -> dict[str, dict]:
@@ -84,8 +89,9 @@ def type_summary(cells: list[CellYield]) -> dict[str, dict]:
         mine = [c for c in cells if c.grasp_type == grasp_type]
         row = {f: sum(getattr(c, f) for c in mine) for f in _FIELDS}
         row.update(cells=len(mine), cells_verified=sum(c.verified > 0 for c in mine))
-        if row["verified"] == 0 and (top := dominant_rejection(mine)) is not None:
-            row.update(main_rejection=top[0], main_rejection_tries=top[1])
+        if row["verified"] == 0 and (ranking := rejection_ranking(mine)):
+            row.update(main_rejection=ranking[0][0], main_rejection_tries=ranking[0][1],
+                       rejections={k: n for k, n in ranking})
         out[grasp_type] = row
     return out
 
@@ -109,6 +115,8 @@ def format_yields(cells: list[CellYield], bounds: dict[str, str]) -> str:
         if "main_rejection" in row:
             line += (f"; no verified grasp: {row['main_rejection']} ({bounds[row['main_rejection']]}) rejected "
                      f"{row['main_rejection_tries']} of {row['tried']} tries")
+            others = list(row["rejections"].items())[1:3]
+            line += "".join(f"{'; then' if i == 0 else ','} {k} {n}" for i, (k, n) in enumerate(others))
         lines.append(line)
     return "\n".join(lines)
 

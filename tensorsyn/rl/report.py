@@ -1,4 +1,5 @@
-"""Chapter-6 report from a multirun of ``launchers/tog.py``: Tables 6.1-6.4 and Figures 6.6-6.8.
+"""Chapter-6 report from tog runs: ``report=tog`` (tables and figures in a multirun dir) and the chapter-6
+results page of ``report=thesis`` (:func:`thesis_parts`: intervals over seeds, verdicts, Figures 6.6-6.9).
 
 Every run leaves ``metrics.json`` (the best checkpoint's, the last policy's and the random policy's
 success = lift rate and oriented share among successes per intent and category, per unseen
@@ -108,6 +109,11 @@ def _is_proposed(m: dict) -> bool:
     return m["action_space"] == "vae" and m["latent_dim"] == 2 and m["observe_category"]
 
 
+def _is_proposed_without_category(m: dict) -> bool:
+    """Table 6.3's ablation of the proposed policy: the category not observed."""
+    return m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"]
+
+
 def _variant_table(ms: list[dict]) -> str:
     """Table 6.4: success per unseen variant and the mean per category, over the proposed policy's runs."""
     by_variant = defaultdict(list)
@@ -174,7 +180,7 @@ def _runs_table(runs: list[tuple[Path, dict]], root: Path) -> str:
     for d, m in runs:
         lo, hi = m["trained"]["success_ci95"]
         capped = " (time-capped)" if m.get("time_capped") else ""
-        minutes = [f"{m.get(k, float('nan')) / 60:.1f}" for k in ("train_seconds", "wall_seconds", "cpu_seconds")]
+        minutes = [f"{m[k] / 60:.1f}" if m.get(k) is not None else "-" for k in ("train_seconds", "wall_seconds", "cpu_seconds")]
         lines.append(f"| {d.relative_to(root)} | {m['robot']} | {_tools(m)} | {m['n_envs']} | {m.get('frames')} | "
                      f"{m['iterations']}{capped} | {' | '.join(minutes)} | {m.get('best_iteration')} | "
                      f"{100 * m['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] | "
@@ -203,7 +209,7 @@ def tables(runs: list[tuple[Path, dict]], root: Path) -> str:
 def plot_curves(curves: dict[str, list[dict]], path: Path, title: str, random: dict | None = None) -> Path:
     """Mean episode return, success rate and oriented share against frames, one line per run (Fig. 6.6 / 6.8).
     A window with no finished episode (or, for the oriented share, no success) is a gap, not a value."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), sharex=True)  # shared frames: a gap shows as one
     for name, rows in curves.items():
         if not rows:
             continue
@@ -255,6 +261,8 @@ def _finish_curves(fig, axes, path: Path, title: str, random: dict | None) -> Pa
         if random and math.isfinite(random.get(key, math.nan)):
             ax.axhline(random[key], color="k", ls="--", lw=1, label="random policy")
         ax.set(xlabel="env steps (thousands)", ylabel=label)
+    for ax in axes[1:]:
+        ax.set_ylim(-0.02, 1.02)  # shares
     axes[0].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -305,8 +313,7 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
     runs, skipped = collect(sweep_dir)
     table = sweep_dir / "tog_tables.md"
     table.write_text((f"{skipped}\n\n" if skipped else "") + tables(runs, sweep_dir) + "\n")
-    randoms = [m["random"] for _, m in runs if "random" in m]
-    random = {k: float(np.nanmean([r[k] for r in randoms])) for k in ("mean_return", "success_rate", "oriented_share")} if randoms else None
+    random = _random_level(runs)
     figures = {"training curves": ("tog_curves.png", lambda m: True),
                "training curves, action spaces": ("tog_curves_action_spaces.png",
                                                   lambda m: m["observe_category"] and m["latent_dim"] in (None, 2)),
@@ -317,9 +324,7 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
         curves = {_label(m): read_curve(d / "curve.csv") for d, m in runs if keep(m) and (d / "curve.csv").is_file()}
         if curves and (key == "training curves" or len(curves) > 1):
             out[key] = plot_curves(curves, sweep_dir / name, f"TOG {key}: {len(curves)} run(s) of {sweep_dir.name}", random)
-    for key, keep in (("distances to targets", _is_proposed),
-                      ("distances to targets, no category",
-                       lambda m: m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"])):
+    for key, keep in (("distances to targets", _is_proposed), ("distances to targets, no category", _is_proposed_without_category)):
         by_setting = defaultdict(list)
         for d, m in runs:
             if keep(m):
@@ -327,8 +332,7 @@ def write_report(sweep_dir: Path) -> dict[str, Path]:
         for setting, dirs in sorted(by_setting.items()):
             outcome = _merged_outcomes(dirs)
             if outcome is not None:
-                slug = setting.replace(", ", "_").replace("+", "-").replace(" ", "_")
-                name = f"tog_target_distances{'' if keep is _is_proposed else '_nocat'}_{slug}.png"
+                name = f"tog_target_distances{'' if keep is _is_proposed else '_nocat'}_{_slug(setting)}.png"
                 out[f"{key} ({setting})"] = plot_target_distances(outcome, sweep_dir / name, f"{key}: {setting}, {len(dirs)} run(s)")
     return out
 
@@ -366,7 +370,8 @@ def _per_tool(ms: list[dict]) -> str:
     for c in cats:
         rows = [m["trained"]["by_category"][c] for m in ms if c in m["trained"]["by_category"]]
         episodes = sorted(r.get("episodes") for r in rows if r.get("episodes") is not None)
-        count = f" ({episodes[0]}-{episodes[-1]} episodes)" if episodes else ""
+        span = "" if not episodes else str(episodes[0]) if episodes[0] == episodes[-1] else f"{episodes[0]}-{episodes[-1]}"
+        count = f" ({span} episodes)" if span else ""
         cells.append(f"{c} {_pct_cell([r['success_rate'] for r in rows])}{count}")
     return "; ".join(cells) or "-"
 
@@ -376,7 +381,7 @@ def _budget(setting_frames: int, table: str) -> str:
     return "" if setting_frames >= need else f" (below the protocol's {need / 1e6:.0f}M frames)"
 
 
-def _compare(claim: str, better: dict[int, dict], worse: dict[int, dict], value, unit: str = "pp, training seeds (paired)"):
+def _compare(claim: str, better: dict[int, dict], worse: dict[int, dict], value, unit: str = "training seeds (paired), pp"):
     """Paired-by-seed verdict on ``value(better) - value(worse)`` (percent points) over their common seeds."""
     seeds = sorted(set(better) & set(worse))
     b = [100 * value(better[s]) for s in seeds]
@@ -386,14 +391,6 @@ def _compare(claim: str, better: dict[int, dict], worse: dict[int, dict], value,
                        reason=f"seeds {[seeds[i] for i in keep]}" if keep else "no common seed")
 
 
-def _difference_row(v) -> str:
-    cell = "-" if not v.n else f"{v.estimate:+.1f} [{v.low:+.1f}, {v.high:+.1f}]"
-    return f"| {v.claim} | {v.n} | {cell} | *{v.verdict}* |"
-
-
-DIFFERENCE_HEAD = "| claim | seeds | difference, pp: mean [95% t CI] | verdict |\n|---|---|---|---|"
-
-
 def _settings(groups: dict) -> list[str]:
     """The settings (robot, tools, frames) of ``groups``, the largest budget first."""
     frames = {s: max(m["frames"] for (s2, _), ms in groups.items() if s2 == s for m in ms) for s, _ in groups}
@@ -401,13 +398,16 @@ def _settings(groups: dict) -> list[str]:
 
 
 def _missing(table: str, groups: dict, keys, sweep_dir: Path) -> list[str]:
-    """Notes naming the rows with fewer seeds than the protocol's, and the command that fills them."""
-    need = PROTOCOL_SEEDS[table]
-    counts = {k: max((len(_by_seed(ms)) for (s, k2), ms in groups.items() if k2 == k), default=0) for k in keys}
+    """Notes naming the rows with fewer seeds at the protocol's frame budget than its seed count, and the
+    command that fills them."""
+    need, frames = PROTOCOL_SEEDS[table], PROTOCOL_FRAMES[table]
+    counts = {k: max((len(_by_seed([m for m in ms if m["frames"] >= frames])) for (_, k2), ms in groups.items() if k2 == k),
+                     default=0) for k in keys}
     short = {k: n for k, n in counts.items() if n < need}
     if not short:
         return []
-    return [f"{table}: fewer than the protocol's {need} seeds for " + ", ".join(f"{k} ({n})" for k, n in short.items())
+    return [f"{table}: fewer than the protocol's {need} seeds at >= {frames / 1e6:.0f}M frames for "
+            + ", ".join(f"{k} ({n})" for k, n in short.items())
             + f"; `{BENCHMARK_COMMAND.format(dir=sweep_dir)}` runs what is missing (it skips the finished runs)."]
 
 
@@ -474,10 +474,7 @@ def _table61_part(runs, sweep_dir: Path, figure_dir: Path) -> PagePart:
                              f"{b.upper() if b != 'joint' else b} (thesis {100 * THESIS[a]:.0f}% vs {100 * THESIS[b]:.0f}%)",
                              by_space[a], by_space[b], lambda m: _rate(m, "success_rate"))
                     for a, b in (("vae", "pca"), ("pca", "joint"), ("vae", "joint")) if a in by_space and b in by_space]
-        if verdicts:
-            part.tables.append((f"Table 6.1, {setting}: paired differences by seed (success, best checkpoint)",
-                                DIFFERENCE_HEAD + "\n" + "\n".join(_difference_row(v) for v in verdicts)))
-            part.verdicts += verdicts
+        part.verdicts += verdicts
         curves = _seed_curves(groups, setting, str, figure_dir, f"fig6_6_action_spaces_{_slug(setting)}.png",
                               "Figure 6.6: training curves per action space, mean and std over seeds", runs, random)
         if curves is not None:
@@ -511,8 +508,6 @@ def _table62_part(runs, sweep_dir: Path, figure_dir: Path) -> PagePart:
                                  f"(thesis {f'{100 * THESIS_DIMS[d]:.0f}%' if d in THESIS_DIMS else '-'} vs 59%)",
                                  by_dim[d], by_dim[1], lambda m: _rate(m, "success_rate"))
                         for d in by_dim if d >= 2]
-            part.tables.append((f"Table 6.2, {setting}: paired differences by seed",
-                                DIFFERENCE_HEAD + "\n" + "\n".join(_difference_row(v) for v in verdicts)))
             part.verdicts += verdicts
         curves = _seed_curves({k: v for k, v in groups.items() if k[0] == setting}, setting, lambda d: f"d{d}", figure_dir,
                               f"fig6_8_latent_dims_{_slug(setting)}.png",
@@ -553,11 +548,8 @@ def _table63_part(runs, sweep_dir: Path, figure_dir: Path) -> PagePart:
         verdicts += [_compare(f"Table 6.3 ({setting}): the oriented share{label} drops without the category "
                               "(with - without; thesis Figure 6.9)", with_, without, lambda m, k=key: _rate(m, k))
                      for key, label in (("oriented_share", ""), ("oriented_use", ", use"), ("oriented_handoff", ", handoff"))]
-        part.tables.append((f"Table 6.3, {setting}: paired differences by seed",
-                            DIFFERENCE_HEAD + "\n" + "\n".join(_difference_row(v) for v in verdicts)))
         part.verdicts += verdicts
-        dist = _distances(runs, lambda m: m["action_space"] == "vae" and m["latent_dim"] == 2 and not m["observe_category"],
-                          setting, figure_dir, f"fig6_9_target_distances_nocat_{_slug(setting)}.png",
+        dist = _distances(runs, _is_proposed_without_category, setting, figure_dir, f"fig6_9_target_distances_nocat_{_slug(setting)}.png",
                           "Figure 6.9: grasp point to the targets, VAE d2, category not observed")
         if dist is not None:
             part.tables.append((f"Figure 6.9, {setting}: successful trials without the category", _figure(dist)))
@@ -603,17 +595,12 @@ def _table64_part(runs, sweep_dir: Path) -> PagePart:
                              {s: {"v": v} for s, v in means[other].items()}, {s: {"v": v} for s, v in means["hammer"].items()},
                              lambda m: m["v"])
                     for other in ("flashlight", "bulb") if other in means and "hammer" in means]
-        if verdicts:
-            part.tables.append((f"Table 6.4, {setting}: paired differences by seed (category averages)",
-                                DIFFERENCE_HEAD + "\n" + "\n".join(_difference_row(v) for v in verdicts)))
-            part.verdicts += verdicts
+        part.verdicts += verdicts
     if not by_setting:
         part.notes.append("No run of the proposed policy (VAE d2, category observed) evaluated the unseen variants "
                           "(`eval.variants=true`: the benchmark's `table61_vae` step).")
-    seeds = max((len(_by_seed(ms)) for ms in by_setting.values()), default=0)
-    if seeds < PROTOCOL_SEEDS["Table 6.4"]:
-        part.notes.append(f"Table 6.4: {seeds} of the protocol's {PROTOCOL_SEEDS['Table 6.4']} seeds; "
-                          f"`{BENCHMARK_COMMAND.format(dir=sweep_dir)}` runs what is missing.")
+    part.notes += _missing("Table 6.4", {(s, "the proposed policy"): ms for s, ms in by_setting.items()},
+                           ("the proposed policy",), sweep_dir)
     return part
 
 

@@ -250,7 +250,7 @@ def _plot(runs: dict, heuristic: dict, path: Path) -> Path:
     ax.set(xlabel="sampler / rotation head", ylabel="successful grasps (%)", ylim=(0, 100))
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     per_cell = _per_cell(next(iter(runs.values())))
-    data = f", trained on {per_cell} generated grasps per object x grasp type" if per_cell else ""
+    data = f"\n(trained on {per_cell} generated grasps per object x grasp type)" if per_cell else ""
     ax.set_title(f"Grasp success in physics of each sampler and the opposition heuristic{data}", fontsize=9)
     return save_figure(fig, path, dpi=110)
 

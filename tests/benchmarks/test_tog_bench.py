@@ -87,13 +87,17 @@ def test_throughput_against_raw_physics(benchmark, parts):
     the composer baseline: 8 serial envs, 8 epochs of 2 minibatches; the batched env: conf/tog.yaml's
     ``train.n_envs`` and conf/ppo/clip.yaml). ``extra_info`` has the rates and the ratios the chapter-6
     issue asks for: env physics / raw physics (target >= 0.7), training frames/s / 280 (target >= 3)
-    and, measured in this run, batched / composer training (the 280 frames/s came from an idle machine)."""
+    and, measured in this run, batched / composer training (the 280 frames/s came from an idle machine).
+    Also on every core (wall time): the batched env stepping its worlds on one thread per core
+    (``nthread``) and raw physics on ``mujoco.rollout``'s threads, each over its one-thread rate: the
+    most a one-process threaded env could give, against what the physics alone gives."""
     import mujoco
     from mujoco import rollout
     from torchrl.collectors import Collector
 
     from tasks.tog import make_tog_envs
     from tasks.tog_batched import make_batched_tog_env
+    from tensorsyn.rl.collectors import cores
     from tensorsyn.rl.ppo import train
 
     targets, _ = parts
@@ -138,6 +142,19 @@ def test_throughput_against_raw_physics(benchmark, parts):
     ctrl = np.repeat(np.stack(controls)[:, None], 8, axis=1)
     raw = _timed(lambda: rollout.rollout(model, mujoco.MjData(model), init, ctrl))
     n_phys = 8 * len(states)
+    # the same on every core: the batched env's worlds on a thread pool (env=batched nthread), raw physics
+    # on mujoco.rollout's threads; wall time (CPU time sums the threads)
+    n_cores = cores()
+    threaded_env = make_batched_tog_env(task, n_envs=n_worlds, seed=0, nthread=n_cores, **kw)
+    random_steps(threaded_env, 3)
+    threaded = _timed(lambda: random_steps(threaded_env, steps))
+    threaded_env.close()
+    raw_threads = _timed(lambda: rollout.rollout(model, [mujoco.MjData(model) for _ in range(n_cores)], init, ctrl))
+    info["cores"] = n_cores
+    info["batched_env_all_threads_steps_per_second"] = n_worlds * steps / threaded[0]
+    info["batched_env_all_threads_over_one_thread"] = batched[0] / threaded[0]
+    info["raw_physics_all_threads_steps_per_second"] = n_phys / raw_threads[0]
+    info["raw_physics_all_threads_over_one_thread"] = raw[0] / raw_threads[0]
     env = make_tog_env(task, seed=0, **kw)
     composer = _timed(lambda: random_steps(env, STEPS))
     env.close()
