@@ -20,9 +20,10 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from tensorsyn.data.store import DatasetError
+from tensorsyn.runs import NoResult
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
-USER_ERRORS = (DatasetError, FileNotFoundError)
+USER_ERRORS = (DatasetError, FileNotFoundError, NoResult)
 
 
 def hydra_main(config_name: str) -> Callable[[Callable[[DictConfig], Any]], Callable[[], Any]]:

@@ -43,6 +43,11 @@ from tensorsyn import headless
 
 log = logging.getLogger(__name__)
 
+class NoResult(RuntimeError):
+    """A run finished but has nothing to report (every episode or execution was invalid): its metrics
+    are kept, ``run.json`` says ``failed`` with this message, and the launcher exits non-zero."""
+
+
 RUN_RECORD = "run.json"
 METRICS = "metrics.json"
 RUNNING, OK, FAILED = "running", "ok", "failed"

@@ -146,6 +146,7 @@ def test_each_figure_type_reads_alone(tmp_path, checked, pca, shadow):
     plot_signals(_signals(grows=False), tmp_path / "signals_flat.png", "pick_place / bottle / feedback (G = 1) / seed 1")
     mass_plot([{"experiment": MASS_GROWTH, "method": m, "final_mass_kg": 0.2, "drop_mass_kg": d, "gain": 0.5}
                for m, d in (("feedback", math.nan), ("no_release", 0.1), ("feedback", 0.15))], tmp_path / "mass.png")
+    assert "G = 0.5" in checked[-1].axes[0].get_title()  # a G sweep's runs say which G they ran
     curve = [{"frames": 1000.0 * i, "return": float(i), "success_rate": 0.1 * (i > 3),
               "oriented_share": math.nan if i < 30 else 0.5} for i in range(40)]
     plot_curves({"vae d2 s0": curve, "pca s0": curve}, tmp_path / "curves.png", "TOG training: vae d2, seed 0",

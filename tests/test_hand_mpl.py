@@ -51,8 +51,7 @@ def test_mpl_coupled_config_satisfies_the_mjcf_constraints(mpl):
         col = q[:, mpl.joint_index(c["driver"])]
         q[:, mpl.joint_index(c["driver"])] = col.clamp(max(0.0, lo / c["ratio"]), top)
     q = mpl.apply_coupling(q).numpy()
-    index = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j): i for j, i in
-             ((mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n), k) for k, n in enumerate(mpl.joints))}
+    index = {n: k for k, n in enumerate(mpl.joints)}
     checked = 0
     for e in range(model.neq):
         if model.eq_type[e] == mujoco.mjtEq.mjEQ_TENDON:
@@ -60,7 +59,7 @@ def test_mpl_coupled_config_satisfies_the_mjcf_constraints(mpl):
             adr, num = model.tendon_adr[t], model.tendon_num[t]
             joints = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.wrap_objid[w]) for w in range(adr, adr + num)]
             length = sum(model.wrap_prm[w] * q[:, index[j]] for w, j in zip(range(adr, adr + num), joints))
-            np.testing.assert_allclose(length, 0.0, atol=2e-4 * np.abs(model.wrap_prm[adr:adr + num]).max() / 0.01)
+            np.testing.assert_allclose(length, 0.0, atol=1e-5)  # m; a 1% ratio error gives ~1e-4
         elif model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT:
             j1, j2 = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in (model.eq_obj1id[e], model.eq_obj2id[e]))
             poly = model.eq_data[e, :5]

@@ -86,7 +86,8 @@ def test_rejections_are_counted_per_check_physics_only_where_simulated():
     assert {k: n for k, n in cell.rejected.items() if n} == {"surface": 1, "normal": 1, "torque": 1, "hold_drift": 1}
     assert dominant_rejection([cell]) == ("surface", 1)  # a tie goes to the first check, IK before physics
     summary = type_summary([cell])["pinch"]
-    assert summary["main_rejection"] == "surface" and list(summary["rejections"]) == ["surface", "normal", "torque", "hold_drift"]
+    assert summary["main_rejection"] == "surface"
+    assert list(summary["rejections"]) == ["surface", "normal", "torque", "hold_drift"]
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tensorsyn.rl.report import write_report
 
@@ -149,6 +150,11 @@ def test_chapter6_benchmark_has_the_protocols_seeds_and_frames():
     for step, values, _, _ in plan:
         seeds.setdefault(step.name, set()).add(values["seed"])
     seeds = {name: len(v) for name, v in seeds.items()}
+    actions = {(step.name, values["action"]) for step, values, _, _ in plan if "action" in values}
+    assert actions == {("table61", "joint"), ("table61", "pca"), ("table61_vae", "vae")}  # `only` per step
+    with pytest.raises(ValueError, match="step 'x': `only` names axes \\['action'\\] that are not in `over`"):
+        Benchmark("b", {"seed": [0]}, {"x": {"launcher": "tog", "over": ["seed"], "only": {"action": ["vae"]}, "args": ""}}
+                  ).plan(Path("out"))
     assert seeds == {"table61": PROTOCOL_SEEDS["Table 6.1"], "table61_vae": PROTOCOL_SEEDS["Table 6.4"],
                      "table62": PROTOCOL_SEEDS["Table 6.2"], "table63": PROTOCOL_SEEDS["Table 6.3"]}
     frames = {"table61": "Table 6.1", "table61_vae": "Table 6.4", "table62": "Table 6.2", "table63": "Table 6.3"}

@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 from tensorsyn.results_page import Departure, PagePart
-from tensorsyn.runs import RUN_RECORD, atomic_write_text, finished_runs, read_json, skipped_note
+from tensorsyn.runs import RUN_RECORD, NoResult, atomic_write_text, finished_runs, read_json, skipped_note
 from tensorsyn.stats import clopper_pearson, judge, judge_seeds, mcnemar_exact, paired_bootstrap, t_interval
 
 MASS_GROWTH = "mass_growth"   # the experiment whose rows the mass-growth table and plot count
@@ -50,7 +50,7 @@ def summary(rows: list[dict], methods: list[str]) -> dict[str, float]:
     return out
 
 
-class NoValidEpisodes(RuntimeError):
+class NoValidEpisodes(NoResult):
     """Every episode of a force run was invalid (its set-up failed): there is no result to report."""
 
 

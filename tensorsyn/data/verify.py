@@ -112,8 +112,8 @@ class GraspVerifier(BatchedPhysics):
             out.drift[i] = np.linalg.norm(p1 - p0)
             out.rotation[i] = np.linalg.norm(quat_difference(q1, q0))
             out.contacts_ok[i] = virtual_fingers_touch(s, data, grasp_types[i])
-            out.checks[i, :4] = (out.penetration[i] <= self.cfg.max_penetration, out.contacts_ok[i],
-                                 out.drift[i] < self.cfg.max_drift, out.rotation[i] < self.cfg.max_rotation)
+            out.checks[i, :4] = (out.penetration[i] <= self.cfg.max_penetration, out.contacts_ok[i],  # VERIFY_CHECKS
+                                 out.drift[i] < self.cfg.max_drift, out.rotation[i] < self.cfg.max_rotation)  # but the last
             out.held[i] = out.checks[i].all()
             out.measured_posture[i] = data.qpos[s.hand_qpos_adr]
         if self.cfg.disturb_time > 0:

@@ -11,6 +11,7 @@ user knows which tolerance (or which part of the hand config) to look at.
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,8 +66,7 @@ def check_bounds(ik: IKConfig, verify: VerifyConfig) -> dict[str, str]:
     for check, bound in VERIFY_CHECKS.items():
         value = None if bound is None else getattr(verify, bound)
         out[check] = ("both virtual fingers touch" if bound is None else
-                      f"verify.{bound} {'the weight' if value is None else value}" if check == "disturbance" else
-                      f"verify.{bound} {value}")
+                      f"verify.{bound} null (the object's weight)" if value is None else f"verify.{bound} {value}")
     return out
 
 
@@ -129,8 +129,6 @@ def yield_rows(cells: list[CellYield]) -> list[dict]:
 
 def write_yield_csv(cells: list[CellYield], path: str | Path) -> Path:
     """``yield.csv``: :func:`yield_rows`, written atomically."""
-    import io
-
     rows, buf = yield_rows(cells), io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["grasp_type", "object", "side", *_FIELDS])
     writer.writeheader()

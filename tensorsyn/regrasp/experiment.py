@@ -18,6 +18,7 @@ from tensorsyn.data import schema
 from tensorsyn.regrasp.execute import RegraspExecutor
 from tensorsyn.regrasp.grasps import grasp_type_names, thumb_opposed
 from tensorsyn.regrasp.protocol import HoldOutcome, StartPerturbation, actuator_noise, control_schedule, run_seed, targets
+from tensorsyn.runs import NoResult
 from tensorsyn.synergy import RegraspTrajectory, SynergyModel
 from tensorsyn.synergy.keys import TRAJECTORY
 
@@ -127,7 +128,7 @@ def run_experiment(executor: RegraspExecutor, grasps: TensorDictBase, pairs: np.
 
 
 
-class NoValidExecutions(RuntimeError):
+class NoValidExecutions(NoResult):
     """Every regrasp execution was excluded (no start grasp held through the settle phase): no result."""
 
 

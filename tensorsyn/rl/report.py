@@ -388,7 +388,8 @@ def _compare(claim: str, better: dict[int, dict], worse: dict[int, dict], value,
     w = [100 * value(worse[s]) for s in seeds]
     keep = [i for i in range(len(seeds)) if math.isfinite(b[i]) and math.isfinite(w[i])]
     return judge_seeds(claim, [b[i] for i in keep], [w[i] for i in keep], unit,
-                       reason=f"seeds {[seeds[i] for i in keep]}" if keep else "no common seed")
+                       reason=f"seeds {[seeds[i] for i in keep]}" if keep else
+                       "no seed with a value on both sides (an oriented share needs a success)" if seeds else "no common seed")
 
 
 def _settings(groups: dict) -> list[str]:
