@@ -1,4 +1,5 @@
-"""report=tog: Tables 6.1-6.4 and the figures from a sweep's run dirs."""
+"""report=tog: Tables 6.1-6.4 and the figures from a sweep's run dirs; the chapter-6 page of report=thesis
+(intervals over seeds, verdicts, missing runs named with their command) and conf/benchmark/chapter6.yaml."""
 
 import json
 from pathlib import Path

@@ -23,10 +23,9 @@ steps:
     launcher: regrasp
     over: [hand, seed]
     # the default set's thumb-opposed types on the box's large side, 8 grasps (the smaller datasets have
-    # fewer than 16 there); 12 ordered pairs x 5 perturbed executions per model (CPU budget)
+    # fewer than the thesis' 16 there): all 56 ordered pairs x 5 perturbed executions per model
     args: >-
-      hand={hand} seed={seed} grasp_set.n_grasps=8 regrasp.pairs=12 regrasp.models_from={out}/{hand}/synergy
-      progress=false
+      hand={hand} seed={seed} grasp_set.n_grasps=8 regrasp.models_from={out}/{hand}/synergy progress=false
   force:
     launcher: force
     over: [hand]

@@ -55,22 +55,27 @@ digits:
   rf: [ring0, ring1, ring2, ring3]
   lf: [pinky0, pinky1, pinky2, pinky3]
 pads: {th: th_pad, ff: ff_pad, mf: mf_pad, rf: rf_pad, lf: lf_pad}
-# On the fitted capsules C_<body> (as the iCub's): pads 30% of the half-length towards the tip on the
-# flexion side (joint axis x capsule axis), tips 45 deg between pad normal and finger axis, mid and
-# radial/ulnar at the capsule's centre, radial = towards the thumb (+x of the finger bodies). The
-# thumb's distal mesh is short and wide: its capsule's axis leans 32 deg towards the thumb's back, so
-# its pad normal leans towards the tip by as much.
+# On the fitted capsules C_<body> (as the iCub's): pads 30% of the half-length towards the tip, tips
+# 45 deg between pad normal and finger axis, mid / radial / ulnar at the capsule's centre. Angles
+# about the capsule axis from the flexion side (joint axis x capsule axis) towards the radial side
+# (the thumb's, +x of the finger bodies): ff_pad, mf_pad, their tips 30 deg, ff_radial, mf_radial
+# 60 deg, ff_ulnar -90 deg, th_pad/th_tip -10 deg. The MPL's thumb flexes in one plane (three
+# parallel joints) turned by thumb_ABD alone, and the index abducts only away from the middle
+# finger, so pads on the flexion side never face each other (the grasp IK's pad-normal imbalance
+# stayed >= 0.38, tolerance 0.3, for tip pinch and tripod): a human pinch too takes the radial side of
+# the index pad. The thumb's distal mesh is short and wide: its capsule's axis leans 32 deg towards
+# the thumb's back, so its pad normal leans towards the tip by as much.
 points:
-  th_pad:    {body: thumb3, geom: C_thumb3, pos: [0.0190, -0.0087, -0.0001], normal: [0.5302, -0.8479, 0.0000]}
-  th_tip:    {body: thumb3, geom: C_thumb3, pos: [0.0276, 0.0009, -0.0006], normal: [0.9741, -0.2248, -0.0245]}
-  ff_pad:    {body: index3, geom: C_index3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
-  ff_tip:    {body: index3, geom: C_index3, pos: [0.0001, -0.0208, -0.0045], normal: [0.0063, -0.7527, -0.6583]}
+  th_pad:    {body: thumb3, geom: C_thumb3, pos: [0.0190, -0.0085, 0.0020], normal: [0.5273, -0.8318, 0.1735]}
+  th_tip:    {body: thumb3, geom: C_thumb3, pos: [0.0276, 0.0010, 0.0009], normal: [0.9720, -0.2135, 0.0982]}
+  ff_pad:    {body: index3, geom: C_index3, pos: [0.0040, -0.0114, -0.0064], normal: [0.5000, -0.0534, -0.8644]}
+  ff_tip:    {body: index3, geom: C_index3, pos: [0.0029, -0.0208, -0.0037], normal: [0.3599, -0.7433, -0.5640]}
   ff_mid:    {body: index2, geom: C_index2, pos: [-0.0006, -0.0103, -0.0081], normal: [0.0000, 0.0673, -0.9977]}
-  ff_radial: {body: index2, geom: C_index2, pos: [0.0077, -0.0108, 0.0001], normal: [1.0000, -0.0018, -0.0001]}
+  ff_radial: {body: index2, geom: C_index2, pos: [0.0066, -0.0105, -0.0040], normal: [0.8660, 0.0321, -0.4990]}
   ff_ulnar:  {body: index3, geom: C_index3, pos: [-0.0079, -0.0095, 0.0004], normal: [-1.0000, -0.0089, 0.0006]}
-  mf_pad:    {body: middle3, geom: C_middle3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
-  mf_tip:    {body: middle3, geom: C_middle3, pos: [0.0001, -0.0208, -0.0045], normal: [0.0063, -0.7527, -0.6583]}
-  mf_radial: {body: middle3, geom: C_middle3, pos: [0.0080, -0.0093, 0.0004], normal: [1.0000, 0.0089, -0.0006]}
+  mf_pad:    {body: middle3, geom: C_middle3, pos: [0.0040, -0.0114, -0.0064], normal: [0.5000, -0.0534, -0.8644]}
+  mf_tip:    {body: middle3, geom: C_middle3, pos: [0.0029, -0.0208, -0.0037], normal: [0.3599, -0.7433, -0.5640]}
+  mf_radial: {body: middle3, geom: C_middle3, pos: [0.0069, -0.0096, -0.0036], normal: [0.8660, -0.0257, -0.4994]}
   rf_pad:    {body: ring3, geom: C_ring3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
   lf_pad:    {body: pinky3, geom: C_pinky3, pos: [0.0000, -0.0113, -0.0076], normal: [0.0000, -0.0446, -0.9990]}
 # The eight precision grasp types (docs/grasp_types.md) with the Shadow hand's virtual fingers. The MPL

@@ -5,4 +5,4 @@ _target_: tensorsyn.thesis_report.write_report
 out_dir: docs/results
 hand: ${hand}                           # the hand whose bundled dataset the pages describe
 smoothness_grids: ${smoothness_grids}   # conf/evaluation/chapter3.yaml
-chapters: [chapter3, chapter4, chapter5]
+chapters: [chapter3, chapter4, chapter5, chapter6]
