@@ -78,6 +78,48 @@ def _timed(fn):
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+def _random_steps(env, n):
+    td = env.reset()
+    for _ in range(n):
+        td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
+        td = env.step_and_maybe_reset(td)[1]
+
+
+def _recorded_physics(env, warmup: int, n: int):
+    """``warmup`` then ``n`` random steps of a batched env (env=batched), recording what its physics
+    stepped from in the ``n``: (model, every world's full physics state at every step [N, nstate], its
+    controls for the step's 8 physics steps [N, 8, nu]), for :func:`_replay`."""
+    import mujoco
+
+    base = env.base_env
+    model, full, advance = base._model, mujoco.mjtState.mjSTATE_FULLPHYSICS, base._advance
+    states, controls = [], []
+
+    def recording(worlds):
+        for i in worlds:
+            state = np.empty(mujoco.mj_stateSize(model, full))
+            mujoco.mj_getState(model, base._datas[i], state, full)
+            states.append(state)
+            controls.append(base._datas[i].ctrl.copy())
+        advance(worlds)
+
+    base._advance = recording
+    _random_steps(env, warmup)
+    states.clear()
+    controls.clear()
+    _random_steps(env, n)
+    base._advance = advance
+    return model, np.stack(states), np.repeat(np.stack(controls)[:, None], 8, axis=1)
+
+
+def _replay(model, init, ctrl, nthread: int):
+    """Raw physics of the recorded steps: ``mujoco.rollout`` on ``nthread`` threads, no Python per step."""
+    import mujoco
+    from mujoco import rollout
+
+    rollout.rollout(model, [mujoco.MjData(model) for _ in range(nthread)], init, ctrl)
+
+
 def test_throughput_against_raw_physics(benchmark, parts):
     """One run, on the same floating-hand scene (joint action, one thread), wall and CPU time: the
     batched env (env=batched, ``train.n_envs`` worlds, random actions, 8 physics steps per env step),
@@ -91,8 +133,6 @@ def test_throughput_against_raw_physics(benchmark, parts):
     Also on every core (wall time): the batched env stepping its worlds on one thread per core
     (``nthread``) and raw physics on ``mujoco.rollout``'s threads, each over its one-thread rate: the
     most a one-process threaded env could give, against what the physics alone gives."""
-    import mujoco
-    from mujoco import rollout
     from torchrl.collectors import Collector
 
     from tasks.tog import make_tog_envs
@@ -108,55 +148,29 @@ def test_throughput_against_raw_physics(benchmark, parts):
     n_worlds, steps = int(cfg.train.n_envs), STEPS // 2
     info = benchmark.extra_info
 
-    def random_steps(env, n):
-        td = env.reset()
-        for _ in range(n):
-            td["action"] = torch.rand(env.action_spec.shape) * 2 - 1
-            td = env.step_and_maybe_reset(td)[1]
-
-    # the batched env, recording what it stepped from: (state, ctrl) of every world at every step
+    # the batched env, recording what it stepped from; recording costs a copy of each state: the same
+    # steps are timed again without it
     batched_env = make_batched_tog_env(task, n_envs=n_worlds, seed=0, **kw)
-    base = batched_env.base_env
-    model, full = base._model, mujoco.mjtState.mjSTATE_FULLPHYSICS
-    states, controls = [], []
-    advance = base._advance
-
-    def recording(worlds):
-        for i in worlds:
-            state = np.empty(mujoco.mj_stateSize(model, full))
-            mujoco.mj_getState(model, base._datas[i], state, full)
-            states.append(state)
-            controls.append(base._datas[i].ctrl.copy())
-        advance(worlds)
-
-    base._advance = recording
-    random_steps(batched_env, 3)  # warm-up, recorded too: the replay below is of the same steps
-    states.clear()
-    controls.clear()
-    batched = _timed(lambda: random_steps(batched_env, steps))
-    base._advance = advance
-    # recording costs a copy of each state: time the same steps again without it
-    batched = _timed(lambda: random_steps(batched_env, steps))
+    model, init, ctrl = _recorded_physics(batched_env, 3, steps)
+    batched = _timed(lambda: _random_steps(batched_env, steps))
     batched_env.close()
-    init = np.stack(states)
-    ctrl = np.repeat(np.stack(controls)[:, None], 8, axis=1)
-    raw = _timed(lambda: rollout.rollout(model, mujoco.MjData(model), init, ctrl))
-    n_phys = 8 * len(states)
+    raw = _timed(lambda: _replay(model, init, ctrl, 1))
+    n_phys = 8 * len(init)
     # the same on every core: the batched env's worlds on a thread pool (env=batched nthread), raw physics
     # on mujoco.rollout's threads; wall time (CPU time sums the threads)
     n_cores = cores()
     threaded_env = make_batched_tog_env(task, n_envs=n_worlds, seed=0, nthread=n_cores, **kw)
-    random_steps(threaded_env, 3)
-    threaded = _timed(lambda: random_steps(threaded_env, steps))
+    _random_steps(threaded_env, 3)
+    threaded = _timed(lambda: _random_steps(threaded_env, steps))
     threaded_env.close()
-    raw_threads = _timed(lambda: rollout.rollout(model, [mujoco.MjData(model) for _ in range(n_cores)], init, ctrl))
+    raw_threads = _timed(lambda: _replay(model, init, ctrl, n_cores))
     info["cores"] = n_cores
     info["batched_env_all_threads_steps_per_second"] = n_worlds * steps / threaded[0]
     info["batched_env_all_threads_over_one_thread"] = batched[0] / threaded[0]
     info["raw_physics_all_threads_steps_per_second"] = n_phys / raw_threads[0]
     info["raw_physics_all_threads_over_one_thread"] = raw[0] / raw_threads[0]
     env = make_tog_env(task, seed=0, **kw)
-    composer = _timed(lambda: random_steps(env, STEPS))
+    composer = _timed(lambda: _random_steps(env, STEPS))
     env.close()
     for clock, i in (("", 0), ("_cpu", 1)):
         info[f"raw_physics_steps_per_second{clock}"] = n_phys / raw[i]
@@ -221,7 +235,10 @@ def test_training_on_all_cores(benchmark, parts):
     ``all_cores_over_one_core`` (goal >= 1.7 on 2 cores). On a shared machine the wall ratio is what the
     other processes left; ``cpu_bound_speedup`` = cores x one core's CPU per frame / all cores' CPU per
     frame is the rate the cores would give if they were ours, and ``update_share`` (the learner's update
-    CPU per batch over the batch's whole CPU) says whether the update bounds it (above 1 / cores)."""
+    CPU per batch over the batch's whole CPU) says whether the update bounds it (above 1 / cores).
+    ``raw_physics_all_cores_over_one_core`` (``mujoco.rollout`` of the env's own recorded steps on every
+    core over one core, wall, the mean of before and after) is what the machine gave any design at that
+    time: the ceiling to read ``all_cores_over_one_core`` against (a busy or shared core lowers both)."""
     from hydra import compose, initialize_config_dir
     from torchrl.collectors import Collector
 
@@ -238,6 +255,12 @@ def test_training_on_all_cores(benchmark, parts):
     dims = probe.observation_spec["observation"].shape[-1], probe.action_spec.shape[-1]
     probe.close()
     n_cores, info = cores(), benchmark.extra_info
+
+    def physics_ceiling():
+        env = make_env()
+        model, init, ctrl = _recorded_physics(env, 3, 20)
+        env.close()
+        return _timed(lambda: _replay(model, init, ctrl, 1))[0] / _timed(lambda: _replay(model, init, ctrl, n_cores))[0]
 
     def training(collector, iterations):
         policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(*dims)
@@ -264,11 +287,13 @@ def test_training_on_all_cores(benchmark, parts):
     result = {}
 
     def run():
+        result["ceiling_before"] = physics_ceiling()
         result["one_core_before"] = training(partial(Collector, backend="direct"), 4)
         result["one_worker"] = training(partial(process_collector, num_collectors=1), 4)
         result["all_cores"] = training(partial(process_collector, num_collectors=None), 4 * n_cores)
         result["one_core_after"] = training(partial(Collector, backend="direct"), 4)
         result["one_core"] = {k: (result["one_core_before"][k] + result["one_core_after"][k]) / 2 for k in result["all_cores"]}
+        info["raw_physics_all_cores_over_one_core"] = (result.pop("ceiling_before") + physics_ceiling()) / 2
 
     benchmark.pedantic(run, rounds=1, iterations=1)
     for name, r in result.items():
