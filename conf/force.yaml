@@ -27,7 +27,7 @@ defaults:
 model:
   condition_keys: [grasp_type, grasp_size]   # the controller's decoder (thesis 4.3.1)
   standardize_condition: true   # grasp_size (m, sd ~1 cm) enters the networks z-scored: in raw metres the decoder
-                                # moved the pads 0.09-0.2 mm per mm of condition (the data: 0.95), README chapter 4
+                                # moved the pads 0.09-0.2 mm per mm of condition (the data: 0.95), docs/simulation.md
 seed: 0
 robot_base_offsets:       # robot=jaco: where the base may stand, from the start wrist pose: [along the fingers' horizontal
                           # direction, to their left, height] (m), tried in turn per episode; the first from which the arm

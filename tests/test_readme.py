@@ -1,7 +1,9 @@
 """The README's code runs as written: "Compose modules in code" (load, decode, chain with the
-controller, step), and the modules' errors name what is missing or wrong."""
+controller, step), and the modules' errors name what is missing or wrong; every launcher command of
+the README and docs/usage composes."""
 
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +15,7 @@ from tensordict.nn import TensorDictSequential
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+GUIDES = [ROOT / "README.md", *sorted((ROOT / "docs" / "usage").glob("*.md"))]
 
 
 def _section(title: str) -> str:
@@ -85,3 +88,40 @@ def test_train_on_your_own_grasps_walkthrough_runs_as_written(tmp_path):
         assert (tmp_path / "sweep" / f"{model}_d2" / "metrics.json").exists()
     assert "| cvae |" in (tmp_path / "sweep" / "smoothness_table.md").read_text()
     assert (tmp_path / "sweep" / "reconstruction_error.png").exists()
+
+
+def _launcher_commands() -> list[tuple[str, str, list[str]]]:
+    """(file, launcher, arguments) of every `launchers/<name>.py` line in the guides' bash blocks."""
+    commands = []
+    for path in GUIDES:
+        for block in re.findall(r"```bash\n(.*?)\n```", path.read_text(), re.S):
+            for line in block.replace("\\\n", " ").splitlines():
+                match = re.match(r"\s*(?:\.venv/bin/)?python launchers/(\w+)\.py(.*)", line)
+                if match:
+                    args = re.sub(r"<[^>]*>", "x", match.group(2).split(" #")[0])  # a placeholder: any value
+                    commands.append((path.name, match.group(1), shlex.split(args)))
+    return commands
+
+
+def test_every_documented_command_composes():
+    """A misspelled override or option in a guide fails here (first value of each sweep; hydra.* left to Hydra)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    commands = _launcher_commands()
+    assert len(commands) > 40 and {launcher for _, launcher, _ in commands} >= {
+        "datagen", "synergy", "regrasp", "force", "graspgen", "sampler", "tog", "report", "benchmark"}
+    parser = OverridesParser.create()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        for name, launcher, args in commands:
+            overrides = []
+            for override in parser.parse_overrides([a for a in args if a not in ("-m", "--multirun")]):
+                if override.key_or_group.startswith("hydra"):
+                    continue
+                key = override.input_line.split("=", 1)[0]
+                value = next(iter(override.sweep_string_iterator())) if override.is_sweep_override() else None
+                overrides.append(override.input_line if value is None else f"{key}={value}")
+            try:
+                compose(config_name=launcher, overrides=overrides)
+            except Exception as error:  # noqa: BLE001 - reported with the command that raised it
+                raise AssertionError(f"{name}: launchers/{launcher}.py {' '.join(args)}: {error}") from error

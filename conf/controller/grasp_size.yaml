@@ -9,7 +9,7 @@
 _target_: tensorsyn.control.GraspSizeController
 _partial_: true           # n_tips, tips, g_min, g_max, release come from the runner (hand, grasp type, prop, method)
 f_offset: 0.05            # N, thesis: 50 mN (the empty plastic cup is not crushed)
-gain: 2.0                 # G of eq. 4.1, thesis 2.0; the thesis-protocol sweep runs G = 0.5, 1, 2, 3, 4 (README chapter 4)
+gain: 2.0                 # G of eq. 4.1, thesis 2.0; the thesis-protocol sweep runs G = 0.5, 1, 2, 3, 4 (docs/usage/chapter4.md)
 K: 0.0008                 # m/N per sample (see above)
 width: 0.1                # N, w_thr: width of the dead band (not given in the thesis)
 alpha_tangential: 0.7     # thesis 4.3.2

@@ -7,4 +7,4 @@ rotation: grasp_axis
 rotation_deg: 90.0
 ending: handover
 durations: {transport: 3.0}    # s for the carry with the turn (others: 1.5): turned in 1.5 s, the Jaco's joints would need
-                               # up to 1.7 times their speed limits from the best base found (README chapter 4)
+                               # up to 1.7 times their speed limits from the best base found (docs/simulation.md, "The Jaco through the turns")

@@ -58,8 +58,9 @@ pads: {th: th_pad, ff: ff_pad, mf: mf_pad, rf: rf_pad, lf: lf_pad}
 # On the fitted capsules C_<body> (as the iCub's): pads 30% of the half-length towards the tip, tips
 # 45 deg between pad normal and finger axis, mid / radial / ulnar at the capsule's centre. Angles
 # about the capsule axis from the flexion side (joint axis x capsule axis) towards the radial side
-# (the thumb's, +x of the finger bodies): ff_pad, mf_pad, their tips 30 deg, ff_radial, mf_radial
-# 60 deg, ff_ulnar -90 deg, th_pad/th_tip -10 deg. The MPL's thumb flexes in one plane (three
+# (the thumb's, +x of the finger bodies): ff_pad, mf_pad, their tips 30 deg, mf_radial 50 deg (the
+# writing and lateral tripods' support), ff_radial, mf_side 60 deg (the adduction grip's, against
+# ff_ulnar at -90 deg), th_pad/th_tip -10 deg (the angles found by trying 0-150 deg in the grasp IK). The MPL's thumb flexes in one plane (three
 # parallel joints) turned by thumb_ABD alone, and the index abducts only away from the middle
 # finger, so pads on the flexion side never face each other (the grasp IK's pad-normal imbalance
 # stayed >= 0.38, tolerance 0.3, for tip pinch and tripod): a human pinch too takes the radial side of
@@ -75,7 +76,8 @@ points:
   ff_ulnar:  {body: index3, geom: C_index3, pos: [-0.0079, -0.0095, 0.0004], normal: [-1.0000, -0.0089, 0.0006]}
   mf_pad:    {body: middle3, geom: C_middle3, pos: [0.0040, -0.0114, -0.0064], normal: [0.5000, -0.0534, -0.8644]}
   mf_tip:    {body: middle3, geom: C_middle3, pos: [0.0029, -0.0208, -0.0037], normal: [0.3599, -0.7433, -0.5640]}
-  mf_radial: {body: middle3, geom: C_middle3, pos: [0.0069, -0.0096, -0.0036], normal: [0.8660, -0.0257, -0.4994]}
+  mf_radial: {body: middle3, geom: C_middle3, pos: [0.0061, -0.0097, -0.0047], normal: [0.7660, -0.0361, -0.6418]}
+  mf_side:   {body: middle3, geom: C_middle3, pos: [0.0069, -0.0096, -0.0036], normal: [0.8660, -0.0257, -0.4994]}
   rf_pad:    {body: ring3, geom: C_ring3, pos: [0.0000, -0.0116, -0.0075], normal: [0.0000, -0.0668, -0.9978]}
   lf_pad:    {body: pinky3, geom: C_pinky3, pos: [0.0000, -0.0113, -0.0076], normal: [0.0000, -0.0446, -0.9990]}
 # The eight precision grasp types (docs/grasp_types.md) with the Shadow hand's virtual fingers. The MPL
@@ -103,8 +105,8 @@ grasp_types:
     opposition: [th_tip, ff_mid]
     rest: {}
   adduction_grip:
-    contacts: {ff_ulnar: -1, mf_radial: 1}
-    opposition: [ff_ulnar, mf_radial]
+    contacts: {ff_ulnar: -1, mf_side: 1}
+    opposition: [ff_ulnar, mf_side]
     rest: {thumb_ABD: 0.0, thumb_MCP: 0.0, thumb_PIP: 0.0, thumb_DIP: 0.0, ring_MCP: 1.0, pinky_MCP: 1.0,
            index_MCP: 0.3, middle_MCP: 0.3}
   tip_pinch:

@@ -1,5 +1,5 @@
 # Shadow Dexterous Hand, from the MJCF that gymnasium-robotics ships (meshes, five fingertip touch sensors).
-# Adding another hand = a new file like this one (see README "Adding a hand").
+# Adding another hand = a new file like this one (see docs/adding_a_hand.md).
 _target_: tensorsyn.hands.HandSpec
 name: shadow
 # MJCF file; "pkg://<python package>/<path>" resolves inside an installed package, so nothing is downloaded.

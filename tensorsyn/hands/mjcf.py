@@ -58,6 +58,11 @@ def hand_spec_to_mjspec(hand: HandSpec) -> mujoco.MjSpec:
     root.pos = [0.0, 0.0, 0.0]
     root.quat = [1.0, 0.0, 0.0, 0.0]
     root.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT  # drop the source euler
+    # MuJoCo's parent-child contact filter skips a parent welded to the world, as a fixed-mounted root
+    # is (a mocap or free mount is not): exclude root-child contacts for every mount alike (the MPL's
+    # forearm stub overlaps its wrist by 1 cm at every posture).
+    for child in root.bodies:
+        spec.add_exclude(bodyname1=root.name, bodyname2=child.name)
     if hand.gravcomp:
         stack = [root]
         while stack:

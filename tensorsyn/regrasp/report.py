@@ -489,6 +489,6 @@ def thesis_parts(sweep_dir: Path, grids=(5, 15, 25), correlation_grid: int = 15)
              "are not independent)."]
     grasp_set = Departure("3.2.3", "16 grasps of the red box on its large side (types not given), all 240 ordered pairs",
                           "16 grasps of box_large side x, round robin over the thumb-opposed types there "
-                          "(`grasp_set: default`; README, regrasp section)", "grasp_set=thesis_round_robin")
+                          "(`grasp_set: default`; docs/usage/chapter3.md, \"The grasp set\")", "grasp_set=thesis_round_robin")
     return [PagePart(title, tables=tables, verdicts=verdicts, departures=[departure, grasp_set], commands=[REGRASP_COMMAND],
                      notes=notes)]
