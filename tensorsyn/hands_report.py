@@ -18,7 +18,7 @@ from hydra.utils import instantiate
 
 from tensorsyn.benchmark import step_records
 from tensorsyn.data import load_dataset, schema
-from tensorsyn.regrasp.report import success_cells, load_runs as load_regrasp_runs
+from tensorsyn.regrasp.report import load_runs as load_regrasp_runs, pair_class, success_cells
 from tensorsyn.results_page import Departure, PagePart, write_page
 from tensorsyn.runs import RUN_RECORD, finished_runs
 from tensorsyn.stats import t_interval
@@ -169,6 +169,13 @@ def regrasp_part(sweep_dir: Path, hands: list[str]) -> PagePart:
             notes.append(f"`{name}`: no finished regrasp run.")
             continue
         cells[name] = success_cells(runs["none"])
+        results = next(iter(runs["none"].values()))[0]
+        types, counts = np.unique(results["grasp_type"], return_counts=True)
+        same = float(np.mean(pair_class(results)[results["variant"] == 0] == 0))
+        settled = float(np.mean(results["settle_held"]))
+        notes.append(f"`{name}`: {len(results['grasp_type'])} grasps (" + ", ".join(f"{t} {c}" for t, c in zip(types, counts))
+                     + f"), {len(results['pairs'])} ordered pairs, {100 * same:.0f}% of them within one grasp type; "
+                     f"{100 * settled:.0f}% of the start grasps held through the settle (the others' executions are excluded).")
     variants = list(dict.fromkeys(v for c in cells.values() for v in c))
     lines = ["| variant | " + " | ".join(cells) + " |", "|---|" + "---|" * len(cells)]
     for v in variants:
