@@ -1,8 +1,11 @@
 # MPL (Modular Prosthetic Limb, JHU/APL) right hand, from the MJCF that the `dexterity` package ships
 # (models/vendor/mpl/.../mjcf/mpl_right.xml, Roboti's MJCF conversion, v1.31), loaded as published:
-# its `<option apirate>` (removed from MuJoCo) is dropped with a warning, its 24 unnamed mesh collision
-# geoms below the palm become fitted primitives named C_<body> (capsules; boxes for `collision_boxes`),
-# and the fingertip sites it lacks are derived from the pad points (tensorsyn/hands/mjcf.py).
+# its `<option apirate>` (removed from MuJoCo) is dropped with a warning, the 21 unnamed mesh collision
+# geoms of the palm subtree become fitted primitives named C_<body> (capsules; boxes for
+# `collision_boxes`; the wrist meshes stay), the fingertip sites it lacks are derived from the pad
+# points, and the forearm's stub cylinder, which overlaps the wrist by 1 cm, does not collide with its
+# child (root-child contacts are excluded; tensorsyn/hands/mjcf.py). docs/adding_a_hand.md, "Worked
+# example: the MPL hand", has the choices below and the datagen yield.
 # 22 hinge joints, 13 position actuators (kp 10 in the MJCF): wrist x3, thumb x4, index ABD + MCP,
 # middle MCP, ring MCP, little ABD + MCP. Each finger's PIP and DIP follow its MCP (fixed tendons held
 # by equality constraints), the ring abduction follows the little finger's (a joint equality).
@@ -14,8 +17,8 @@ frame_body: forearm
 # In the MJCF the fingers point along the forearm's -y and the palm faces its -z; the mount turns
 # them to the Shadow convention (fingers +z, palm -y) the launchers assume.
 mount: {fingers: [0, -1, 0], palm: [0, 0, -1]}
-# The palm, the thumb's base segments and the finger knuckles are boxy: a capsule fitted to them
-# covers too little of the mesh (coverage check of the loader), so they get boxes.
+# Boxes for the palm (a capsule covers 89% of its vertices within 3 mm: the loader's coverage check
+# fails), the thumb's base segments and the knuckles (their capsules would overlap the neighbours).
 collision_boxes: [palm, thumb0, thumb1, thumb2, index0, middle0, ring0, pinky0]
 # All 22 hinge joints, in the order of the `posture` vector.
 joints: [wrist_PRO, wrist_UDEV, wrist_FLEX,
@@ -83,6 +86,8 @@ points:
 # The eight precision grasp types (docs/grasp_types.md) with the Shadow hand's virtual fingers. The MPL
 # curls each finger by its MCP alone (PIP, DIP follow) and has no little-finger cupping (LFJ4);
 # thumb_ABD turns the thumb out of the palm plane (the Shadow's THJ4). `rest`: radians, drivers only.
+# datagen (grasps_per_cell=2) verifies all but parallel_extension, whose four pads on one face of the
+# object the IK never places (surface and normal checks).
 grasp_types:
   tripod:
     contacts: {th_pad: -1, ff_pad: 1, mf_pad: 1}
