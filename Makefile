@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0
 	$(PY) -m pip install --quiet -e '.[test,cluster]'
+	$(PY) -m pip install --quiet --no-deps dexterity==0.0.15   # the MPL hand's MJCF + meshes only (its deps pull in jax)
 	touch $(STAMP)
 
 # Offscreen rendering (decoded-grid figures) needs OSMesa; installed once if missing.

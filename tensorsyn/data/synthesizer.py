@@ -316,5 +316,5 @@ def synthesis_identity(hand: HandSpec, objects: ObjectSet, physics: PhysicsOptio
                        seed: int) -> dict:
     """What a synthesis run produces (the checkpoint folder's identity): equal identities, equal datasets."""
     manifest = dataset_manifest(hand, objects, physics, config, seed, SynthesisReport([], []))
-    return {k: manifest[k] for k in ("hand", "joints", "actuator", "grasp_types", "seed", "generator_version", "objects",
-                                     "synthesis", "physics")}
+    return {**{k: manifest[k] for k in ("hand", "joints", "actuator", "grasp_types", "seed", "generator_version", "objects",
+                                        "synthesis", "physics")}, "hand_digest": hand.digest}

@@ -6,6 +6,9 @@ file under ``conf/hand/`` and no code.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
@@ -177,6 +180,14 @@ class HandSpec:
                 if j not in known:
                     raise ValueError(f"hand {self.name!r}: grasp type {n!r} rests unknown joint {j!r}")
             self.grasp_type_specs[n] = spec
+
+    @property
+    def digest(self) -> str:
+        """A hash of every configured field and of the MJCF file's bytes: a changed contact point, rest
+        pose or mesh gives a new synthesis checkpoint identity, so old shards are not reused for it."""
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        text = json.dumps(fields, sort_keys=True, default=str).encode() + self.mjcf_path.read_bytes()
+        return hashlib.sha256(text).hexdigest()[:16]
 
     @property
     def n_joints(self) -> int:
