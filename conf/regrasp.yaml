@@ -46,7 +46,6 @@ regrasp:
   runs: 5                # perturbed executions per trajectory
   condition_shift:       # offsets of condition labels while decoding; a non-zero one adds a variant
     object_size: 0.0     # -0.5: the thesis' firmer-grip cVAE (`cvae@object_size-0.5`) beside plain cvae
-  hand_quat: [0.5, 0.5, 0.5, 0.5]  # palm down, fingers along world +x (tensorsyn/sim/scene.py)
   nthread: 2             # mujoco.rollout threads
   chunk: 120             # executions per rollout call
   smoothness_grids: ${smoothness_grids}   # conf/evaluation/chapter3.yaml

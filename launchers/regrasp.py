@@ -27,6 +27,7 @@ def main(cfg: DictConfig) -> None:
         td, manifest = load_dataset_config(cfg.data, hand)
         grasp_set = instantiate(cfg.grasp_set)
         grasps = td[grasp_set.select(td, manifest)]  # names what the dataset lacks, before training and physics
+        hand.role_digit("thumb")  # the pair classes need the hand's `roles.thumb`: a hand without it fails here
         timer = time.perf_counter()
         models = train_models(list(rg.models), cfg.models, hand, td, seed=run.seed, logger=run.logger, progress=cfg.progress,
                               models_from=rg.models_from, fingerprint=manifest.get("fingerprint"))
@@ -35,8 +36,8 @@ def main(cfg: DictConfig) -> None:
         pairs = ordered_pairs(len(grasps), OmegaConf.to_container(rg.pairs) if OmegaConf.is_config(rg.pairs) else rg.pairs)
         trajs = trajectories(variants(models, OmegaConf.to_container(rg.condition_shift)), grasps, pairs, rg.steps,
                              rg.anchor)
-        with RegraspExecutor(hand, objects[grasp_set.object], physics, instantiate(rg.protocol), list(rg.hand_quat),
-                             nthread=rg.nthread, chunk=rg.chunk) as executor:
+        with RegraspExecutor(hand, objects[grasp_set.object], physics, instantiate(rg.protocol), nthread=rg.nthread,
+                             chunk=rg.chunk) as executor:
             results = run_experiment(executor, grasps, pairs, trajs, rg.runs, run.seed, cfg.progress)
         sim_seconds, executions = time.perf_counter() - timer, int((~results["excluded"]).sum())
         save_results(run.dir, results, metrics_by_model)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import numpy as np
 from dm_control import composer
 from dm_control.composer.observation import observable
@@ -24,12 +22,12 @@ class GraspSceneTask(composer.Task):
     """
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec | str, physics: PhysicsOptions, *, objects: ObjectSet | None,
-                 mount: str, hand_quat: Sequence[float], condim: int, n_substeps: int, fall_distance: float):
+                 mount: str, condim: int, n_substeps: int, fall_distance: float):
         if isinstance(obj, str):
             if objects is None:
                 raise ValueError(f"object {obj!r} given by name: pass `objects` too")
             obj = objects[obj]
-        self._scene = build_grasp_scene(hand, obj, physics, mount, ((0.0, 0.0, 0.0), hand_quat), condim=condim)
+        self._scene = build_grasp_scene(hand, obj, physics, mount, condim=condim)  # at hand.world_quat
         self._hand = self._scene.hand_entity
         self._fall_distance = fall_distance
         self._start_z = 0.0

@@ -12,7 +12,6 @@ from typing import Mapping, Sequence
 import numpy as np
 import torch
 from tasks.grasp_task import GraspSceneTask
-from tensorsyn.sim.scene import PALM_DOWN
 from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
 from tensorsyn.physics import PhysicsOptions
@@ -30,11 +29,11 @@ class HoldTask(GraspSceneTask):
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec | str, physics: PhysicsOptions, *,
                  objects: ObjectSet | None = None, mount: str = "fixed",
-                 hand_quat: Sequence[float] = PALM_DOWN, posture: Mapping[str, float] | None = None,
+                 posture: Mapping[str, float] | None = None,
                  object_pos: Sequence[float] | None = None, object_quat: Sequence[float],
                  position_noise: float = 0.001, n_substeps: int = 10, fall_distance: float = 0.05,
                  condim: int = 4):
-        super().__init__(hand, obj, physics, objects=objects, mount=mount, hand_quat=hand_quat, condim=condim,
+        super().__init__(hand, obj, physics, objects=objects, mount=mount, condim=condim,
                          n_substeps=n_substeps, fall_distance=fall_distance)
         q = torch.zeros(hand.n_joints, dtype=torch.float64)
         for name, angle in dict(posture or {}).items():

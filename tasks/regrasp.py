@@ -16,7 +16,6 @@ from typing import Sequence
 import mujoco
 import numpy as np
 from tasks.grasp_task import GraspSceneTask
-from tensorsyn.sim.scene import PALM_DOWN
 from tensorsyn.data import bundled_dataset_path, load_dataset, schema
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSet, ObjectSpec
@@ -34,12 +33,12 @@ class RegraspTask(GraspSceneTask):
     def __init__(self, hand: HandSpec, obj: ObjectSpec | str, physics: PhysicsOptions, *,
                  posture: Sequence[float], object_pos: Sequence[float], object_quat: Sequence[float],
                  grasp_type: str, command: Sequence[float] | None = None, objects: ObjectSet | None = None,
-                 hand_quat: Sequence[float] = PALM_DOWN, protocol: RegraspConfig | None = None,
+                 protocol: RegraspConfig | None = None,
                  fall_distance: float = 0.05, condim: int = 4):
         if grasp_type not in hand.grasp_type_specs:
             raise ValueError(f"grasp_type={grasp_type!r}: hand {hand.name!r} has {hand.grasp_type_names}")
         self._cfg = protocol or RegraspConfig()
-        super().__init__(hand, obj, physics, objects=objects, mount="fixed", hand_quat=hand_quat, condim=condim,
+        super().__init__(hand, obj, physics, objects=objects, mount="fixed", condim=condim,
                          n_substeps=self._cfg.steps_per_waypoint, fall_distance=fall_distance)
         self._posture = self._check_posture("posture", posture, hand)
         self._command = self._posture if command is None else self._check_posture("command", command, hand)

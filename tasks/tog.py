@@ -40,7 +40,6 @@ from dm_env import specs
 
 from tensorsyn.sim.arena import GraspArena
 from tasks.arm import palm_in_mount
-from tensorsyn.sim.scene import PALM_DOWN
 from tasks.tools import ToolProp
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import quat_mul, quat_to_matrix
@@ -221,7 +220,7 @@ class TogTask(composer.Task):
         above = np.array([*xy, self._table_top]) + quat_to_matrix(quat) @ centre
         above[2] = self._table_top + self._start_height
         above[:2] += random_state.normal(0, start_noise, 2)
-        mount_quat = quat_mul(_yaw_quat(self._hand_yaw), PALM_DOWN)
+        mount_quat = quat_mul(_yaw_quat(self._hand_yaw), self._hand_spec.world_quat)
         palm_quat = quat_mul(mount_quat, self._palm_quat)
         physics.data.qpos[self._hand_qpos] = 0.0
         physics.data.ctrl[self._act_ids] = np.clip(0.0, *self._ctrl_range.T)
@@ -245,7 +244,7 @@ class TogTask(composer.Task):
         a = np.clip(action, -1.0, 1.0)
         drot = a[:, 3:6] * self._rot_scale if self._rotation else None
         dpos = np.clip(palm + a[:, :3] * self._ee_scale, *self._workspace) - palm
-        posture = self._head(torch.from_numpy(a[:, self._n_arm:]).float()).double().numpy()
+        posture = self._head.to_posture(torch.from_numpy(a[:, self._n_arm:]).float()).double().numpy()
         return dpos, drot, np.clip(posture[:, self._act_joint], self._ctrl_range[:, 0], self._ctrl_range[:, 1])
 
     @property

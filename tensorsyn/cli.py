@@ -13,16 +13,16 @@ from __future__ import annotations
 import difflib
 import functools
 import sys
-from pathlib import Path
 from typing import Any, Callable
 
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from tensorsyn.data.store import DatasetError
+from tensorsyn.paths import conf_dir
 from tensorsyn.runs import NoResult
 
-CONF = Path(__file__).resolve().parents[1] / "conf"
+CONF = conf_dir()
 USER_ERRORS = (DatasetError, FileNotFoundError, NoResult)
 
 

@@ -9,18 +9,16 @@ without finished runs is listed as missing, with the command that fills it.
 
 from __future__ import annotations
 
-import json
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-from hydra.utils import instantiate
 
 from tensorsyn.benchmark import step_records
 from tensorsyn.data import load_dataset, schema
 from tensorsyn.regrasp.report import load_runs as load_regrasp_runs, pair_class, success_cells
 from tensorsyn.results_page import Departure, PagePart, write_page
-from tensorsyn.runs import RUN_RECORD, finished_runs
+from tensorsyn.runs import finished_runs, read_json
 from tensorsyn.stats import t_interval
 from tensorsyn.synergy.report import MSE_HEADER, collect_metrics, table31_verdicts
 
@@ -52,11 +50,6 @@ def _hands(sweep_dir: Path) -> list[str]:
     return sorted(p.name for p in sweep_dir.iterdir() if p.is_dir() and (p / "dataset").is_dir()) if sweep_dir.is_dir() else []
 
 
-def _hand_spec(run_dir: Path):
-    """The hand a run used, rebuilt from the config its run record holds."""
-    return instantiate(json.loads((run_dir / RUN_RECORD).read_text())["config"]["hand"])
-
-
 def yield_part(sweep_dir: Path, hands: list[str]) -> PagePart:
     """Per hand and grasp type: verified grasps of the physics-checked candidates in the hand's dataset."""
     per_hand, types = {}, []
@@ -66,12 +59,11 @@ def yield_part(sweep_dir: Path, hands: list[str]) -> PagePart:
         if not ok:
             notes.append(f"`{name}`: no finished dataset run.")
             continue
-        hand = _hand_spec(ok[0])
-        td, manifest = load_dataset(json.loads((ok[0] / "metrics.json").read_text())["bundled"], hand)
+        td, manifest = load_dataset(read_json(ok[0] / "metrics.json")["bundled"])
         type_ids = td[schema.GRASP_TYPE].argmax(-1)
         verified = td[schema.VERIFIED] if schema.VERIFIED in td.keys() else np.ones(len(td), bool)
         counts = {}
-        for i, t in enumerate(hand.grasp_type_names):
+        for i, t in enumerate(manifest["grasp_types"]):
             mask = type_ids == i
             counts[t] = (int(verified[mask].sum()), int(mask.sum()))
             types += [t] if t not in types else []
@@ -201,7 +193,7 @@ def force_part(sweep_dir: Path, hands: list[str]) -> PagePart:
         if not ok:
             notes.append(f"`{name}`: no finished force run" + (f" ({len(failed)} failed)." if failed else "."))
             continue
-        m = json.loads((ok[0] / "metrics.json").read_text())
+        m = read_json(ok[0] / "metrics.json")
         methods = sorted({k.split("/")[0] for k in m if k.endswith("/success_rate")})
         per = ", ".join(f"{meth} {100 * m[f'{meth}/success_rate']:.0f}% of {m[f'{meth}/valid_episodes']}" for meth in methods)
         lines.append(f"| {name} | {m['episodes']} | {m['invalid']} | {m['no_grasp']} | {m['physics_errors']} | {per} |")

@@ -1,4 +1,5 @@
-"""Resolve ``pkg://<package>/<path>`` references to files inside installed packages.
+"""Resolve ``pkg://<package>/<path>`` references to files inside installed packages, and find the
+config tree.
 
 Hand MJCFs ship inside Python wheels (gymnasium-robotics); configs name them this way so a config
 never holds a machine-specific absolute path and nothing is downloaded.
@@ -10,6 +11,7 @@ import importlib.util
 from pathlib import Path
 
 PKG_SCHEME = "pkg://"
+CONF_PACKAGE = "tensorsyn_conf"  # conf/ as installed by `pip install .` (pyproject.toml package-dir)
 
 
 def resolve_path(ref: str | Path) -> Path:
@@ -25,3 +27,16 @@ def resolve_path(ref: str | Path) -> Path:
     if not path.exists():
         raise FileNotFoundError(f"{ref}: {path} does not exist")
     return path
+
+
+def conf_dir() -> Path:
+    """The Hydra config tree: ``conf/`` beside ``tensorsyn/`` in a checkout (an editable install too),
+    else the copy a wheel installed as package ``tensorsyn_conf``."""
+    checkout = Path(__file__).resolve().parents[1] / "conf"
+    if checkout.is_dir():
+        return checkout
+    try:
+        return resolve_path(f"{PKG_SCHEME}{CONF_PACKAGE}/")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"no config tree: neither {checkout} (a checkout) nor package {CONF_PACKAGE!r} "
+                                f"(`pip install .`) exists") from None

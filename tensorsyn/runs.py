@@ -324,9 +324,9 @@ def start_run(cfg: DictConfig, name: str, run_dir: str | Path | None = None) -> 
     run = Run(cfg, name, path, None, seed)
     _retire_previous(path)
     run._record(RUNNING)
-    if cfg.get("logger") is not None:
-        run.logger = build_logger(cfg.logger, path, name, job=job_identity(cfg, name, job))
     try:
+        if cfg.get("logger") is not None:
+            run.logger = build_logger(cfg.logger, path, name, job=job_identity(cfg, name, job))
         yield run
     except BaseException as e:
         run.close_logger()

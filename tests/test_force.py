@@ -16,7 +16,7 @@ from omegaconf import OmegaConf
 
 from tasks.force import FingertipForceSensors, WristTrajectory
 from tasks.force.sensors import _sensor_frame
-from tensorsyn.sim.scene import PALM_DOWN, build_grasp_scene
+from tensorsyn.sim.scene import build_grasp_scene
 from tests.conftest import CONF
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +34,7 @@ def test_sensors_in_a_held_pinch_match_mujocos_contact_wrenches(shadow, thesis_o
     the world-frame force on each distal segment is what MuJoCo's own ``cfrc_ext`` reports."""
     hold = OmegaConf.load(CONF / "task" / "hold.yaml").task
     obj = thesis_objects[hold.obj]
-    scene = build_grasp_scene(shadow, obj, grasp_physics, "fixed", ((0.0, 0.0, 0.0), PALM_DOWN))
+    scene = build_grasp_scene(shadow, obj, grasp_physics, "fixed")
     q = torch.zeros(shadow.n_joints, dtype=torch.float64)
     for name, angle in hold.posture.items():
         q[shadow.joint_index(name)] = angle

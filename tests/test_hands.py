@@ -79,7 +79,7 @@ def synthetic_hand_config(mjcf: Path) -> dict:
         "name": "tri", "mjcf": str(mjcf), "root_body": "mount", "frame_body": "mount", "joints": joints,
         "fingertips": {"g": "gamma_tipsite", "a": "alpha_tipsite", "b": "beta_tipsite"},
         "grasp_size_tips": ["g", "a"],
-        "palm_body": "base", "palm_normal": [0, -1, 0],
+        "palm_body": "base", "palm_normal": [0, -1, 0], "world_quat": [0.5, 0.5, 0.5, 0.5],
         "digits": {d[0]: [f"{d}{k}" for k in range(3)] for d in ("gamma", "alpha", "beta")},
         "pads": {"g": "g_pad", "a": "a_pad", "b": "b_pad"},
         "points": {"g_pad": _pad("gamma2", 1.0), "a_pad": _pad("alpha2", -1.0), "b_pad": _pad("beta2", -1.0)},

@@ -162,3 +162,12 @@ def test_the_makefile_marks_its_gl_default_and_leaves_the_users(user_gl, expecte
     out = subprocess.run(["make", "-s", "-C", str(ROOT), "--eval", show, "gl"], env=env, capture_output=True,
                          text=True, timeout=30, check=True)
     assert out.stdout.strip() == expected
+
+
+def test_a_logger_that_cannot_be_built_fails_the_run(tmp_path):
+    cfg = OmegaConf.create({"seed": 0, "logger": {"_target_": "no_such_module.Logger"}})
+    with pytest.raises(Exception, match="no_such_module"):
+        with start_run(cfg, "exp", run_dir=tmp_path):
+            pass
+    record = json.loads((tmp_path / "run.json").read_text())
+    assert record["status"] == "failed" and "no_such_module" in record["error"]

@@ -55,7 +55,7 @@ def test_conditioner_offset_shifts_one_label(data):
 
 
 def test_conditioner_missing_key_names_key_and_available_keys(data):
-    with pytest.raises(ValueError, match=r"'object_colour'.*available keys: \[.*'object_shape'"):
+    with pytest.raises(KeyError, match=r"conditioner needs \['object_colour'\].*it has \[.*'object_shape'"):
         Conditioner(["object_colour"])(data.clone())
 
 

@@ -17,7 +17,7 @@ from omegaconf import OmegaConf
 from tensorsyn.sim.arena import GraspArena
 from tasks.hold import HoldTask
 from tensorsyn.sim.props import Prop
-from tensorsyn.sim.scene import PALM_DOWN, build_grasp_scene
+from tensorsyn.sim.scene import build_grasp_scene
 from tensorsyn.rotations import quat_to_matrix
 from tensorsyn.hands import HandKinematics
 from tensorsyn.hands.mjcf import joint_limits
@@ -52,10 +52,18 @@ def _random_posture(hand, seed=0):
     return hand.apply_coupling(lim[:, 0] + (lim[:, 1] - lim[:, 0]) * torch.rand(hand.n_joints, generator=g, dtype=torch.float64))
 
 
-def test_palm_down_turns_palm_normal_to_world_minus_z():
-    r = quat_to_matrix(PALM_DOWN)
-    np.testing.assert_allclose(r @ [0, -1, 0], [0, 0, -1], atol=1e-12)
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "hand").glob("*.yaml")))
+def test_world_quat_turns_palm_down_and_fingers_along_x(name):
+    """Every hand shares the mount convention (fingers +z, palm -y), so one world pose puts each palm down."""
+    cfg = OmegaConf.load(CONF / "hand" / f"{name}.yaml")
+    r = quat_to_matrix(np.asarray(cfg.world_quat, dtype=float))
+    np.testing.assert_allclose(r @ np.asarray(cfg.palm_normal, dtype=float), [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(r @ [0, 0, 1], [1, 0, 0], atol=1e-12)
+
+
+def test_scene_mounts_the_hand_at_its_world_quat(physics):
+    tilted = hydra.utils.instantiate(OmegaConf.load(CONF / "hand/shadow.yaml"), world_quat=[0.9, 0.1, -0.3, 0.2])
+    np.testing.assert_allclose(build_grasp_scene(tilted, None, physics).hand_quat, tilted.world_quat, atol=1e-12)
 
 
 def test_fingertips_match_kinematics_under_hand_pose(hand, scene):

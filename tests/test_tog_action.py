@@ -65,7 +65,7 @@ def test_every_head_holds_the_wrist(shadow, heads):
     g = torch.Generator().manual_seed(0)
     for name, head in heads.items():
         action = torch.rand(256, head.dim, generator=g) * 2 - 1
-        posture = head(torch.cat([action, -torch.ones(1, head.dim), torch.ones(1, head.dim)]))
+        posture = head.to_posture(torch.cat([action, -torch.ones(1, head.dim), torch.ones(1, head.dim)]))
         assert (posture[:, held] == 0).all(), name
         free = [i for i in range(shadow.n_joints) if i not in held]
         assert posture[:, free].std(0).max() > 1e-3, name  # the head does move the rest of the hand

@@ -162,13 +162,13 @@ def test_category_ablation_and_synergy_action(shadow, targets):
     postures = TensorDict({"posture": retarget(grasps["keypoints"])}, batch_size=[grasps.batch_size[0]])
     head = SynergyActionHead(shadow, partial(PCA, latent_dim=2))
     with pytest.raises(RuntimeError, match="call fit"):
-        head(torch.zeros(2))
+        head.to_posture(torch.zeros(2))
     head.fit(postures, seed=0)
     env = tog_env(shadow, head, targets, 3, observe_category=False, rotation=False)
     r = env.rollout(3)
     assert r["action"].shape[-1] == 3 + 2                          # the translation-only variant
     assert r["observation"].shape[-1] == 7 + 24 + 3 + 3 + 4 + 2   # no category one-hot
-    q = head(torch.tensor([[-1.0, -1.0], [1.0, 1.0]]))
+    q = head.to_posture(torch.tensor([[-1.0, -1.0], [1.0, 1.0]]))
     assert (q >= head.limits[:, 0] - 1e-6).all() and (q <= head.limits[:, 1] + 1e-6).all()
 
 

@@ -22,10 +22,10 @@ steps:
   regrasp:
     launcher: regrasp
     over: [hand, seed]
-    # the default set's thumb-opposed types on the box's large side, 8 grasps (the smaller datasets have
-    # fewer than the thesis' 16 there): all 56 ordered pairs x 5 perturbed executions per model
+    # the default set's thumb-opposed types on the box's large side, 5 grasps on every hand (the MPL's
+    # dataset has 5 there, the thesis 16): all 20 ordered pairs x 5 perturbed executions per model
     args: >-
-      hand={hand} seed={seed} grasp_set.n_grasps=8 regrasp.models_from={out}/{hand}/synergy progress=false
+      hand={hand} seed={seed} grasp_set.n_grasps=5 regrasp.models_from={out}/{hand}/synergy progress=false
   force:
     launcher: force
     over: [hand]

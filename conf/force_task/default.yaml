@@ -10,8 +10,11 @@ _partial_: true
 _convert_: all
 hand: ${hand}
 physics: ${physics}
-robot: ${oc.select:robot,null}       # null: the welded wrist; robot=jaco: the hand at the Jaco's wrist
-base_offsets: ${robot_base_offsets}
+wrist:                    # what carries the hand along the waypoints (tasks/force/wrist.py)
+  _target_: tasks.force.wrist.mount
+  _partial_: true           # a fresh one per task: an arm's wrist holds its robot and tracking error
+  robot: ${oc.select:robot,null}     # null: WeldedWrist, the free wrist welded to the mocap target; robot=jaco: ArmWrist
+  base_offsets: ${robot_base_offsets}
 control_timestep: 0.02    # s: the FTS-3 sensors' 50 Hz (physics at physics.timestep)
 condim: 4                 # hand-prop contacts: sliding + torsional friction (a fingertip pad has a contact patch);
                           # condim 3 (no torsion) lets two-finger holds spin about the contact line (cup dropped at let-go)

@@ -3,8 +3,8 @@
 # Kinematically it is the Shadow hand (same link lengths and joint axes; fingertips at the same
 # places relative to the palm), with other names, wider joint limits (e.g. FFJ3 +-0.436 rad,
 # WRJ0 -0.785..0.611), no actuator force limits and an actuator on every joint, J0 included.
-# All eight grasp types are declared: the hand can form each of them (see the datagen counts in
-# docs/adding_a_hand.md).
+# All eight grasp types are declared: the hand can form each of them (the bundled dataset's yield per
+# type: docs/results/hands.md).
 _target_: tensorsyn.hands.HandSpec
 name: adroit
 mjcf: pkg://gymnasium_robotics/envs/assets/adroit_hand/adroit_pen.xml
@@ -36,6 +36,10 @@ fingertips:
 # frame (the palm faces -y of the forearm, like the Shadow hand's mount).
 palm_body: palm
 palm_normal: [0, -1, 0]
+# The mount's orientation in the world (w, x, y, z; gravity -z): 120 deg about (1, 1, 1) takes the
+# mount's palm normal -y to world -z (palm down) and its fingers +z to world +x. Every launcher
+# and task places the hand so (hand.world_quat=... tilts it everywhere at once).
+world_quat: [0.5, 0.5, 0.5, 0.5]
 # Each digit's bodies, base to tip (contacts on these are finger contacts, on palm_body palm contacts).
 digits:
   th: [thproximal, thhub, thmiddle, thdistal]

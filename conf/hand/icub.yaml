@@ -53,6 +53,10 @@ grasp_size_tips: [th, ff]
 roles: {thumb: th, index: ff, middle: mf}
 palm_body: l_hand_palm_link
 palm_normal: [0, -1, 0]   # the conversion orients the palm so that it faces the mount's -y
+# The mount's orientation in the world (w, x, y, z; gravity -z): 120 deg about (1, 1, 1) takes the
+# mount's palm normal -y to world -z (palm down) and its fingers +z to world +x. Every launcher
+# and task places the hand so (hand.world_quat=... tilts it everywhere at once).
+world_quat: [0.5, 0.5, 0.5, 0.5]
 digits:
   th: [l_hand_thumb_proximal_link, l_hand_thumb_medial_link, l_hand_thumb_fingertip_link]
   ff: [l_hand_index_proximal_link, l_hand_index_medial_link, l_hand_index_fingertip_link]

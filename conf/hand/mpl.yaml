@@ -5,7 +5,7 @@
 # `collision_boxes`; the wrist meshes stay), the fingertip sites it lacks are derived from the pad
 # points, and the forearm's stub cylinder, which overlaps the wrist by 1 cm, does not collide with its
 # child (root-child contacts are excluded; tensorsyn/hands/mjcf.py). docs/adding_a_hand.md, "Worked
-# example: the MPL hand", has the choices below and the datagen yield.
+# example: the MPL hand", explains the choices below; docs/results/hands.md has the datagen yield.
 # 22 hinge joints, 13 position actuators (kp 10 in the MJCF): wrist x3, thumb x4, index ABD + MCP,
 # middle MCP, ring MCP, little ABD + MCP. Each finger's PIP and DIP follow its MCP (fixed tendons held
 # by equality constraints), the ring abduction follows the little finger's (a joint equality).
@@ -50,6 +50,10 @@ roles: {thumb: th, index: ff, middle: mf}   # digit roles by fingertip name (Han
 # The palm faces -y of the mount frame (the forearm frame as the mount re-expresses it).
 palm_body: palm
 palm_normal: [0, -1, 0]
+# The mount's orientation in the world (w, x, y, z; gravity -z): 120 deg about (1, 1, 1) takes the
+# mount's palm normal -y to world -z (palm down) and its fingers +z to world +x. Every launcher
+# and task places the hand so (hand.world_quat=... tilts it everywhere at once).
+world_quat: [0.5, 0.5, 0.5, 0.5]
 # Each digit's bodies, base to tip (the knuckles <f>0 carry the abduction and collide).
 digits:
   th: [thumb0, thumb1, thumb2, thumb3]

@@ -34,6 +34,10 @@ fingertips:
 # frame (the palm faces -y of the mount).
 palm_body: robot0:palm
 palm_normal: [0, -1, 0]
+# The mount's orientation in the world (w, x, y, z; gravity -z): 120 deg about (1, 1, 1) takes the
+# mount's palm normal -y to world -z (palm down) and its fingers +z to world +x. Every launcher
+# and task places the hand so (hand.world_quat=... tilts it everywhere at once).
+world_quat: [0.5, 0.5, 0.5, 0.5]
 # Each digit's bodies, base to tip (contacts on these are finger contacts, on palm_body palm contacts).
 digits:
   th: [robot0:thproximal, robot0:thhub, robot0:thmiddle, robot0:thdistal]

@@ -13,7 +13,6 @@ task:
   objects: ${objects}
   obj: box_small                      # a name in the objects group
   mount: fixed                        # fixed | mocap | slides
-  hand_quat: [0.5, 0.5, 0.5, 0.5]     # palm down, fingers along world +x (tensorsyn/sim/scene.py)
   n_substeps: 10                      # physics steps per action: 50 Hz control at dt 0.002
   fall_distance: 0.05                 # m below the start height: terminate (discount 0)
   position_noise: 0.001               # m, uniform per axis, on the object's start position

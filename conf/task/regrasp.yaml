@@ -17,7 +17,6 @@ task:
   n_grasps: 16
   grasp_index: 0                      # which of them the episode starts in
   dataset: null                       # null = the bundled dataset
-  hand_quat: [0.5, 0.5, 0.5, 0.5]     # palm down
   fall_distance: 0.05                 # m below the settled height: terminate (discount 0)
   protocol:                           # timing, thresholds, perturbations: tensorsyn/regrasp/protocol.py
     _target_: tensorsyn.regrasp.RegraspConfig   # (its defaults are conf/regrasp.yaml's)

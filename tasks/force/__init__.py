@@ -3,13 +3,16 @@
 :class:`ForceTask` (the hand on a wrist following recorded waypoints, one prop, supports, a
 simulated person), :class:`ForceExperiment` (one experiment of thesis 4.3.3, ``conf/force_experiment/``),
 :class:`FingertipForceSensors` (the FTS-3 fingertip sensors), :class:`Person` (the handover partner)
-and :class:`WristTrajectory` (the pre-recorded waypoints). The controller and the experiment
+and :class:`WristTrajectory` (the pre-recorded waypoints), :class:`WeldedWrist` and :class:`ArmWrist`
+(what carries the hand along them). The controller and the experiment
 driver are library code: :mod:`tensorsyn.control`.
 """
 
 from tasks.force.person import Person
 from tasks.force.sensors import FingertipForceSensors
-from tasks.force.task import ForceExperiment, ForceTask
+from tasks.force.experiment import ForceExperiment
+from tasks.force.task import ForceTask
 from tasks.force.waypoints import WristTrajectory
+from tasks.force.wrist import ArmWrist, WeldedWrist
 
-__all__ = ["FingertipForceSensors", "ForceExperiment", "ForceTask", "Person", "WristTrajectory"]
+__all__ = ["ArmWrist", "FingertipForceSensors", "ForceExperiment", "ForceTask", "Person", "WeldedWrist", "WristTrajectory"]

@@ -6,6 +6,9 @@ tool positions; the wrist pose follows from both. Interpolating the wrist positi
 swing the grasp centre, 30-40 cm ahead of the Shadow mount, off its path by up to
 |tool| (1 - cos(angle / 2)) during a turn: 4.8 cm down into the place support for a 90 degree turn.
 Before the first and after the last waypoint the pose is held.
+
+:func:`plan` pre-records an experiment's waypoints for a seated grasp (:mod:`tasks.force.seating`),
+:func:`retreat` the move away from a released prop.
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tensorsyn.rotations import quat_rotate
+from tasks.force.seating import lowest_point, rot
+from tensorsyn.objects import ObjectSpec
+from tensorsyn.rotations import matrix_to_quat, quat_rotate
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
@@ -74,3 +79,75 @@ class WristTrajectory:
             if name == phase:
                 return self.times[i - 1]
         raise KeyError(f"no phase {phase!r} in {self.phases[1:]}")
+
+
+def wrist_for(grasp_centre: np.ndarray, centre_world: np.ndarray, rot_wh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Wrist (mount) position and quaternion putting the object centre (``grasp_centre`` in the hand
+    frame) at ``centre_world`` with hand rotation ``rot_wh``."""
+    return centre_world - rot_wh @ grasp_centre, matrix_to_quat(rot_wh)
+
+
+def upward_turn(axis_world: np.ndarray, deg: float, grasp_centre: np.ndarray, centre: np.ndarray, rot0: np.ndarray) -> np.ndarray:
+    """The turn by ``deg`` about the grasp axis, in the sense that leaves the wrist highest:
+    the Shadow mount sits 30-40 cm behind the grasp centre, and the other sense swung it down to
+    the table (3.5 cm above it for the chips can's 90-degree turn), where the place descent drove
+    the forearm into the floor and the tilted hand lifted the can 5 cm instead of setting it down."""
+    turns = [rot(axis_world, sign * deg) for sign in (1.0, -1.0)]
+    return max(turns, key=lambda turn: wrist_for(grasp_centre, centre, turn @ rot0)[0][2])
+
+
+def plan(exp, obj: ObjectSpec, grasp: tuple[np.ndarray, np.ndarray, np.ndarray], obj_rot: np.ndarray,
+         rot0: np.ndarray) -> tuple[WristTrajectory, np.ndarray, np.ndarray | None]:
+    """The wrist waypoints of experiment ``exp`` (a :class:`~tasks.force.experiment.ForceExperiment`)
+    for the seated ``grasp`` (hand-frame centre, rotation, opposition axis), the prop resting at
+    world rotation ``obj_rot`` under the hand at ``rot0``: (trajectory, the object's start centre
+    (world), the place target (None for a handover))."""
+    d, c = exp.durations, np.asarray(grasp[0], dtype=float)
+    axis_world = rot0 @ grasp[2]
+    bottom = lowest_point(obj, obj_rot)
+    if exp.start == "table":
+        centre = np.array([0.0, 0.0, exp.pick_height + bottom])
+    else:
+        centre = np.array([0.0, 0.0, exp.air_height])
+    grasp_at = centre  # the wrist waypoints place the object centre
+    turn = {"none": np.eye(3), "grasp_axis": upward_turn(axis_world, exp.rotation_deg, grasp[0], grasp_at, rot0),
+            "vertical": rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
+    traj = WristTrajectory(tool=c)  # the grasp centre moves on straight lines
+    traj.add(0.0, *wrist_for(grasp[0], grasp_at, rot0), "close").add(d["close"], *wrist_for(grasp[0], grasp_at, rot0), "close")
+    if exp.start == "person":
+        traj.add(d["let_go"], *wrist_for(grasp[0], grasp_at, rot0), "let_go")
+        for i in range(exp.coins):
+            traj.add(d["coin"], *wrist_for(grasp[0], grasp_at, rot0), f"coin_{i + 1}")
+        carried = grasp_at
+    else:
+        lifted = grasp_at + [0.0, 0.0, exp.lift_height]
+        carried = lifted + np.asarray(exp.place_offset, dtype=float)
+        traj.add(d["lift"], *wrist_for(grasp[0], lifted, rot0), "lift")
+        traj.add(d["transport"], *wrist_for(grasp[0], carried, turn @ rot0), "transport")
+    traj.add(d["hold"], *wrist_for(grasp[0], carried, turn @ rot0), "hold")
+    place_target = None
+    if exp.ending == "place":
+        drop = carried[2] - lowest_point(obj, turn @ obj_rot) - exp.support_height + exp.press_depth
+        end = carried - [0.0, 0.0, drop]
+        place_target = carried - [0.0, 0.0, drop - exp.press_depth]
+        traj.add(d["place"], *wrist_for(grasp[0], end, turn @ rot0), "place")
+    else:
+        end = carried
+        traj.add(d["handover"], *wrist_for(grasp[0], end, turn @ rot0), "handover")
+    traj.add(d["open"], *wrist_for(grasp[0], end, turn @ rot0), "open")
+    traj.add(d["retreat"], *wrist_for(grasp[0], end + [0.0, 0.0, exp.retreat_height], turn @ rot0), "retreat")
+    return traj, centre, place_target
+
+
+def retreat(exp, pos: np.ndarray, quat: np.ndarray, push: np.ndarray) -> WristTrajectory:
+    """The move after a release, from the wrist at (``pos``, ``quat``): straight up by ``exp.retreat_height``,
+    after backing off by ``exp.backoff`` along ``push``, the net force with which the prop still pushes
+    the fingertips touching it, where it exceeds ``exp.backoff_force``: lifting straight up dragged the
+    prop along (thrown); a weaker push has no reliable direction (backing off swept the fingers into the can)."""
+    d = exp.durations
+    traj = WristTrajectory().add(0.0, pos, quat, "retreat")
+    if np.linalg.norm(push) > exp.backoff_force:
+        pos = pos + exp.backoff * push / np.linalg.norm(push)
+        traj.add(d["backoff"], pos, quat, "retreat")
+    traj.add(d["retreat"], pos + [0.0, 0.0, exp.retreat_height], quat, "retreat")
+    return traj

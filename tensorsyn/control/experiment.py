@@ -1,11 +1,12 @@
 """The chapter-4 experiment driver: force-control episodes on force tasks, scored one row per episode.
 
 :class:`ForceExperimentRunner` takes built components (Hydra builds them from ``conf/force.yaml``):
-a task factory (``task(obj=..., experiment=...)``, e.g. a partial ``tasks.force.ForceTask``), a
+a task factory (``task(obj=..., experiment=...)`` returning a :class:`~tensorsyn.control.world.ForceWorld`,
+e.g. a partial ``tasks.force.ForceTask``), a
 policy factory (a partial :class:`~tensorsyn.control.SynergyForcePolicy`), a controller factory
 (a partial :class:`~tensorsyn.control.GraspSizeController`), a logger and an output directory.
-The task is used through the methods :class:`tasks.force.ForceTask` provides (``environment``,
-``set_grasp``, ``measure``, ``pause``, ``retreat``, ...); this module never imports it.
+The task is used only through the members :class:`~tensorsyn.control.world.ForceWorld` declares
+(``environment``, ``set_grasp``, ``measure``, ``pause``, ``retreat``, ...); this module never imports tasks/.
 
 Methods: ``feedback`` (grasp + release, thesis 4.2.3), ``no_release`` (the same controller without
 the release logic), ``open_loop`` (a fixed grasp size from the dataset, no force feedback: the
@@ -47,6 +48,7 @@ from tensorsyn.control.keys import (APERTURE_TABLE, F_HIGH, F_LOW, F_NORMAL, F_T
 from tensorsyn.control.plots import plot_signals
 from tensorsyn.control.policy import SynergyForcePolicy
 from tensorsyn.control.results import results_table, summary, write_report
+from tensorsyn.control.world import ForceWorld
 from tensorsyn.data import DatasetError
 from tensorsyn.hands import HandKinematics
 from tensorsyn.runs import atomic_write_text
@@ -164,7 +166,7 @@ class ForceExperimentRunner:
     samples of filtered normal force under ``released_force`` or after ``release_timeout``; the hand then opens to g_max and retreats.
     """
 
-    def __init__(self, *, task: Callable[..., Any], policy: Callable[..., SynergyForcePolicy],
+    def __init__(self, *, task: Callable[..., ForceWorld], policy: Callable[..., SynergyForcePolicy],
                  controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
                  latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, max_misalignment: float, squeeze_range: float, released_force: float, released_steps: int,
                  release_timeout: float, max_release_speed: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
@@ -219,8 +221,7 @@ class ForceExperimentRunner:
                         rows.append({**key, "valid": False, "invalid_reason": f"unreachable pose: {err}", **_FAILED_SETUP})
                         continue
                     row = {**key, **metrics, **({"gain": controller.gain} if controller is not None else {})}
-                    if task.robot is not None:  # how well the arm followed the waypoints (the welded wrist: < 1 mm)
-                        row.update(task.tracking_error())
+                    row.update(task.tracking_error())  # an arm: how well it followed the waypoints (the welded wrist: none)
                     self._log(row, signals)
                     if self.plots and self.out_dir is not None:
                         row["plot"] = str(plot_signals(
@@ -275,12 +276,12 @@ class ForceExperimentRunner:
                 self.logger.log_scalar(f"{tag}/metric/{key}", float(value), step=0)
 
     # ---- one episode -------------------------------------------------------------------------------
-    def _squeeze(self, task) -> float:
+    def _squeeze(self, task: ForceWorld) -> float:
         """The experiment's ``squeeze`` where it sets one, else ``runner.squeeze``."""
-        own = getattr(task.experiment, "squeeze", None)
+        own = task.experiment.squeeze
         return self.squeeze if own is None else float(own)
 
-    def _latent(self, task, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int, bool]:
+    def _latent(self, task: ForceWorld, policy: SynergyForcePolicy, recorded: RecordedGrasp, seed: int) -> tuple[torch.Tensor, int, bool]:
         """(latent point [1, latent_dim], prior samples rejected, whether it is admissible). ``prior``:
         the first of ``candidates`` seeded N(0, I) samples whose decoded family is :func:`admissible`
         for the prop and whose squeeze at contact is opposed: the task's ``squeeze_misalignment``
@@ -315,7 +316,7 @@ class ForceExperimentRunner:
                                  f"with facing pads (runner.min_facing={self.min_facing}) whose squeeze is opposed "
                                  f"(runner.max_misalignment={self.max_misalignment} deg)")
 
-    def _start(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
+    def _start(self, task: ForceWorld, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
         """Latent point, grasp-size limits and the reset environment. The hand opens where the
         family's pads are the prop's width + ``clearance`` apart (further, 5 mm at a time, until the
         pre-grasp hand clears the prop)."""
@@ -357,7 +358,7 @@ class ForceExperimentRunner:
         return env, ts, td, dict(g_contact=g_contact, g_open=g_open, g_fixed=g_fixed, g_min=g_min, g_max=max(hi, g_open),
                                  latent_rejections=rejected, latent_admissible=fits)
 
-    def episode(self, task, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
+    def episode(self, task: ForceWorld, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
                 seed: int) -> tuple[dict[str, np.ndarray], dict[str, float]]:
         """One episode from the ``recorded`` grasp: (per-step signals, metrics)."""
         env, ts, td, sizes = self._start(task, policy, method, recorded, seed)

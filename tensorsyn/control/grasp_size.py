@@ -41,11 +41,15 @@ the policy keeps sending the last good posture.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+
+from tensorsyn.contracts import KeyContract, check_present, check_range, check_rotation_matrix
 
 from tensorsyn.control.keys import (ARMED, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, F_WORLD, FAULT, FINGERTIP_FORCE,
                                     FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE, LOAD_COUNT, RELEASE_ENABLED)
@@ -54,9 +58,10 @@ GRASP, RELEASE = 0, 1
 FAULT_POLICIES = ("error", "hold")
 TANGENTIAL = ("sum", "mean")
 RELEASE_TESTS = ("tangential", "net")
+MAX_FORCE = 100.0  # N: a fingertip reading above this is not newtons (mN, a sensor's raw counts)
 
 
-class GraspSizeController(TensorDictModuleBase):
+class GraspSizeController(KeyContract, TensorDictModuleBase):
     """fingertip_force [*B, n_tips, 3] (+ fingertip_rotation [*B, n_tips, 3, 3]) -> grasp_size, grasp_state.
 
     ``fingertip_rotation`` maps each fingertip frame to the world; ``tips`` are the indices of the
@@ -100,8 +105,29 @@ class GraspSizeController(TensorDictModuleBase):
         self.release, self.release_min_force, self.on_fault = bool(release), float(release_min_force), on_fault
         self.arm_samples = int(arm_samples)
         self.register_buffer("gravity_dir", g / g.norm())
-        self.in_keys = [FINGERTIP_FORCE, FINGERTIP_ROTATION, GRASP_SIZE, GRASP_STATE, F_TANGENTIAL, F_NORMAL, F_WORLD, ARMED, LOAD_COUNT, RELEASE_ENABLED]
-        self.out_keys = [GRASP_SIZE, GRASP_STATE, F_TANGENTIAL, F_NORMAL, F_WORLD, ARMED, LOAD_COUNT, F_LOW, F_HIGH, FAULT]
+        self._init_keys()
+
+    @dataclass
+    class _AcceptedKeys:
+        fingertip_force: NestedKey = FINGERTIP_FORCE
+        fingertip_rotation: NestedKey = FINGERTIP_ROTATION
+        grasp_size: NestedKey = GRASP_SIZE
+        grasp_state: NestedKey = GRASP_STATE
+        f_t: NestedKey = F_TANGENTIAL
+        f_n: NestedKey = F_NORMAL
+        f_world: NestedKey = F_WORLD
+        armed: NestedKey = ARMED
+        load_count: NestedKey = LOAD_COUNT
+        release_enabled: NestedKey = RELEASE_ENABLED
+        f_low: NestedKey = F_LOW
+        f_high: NestedKey = F_HIGH
+        fault: NestedKey = FAULT
+
+    def _keys_in_out(self):
+        k = self.tensor_keys
+        state = [k.grasp_size, k.grasp_state, k.f_t, k.f_n, k.f_world, k.armed, k.load_count]
+        return ([k.fingertip_force, k.fingertip_rotation, *state, *([k.release_enabled] if self.release else [])],
+                [*state, k.f_low, k.f_high, k.fault])
 
     def set_limits(self, g_min: float, g_max: float) -> None:
         """New clamp bounds (m), e.g. per object: g_max is where an episode starts."""
@@ -111,37 +137,44 @@ class GraspSizeController(TensorDictModuleBase):
 
     def reset(self, batch_size: Sequence[int] = (), grasp_size: float | None = None) -> TensorDict:
         """Initial state: GRASP at ``grasp_size`` (default g_max), filters at zero, release not armed."""
-        b = tuple(batch_size)
+        b, k = tuple(batch_size), self.tensor_keys
         g = self.g_max if grasp_size is None else float(grasp_size)
         return TensorDict({
-            GRASP_SIZE: torch.full(b, min(max(g, self.g_min), self.g_max), dtype=torch.float64),
-            GRASP_STATE: torch.full(b, GRASP, dtype=torch.int64),
-            F_TANGENTIAL: torch.zeros(b, dtype=torch.float64), F_NORMAL: torch.zeros(b, dtype=torch.float64),
-            F_WORLD: torch.zeros(*b, 3, dtype=torch.float64), ARMED: torch.zeros(b, dtype=torch.bool),
-            LOAD_COUNT: torch.zeros(b, dtype=torch.int64), RELEASE_ENABLED: torch.ones(b, dtype=torch.bool),
-            F_LOW: torch.zeros(b, dtype=torch.float64), F_HIGH: torch.zeros(b, dtype=torch.float64),
-            FAULT: torch.zeros(b, dtype=torch.bool),
+            k.grasp_size: torch.full(b, min(max(g, self.g_min), self.g_max), dtype=torch.float64),
+            k.grasp_state: torch.full(b, GRASP, dtype=torch.int64),
+            k.f_t: torch.zeros(b, dtype=torch.float64), k.f_n: torch.zeros(b, dtype=torch.float64),
+            k.f_world: torch.zeros(*b, 3, dtype=torch.float64), k.armed: torch.zeros(b, dtype=torch.bool),
+            k.load_count: torch.zeros(b, dtype=torch.int64), k.release_enabled: torch.ones(b, dtype=torch.bool),
+            k.f_low: torch.zeros(b, dtype=torch.float64), k.f_high: torch.zeros(b, dtype=torch.float64),
+            k.fault: torch.zeros(b, dtype=torch.bool),
         }, batch_size=b)
 
     def _reading(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(forces, rotations, per-row finite mask), after the shape checks."""
-        f = td.get(FINGERTIP_FORCE).to(torch.float64)
-        r = td.get(FINGERTIP_ROTATION).to(torch.float64)
+        """(forces, rotations, per-row finite mask), after the presence, shape, unit and rotation checks."""
+        k = self.tensor_keys
+        check_present(td, self.in_keys, "GraspSizeController")
+        f = td.get(k.fingertip_force).to(torch.float64)
+        r = td.get(k.fingertip_rotation).to(torch.float64)
         batch = tuple(td.batch_size)
         if f.shape != (*batch, self.n_tips, 3):
-            raise ValueError(f"{FINGERTIP_FORCE} has shape {list(f.shape)}; expected {[*batch, self.n_tips, 3]} "
+            raise ValueError(f"{k.fingertip_force} has shape {list(f.shape)}; expected {[*batch, self.n_tips, 3]} "
                              f"(a fingertip is missing or extra)")
         if r.shape != (*batch, self.n_tips, 3, 3):
-            raise ValueError(f"{FINGERTIP_ROTATION} has shape {list(r.shape)}; expected {[*batch, self.n_tips, 3, 3]}")
+            raise ValueError(f"{k.fingertip_rotation} has shape {list(r.shape)}; expected {[*batch, self.n_tips, 3, 3]}")
         used = f[..., self.tips, :]
+        check_range(td, k.fingertip_force, 0.0, MAX_FORCE, "N", "GraspSizeController", value=used.norm(dim=-1),
+                    what="magnitudes at the grasp's fingertips",
+                    hint="forces are in newtons, not mN; no fingertip of a hand presses that hard")
+        check_rotation_matrix(td, k.fingertip_rotation, "GraspSizeController", value=r[..., self.tips, :, :])
         finite = torch.isfinite(used).all(-1).all(-1) & torch.isfinite(r[..., self.tips, :, :]).flatten(-3).all(-1)
         if not bool(finite.all()) and self.on_fault == "error":
             bad = sorted({self.tips[i] for i in torch.nonzero(~torch.isfinite(used).all(-1))[:, -1].tolist()})
-            raise ValueError(f"{FINGERTIP_FORCE}: non-finite reading at fingertip indices {bad or 'rotation'}; "
+            raise ValueError(f"{k.fingertip_force}: non-finite reading at fingertip indices {bad or 'rotation'}; "
                              f"set controller.on_fault=hold to hold the last posture instead")
         return torch.nan_to_num(f), torch.nan_to_num(r), finite
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
+        k = self.tensor_keys
         f, rot, finite = self._reading(td)
         f, rot = f[..., self.tips, :], rot[..., self.tips, :, :]
         tangential = f.clone()
@@ -154,21 +187,21 @@ class GraspSizeController(TensorDictModuleBase):
             f_world_raw = (rot @ f.unsqueeze(-1)).squeeze(-1).sum(-2)
         f_n_raw = f[..., 2].mean(-1)
 
-        f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(F_TANGENTIAL)
-        f_n = self.alpha_n * f_n_raw + (1 - self.alpha_n) * td.get(F_NORMAL)
-        f_world = self.alpha_t * f_world_raw + (1 - self.alpha_t) * td.get(F_WORLD)
+        f_t = self.alpha_t * f_t_raw + (1 - self.alpha_t) * td.get(k.f_t)
+        f_n = self.alpha_n * f_n_raw + (1 - self.alpha_n) * td.get(k.f_n)
+        f_world = self.alpha_t * f_world_raw + (1 - self.alpha_t) * td.get(k.f_world)
 
         f_low = self.gain * f_t + self.f_offset                        # eq. 4.1
         f_high = f_low + self.width
         dg_grasp = -self.K * (f_low - f_n).clamp_min(0) + self.K * (f_n - f_high).clamp_min(0)  # eq. 4.2
         dg_release = self.K * f_n                                        # eq. 4.3
 
-        state = td.get(GRASP_STATE)
-        armed, count = td.get(ARMED), td.get(LOAD_COUNT)
+        state = td.get(k.grasp_state)
+        armed, count = td.get(k.armed), td.get(k.load_count)
         if self.release:
             magnitude = f_world.norm(dim=-1)
             cos = (f_world @ self.gravity_dir) / magnitude.clamp_min(1e-12)
-            enabled = td.get(RELEASE_ENABLED)
+            enabled = td.get(k.release_enabled)
             if self.release_test == "tangential":
                 upward = enabled & (magnitude > 0) & (cos < 0)            # angle > 90 degrees, strictly
             else:
@@ -177,15 +210,15 @@ class GraspSizeController(TensorDictModuleBase):
                 armed = armed | (count >= self.arm_samples)
                 upward = loaded & (cos < 0) & armed
             state = torch.where((state == GRASP) & upward, torch.full_like(state, RELEASE), state)
-        g_old = td.get(GRASP_SIZE)
+        g_old = td.get(k.grasp_size)
         g = g_old + torch.where(state == RELEASE, dg_release, dg_grasp)
         g = g.clamp(self.g_min, self.g_max)
 
         keep = ~finite  # a faulty reading freezes everything
-        out = {GRASP_SIZE: torch.where(keep, g_old, g), GRASP_STATE: torch.where(keep, td.get(GRASP_STATE), state),
-               F_TANGENTIAL: torch.where(keep, td.get(F_TANGENTIAL), f_t), F_NORMAL: torch.where(keep, td.get(F_NORMAL), f_n),
-               F_WORLD: torch.where(keep.unsqueeze(-1), td.get(F_WORLD), f_world),
-               ARMED: torch.where(keep, td.get(ARMED), armed), LOAD_COUNT: torch.where(keep, td.get(LOAD_COUNT), count), F_LOW: f_low, F_HIGH: f_high, FAULT: keep}
+        out = {k.grasp_size: torch.where(keep, g_old, g), k.grasp_state: torch.where(keep, td.get(k.grasp_state), state),
+               k.f_t: torch.where(keep, td.get(k.f_t), f_t), k.f_n: torch.where(keep, td.get(k.f_n), f_n),
+               k.f_world: torch.where(keep.unsqueeze(-1), td.get(k.f_world), f_world),
+               k.armed: torch.where(keep, td.get(k.armed), armed), k.load_count: torch.where(keep, td.get(k.load_count), count), k.f_low: f_low, k.f_high: f_high, k.fault: keep}
         for key, value in out.items():
             td.set(key, value)
         return td

@@ -4,7 +4,7 @@ from tensorsyn.data.schema import GRASP_SIZE, GRASP_TYPE, POSTURE
 
 FINGERTIP_FORCE = "fingertip_force"          # [.., n_tips, 3] N, each fingertip's frame, z = normal (pressing > 0)
 FINGERTIP_ROTATION = "fingertip_rotation"    # [.., n_tips, 3, 3] fingertip frame -> world
-GRASP_STATE = "grasp_state"                  # [..] int64: GRASP 0, RELEASE 1
+GRASP_STATE = ("controller", "grasp_state")  # [..] int64: GRASP 0, RELEASE 1
 F_TANGENTIAL = ("controller", "f_t")         # filtered tangential force of eq. 4.1 (N, see grasp_size.py)
 F_NORMAL = ("controller", "f_n")             # filtered mean normal force (N)
 F_WORLD = ("controller", "f_world")          # filtered world-frame force the release test reads (N): net tangential or net

@@ -25,11 +25,14 @@ posture is repeated (and ``controller.fault`` set), otherwise a ``ValueError`` i
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
+
+from tensorsyn.contracts import KeyContract, check_present, check_range, check_width, make_accepted_keys
 
 from tensorsyn.control.grasp_size import FAULT_POLICIES, GraspSizeController
 from tensorsyn.control.keys import APERTURE_TABLE, FAULT, GRASP_SIZE, GRASP_TYPE, POSTURE
@@ -37,6 +40,7 @@ from tensorsyn.hands import HandKinematics, HandSpec
 from tensorsyn.synergy.keys import CONDITION, SYNERGY_Z
 
 REQUIRED_CONDITION = (GRASP_TYPE, GRASP_SIZE)
+MAX_GRASP_SIZE = 0.5  # m: no hand's fingertips open half a metre; a grasp size above it is in cm or mm
 
 
 def interp(x: torch.Tensor, xp: torch.Tensor, fp: torch.Tensor) -> torch.Tensor:
@@ -63,7 +67,7 @@ def trained_grasp_sizes(model, grasp_type: torch.Tensor) -> tuple[float, float]:
     return float(sizes.min()), float(sizes.max())
 
 
-class SynergyForcePolicy(TensorDictModuleBase):
+class SynergyForcePolicy(KeyContract, TensorDictModuleBase):
     """(fingertip_force, fingertip_rotation, controller state) [B] -> grasp_size, grasp_state, posture [B].
 
     Built by Hydra as a partial (``conf/force_policy/synergy.yaml``): the driver completes it with
@@ -95,8 +99,22 @@ class SynergyForcePolicy(TensorDictModuleBase):
         self.conditions = torch.linspace(float(condition_range[0]), float(condition_range[1]), int(condition_points))
         self.conditioner = model.conditioner
         self.decoder = model.decoder
-        self.in_keys = list(controller.in_keys) if controller is not None else [GRASP_SIZE]
-        self.out_keys = (list(controller.out_keys) if controller is not None else []) + [POSTURE]
+        # the controller's keys (remapped through it) and the policy's own; reset also writes grasp_type
+        own = {"grasp_size": GRASP_SIZE, "grasp_type": GRASP_TYPE, "synergy_z": SYNERGY_Z, "posture": POSTURE,
+               "aperture": APERTURE_TABLE, "fault": FAULT}
+        controller_keys = dataclasses.asdict(controller.tensor_keys) if controller is not None else {}
+        self._init_keys(make_accepted_keys({**controller_keys, **{k: v for k, v in own.items() if k not in controller_keys}}))
+
+    def _keys_in_out(self):
+        k = self.tensor_keys
+        own = [k.synergy_z, k.posture, *([k.aperture] if self.aperture else [])]
+        if not self.feedback:
+            return [k.grasp_size, *own], [k.posture, k.fault]
+        return [*self.controller.in_keys, *own], [*self.controller.out_keys, k.posture]
+
+    def _on_set_keys(self, remap: dict) -> None:
+        if self.feedback:
+            self.controller.set_keys(**{n: key for n, key in remap.items() if n in self.controller.accepted_keys()})
 
     @property
     def feedback(self) -> bool:
@@ -120,16 +138,16 @@ class SynergyForcePolicy(TensorDictModuleBase):
     def reset(self, z: torch.Tensor, grasp_size: torch.Tensor) -> TensorDict:
         """Start of GRASP for ``z`` [B, latent_dim] at ``grasp_size`` [B] (clamped to the controller's
         bounds): controller state, latent points, aperture tables and the first postures."""
-        b = len(z)
+        b, k = len(z), self.tensor_keys
         grasp_size = torch.as_tensor(grasp_size, dtype=torch.float64).expand(b)
         if self.feedback:
             td = self.controller.reset((b,))
-            td.set(GRASP_SIZE, grasp_size.clamp(self.controller.g_min, self.controller.g_max))
+            td.set(k.grasp_size, grasp_size.clamp(self.controller.g_min, self.controller.g_max))
         else:
-            td = TensorDict({GRASP_SIZE: grasp_size.clone()}, [b])
-        td.set(SYNERGY_Z, z.float())
-        td.set(GRASP_TYPE, self.grasp_type.expand(b, -1))
-        td.set(POSTURE, torch.full((b, self.model.hand.n_joints), float("nan")))
+            td = TensorDict({k.grasp_size: grasp_size.clone()}, [b])
+        td.set(k.synergy_z, z.float())
+        td.set(k.grasp_type, self.grasp_type.expand(b, -1))
+        td.set(k.posture, torch.full((b, self.model.hand.n_joints), float("nan")))
         if self.aperture:
             fk = self._kinematics.grasp_size(self.postures(td, self.conditions.expand(b, -1)).flatten(0, 1).double())
             table = torch.cummax(fk.reshape(b, -1), -1).values
@@ -139,54 +157,66 @@ class SynergyForcePolicy(TensorDictModuleBase):
                                  f"aperture over grasp_size condition {self.conditions[0].item():.3f}-"
                                  f"{self.conditions[-1].item():.3f} (rows {torch.nonzero(span < 1e-3).flatten().tolist()}): "
                                  f"it ignores its grasp-size condition (train longer, or aperture=false)")
-            td.set(APERTURE_TABLE, table)
+            td.set(k.aperture, table)
         return self.decode(td, first=True)
 
     def aperture_range(self, td: TensorDictBase) -> torch.Tensor:
         """[B, 2] (smallest, largest) fingertip aperture (m) each row's posture family reaches."""
-        table = td.get(APERTURE_TABLE)
+        table = td.get(self.tensor_keys.aperture)
         return torch.stack([table[:, 0], table[:, -1]], -1)
 
     def condition(self, td: TensorDictBase, sizes: torch.Tensor) -> torch.Tensor:
         """The cVAE grasp-size condition for commanded grasp sizes [B, n] (the identity unless ``aperture``)."""
         if not self.aperture:
             return sizes
-        table = td.get(APERTURE_TABLE)
+        table = td.get(self.tensor_keys.aperture)
         cond = self.conditions.double()
         cols = [interp(sizes[:, k].double(), table, cond) for k in range(sizes.shape[1])]
         return torch.stack(cols, -1).to(sizes.dtype)
 
     def decode(self, td: TensorDictBase, first: bool = False) -> TensorDictBase:
-        """Postures [B, n_joints] for the TensorDict's grasp sizes and grasp type, at the rows' latent points."""
-        last = td.get(POSTURE)
-        sizes = td.get(GRASP_SIZE)
+        """Postures [B, n_joints] for the TensorDict's grasp sizes and grasp type, at the rows' latent points
+        (``fault`` marks the rows that repeat their last posture)."""
+        k = self.tensor_keys
+        check_present(td, [key for key in self.in_keys if key not in self._controller_in_keys()], "SynergyForcePolicy")
+        last = check_width(td, k.posture, self.model.hand.n_joints, "the last posture, radians", "SynergyForcePolicy")
+        sizes = td.get(k.grasp_size)
+        check_range(td, k.grasp_size, -MAX_GRASP_SIZE, MAX_GRASP_SIZE, "m", "SynergyForcePolicy",
+                    hint="grasp sizes are fingertip distances in metres, not cm or mm")
         posture = self.postures(td, self.condition(td, sizes.unsqueeze(-1)))[:, 0]
         bad = ~torch.isfinite(posture).all(-1)
         if bool(bad.any()):
             if self.on_fault == "error" or first:
                 raise ValueError(f"the decoder returned a non-finite posture at grasp_size={sizes[bad].tolist()}")
             posture = torch.where(bad.unsqueeze(-1), last, posture)
-            td.set(FAULT, bad | td.get(FAULT, torch.zeros_like(bad)))
-        td.set(POSTURE, posture)
+        td.set(k.fault, bad | td.get(k.fault, torch.zeros_like(bad)))
+        td.set(k.posture, posture)
         return td
+
+    def _controller_in_keys(self) -> list:
+        """The controller's own inputs (its forward checks them); the policy checks the rest."""
+        return list(self.controller.in_keys) if self.feedback else []
 
     def postures(self, td: TensorDictBase, conditions: torch.Tensor) -> torch.Tensor:
         """Postures [B, n, n_joints] at grasp-size condition values ``conditions`` [B, n], with each row's
         latent point and the grasp type."""
         b, n = conditions.shape
+        z = check_width(td, self.tensor_keys.synergy_z, self.model.latent_dim, "latent point", "SynergyForcePolicy")
         batch = TensorDict({GRASP_SIZE: conditions.reshape(-1).to(torch.float32),
                             GRASP_TYPE: self.grasp_type.expand(b * n, -1),
-                            SYNERGY_Z: td.get(SYNERGY_Z).repeat_interleave(n, 0)}, [b * n])
+                            SYNERGY_Z: z.repeat_interleave(n, 0)}, [b * n])
         with torch.no_grad():
             return self.decoder(self.conditioner(batch)).get(POSTURE).reshape(b, n, -1)
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         if not self.feedback:
             return self.decode(td)
-        last = td.get(POSTURE)
+        k = self.tensor_keys
+        check_present(td, self.in_keys, "SynergyForcePolicy")
+        last = td.get(k.posture)
         self.controller(td)
-        fault = td.get(FAULT)
+        fault = td.get(k.fault)
         td = self.decode(td)
         if bool(fault.any()):  # nothing trustworthy to decode from: hold the row's last posture
-            td.set(POSTURE, torch.where(fault.unsqueeze(-1), last, td.get(POSTURE)))
+            td.set(k.posture, torch.where(fault.unsqueeze(-1), last, td.get(k.posture)))
         return td

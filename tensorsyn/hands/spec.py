@@ -87,6 +87,8 @@ class HandSpec:
     the outward palm normal to -y; the loader re-expresses the root's contents by it. Left out, the
     root body is only put at the origin with identity orientation. ``collision_boxes`` names mesh collision
     geoms (or bodies) that are fitted with a box, not a capsule (:mod:`tensorsyn.hands.mjcf`).
+    ``world_quat`` (w, x, y, z) is the mount's orientation in a world where gravity is -z: where every
+    launcher and task puts the hand (palm down for the shared mount convention below).
     ``roles`` maps a digit role of :data:`ROLES` to the fingertip playing it (``{thumb: th, index: ff,
     middle: mf}``): what a task asks for by role (:meth:`role_tips`) never depends on the order of ``fingertips``.
     Body names are checked against the MJCF when it is compiled (:func:`tensorsyn.hands.hand_model`).
@@ -105,6 +107,7 @@ class HandSpec:
     palm_normal: Sequence[float]
     digits: Mapping[str, Sequence[str]]
     pads: Mapping[str, str]
+    world_quat: Sequence[float]
     coupled: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fixed_joints: Sequence[str] = ()
     gravcomp: bool = True
@@ -138,6 +141,11 @@ class HandSpec:
         if normal.shape != (3,) or not torch.isfinite(normal).all() or normal.norm() < 1e-9:
             raise ValueError(f"hand {self.name!r}: palm_normal must be a non-zero 3-vector, got {list(self.palm_normal)}")
         self.palm_normal = tuple((normal / normal.norm()).tolist())
+        quat = torch.as_tensor(list(self.world_quat), dtype=torch.float64)
+        if quat.shape != (4,) or not torch.isfinite(quat).all() or quat.norm() < 1e-9:
+            raise ValueError(f"hand {self.name!r}: world_quat must be a non-zero quaternion (w, x, y, z), "
+                             f"got {list(self.world_quat)}")
+        self.world_quat = tuple((quat / quat.norm()).tolist())
         self.digits = {str(d): [str(b) for b in bodies] for d, bodies in dict(self.digits).items()}
         for d, bodies in self.digits.items():
             if not bodies:

@@ -48,8 +48,8 @@ class RegraspExecutor(BatchedPhysics):
     """Runs the regrasp protocol for batches of executions on ``nthread`` rollout threads."""
 
     def __init__(self, hand: HandSpec, obj: ObjectSpec, physics: PhysicsOptions, cfg: RegraspConfig,
-                 hand_quat=(0.5, 0.5, 0.5, 0.5), *, nthread: int = 2, chunk: int = 120):
-        super().__init__(hand, physics, nthread=nthread, hand_pose=((0.0, 0.0, 0.0), hand_quat))
+                 *, nthread: int = 2, chunk: int = 120):
+        super().__init__(hand, physics, nthread=nthread)  # the mount at hand.world_quat
         self.cfg, self.chunk = cfg, int(chunk)
         self.scene, _ = self.scene_for(obj)
         self._base_friction = self.scene.model.geom_friction.copy()

@@ -10,22 +10,32 @@ generates and which keys condition it:
   ``rotation_head`` (vmf / nn).
 
 Keys (docs/design.md): ``grasp_type`` (Gt, one-hot), ``grasp_size`` (Gs, m), ``object_type`` (Ot, one-hot
-over the training objects), ``object_grasp_size`` (Os, m), ``posture`` (Gc), ``position`` (Gpos, hand
-frame, m), ``rotation`` (Grot). Every key is normalised inside: postures by the training mean and
-one overall scale, positions into the unit sphere (thesis 5.2.2), sizes standardised.
+over the training objects), ``object_grasp_size`` (Os, m), ``posture`` (Gc, rad), ``position`` (Gpos, hand
+frame, m), ``rotation`` (Grot, unit quaternion). Every key is normalised inside: postures by the training
+mean and one overall scale, positions into the unit sphere (thesis 5.2.2), sizes standardised.
+
+The sampler and each stage are TensorDict modules with a key contract (:mod:`tensorsyn.contracts`):
+``set_keys(position=("grasp", "p"))`` remaps a key, ``in_keys`` / ``out_keys`` are complete, and each
+input is checked at the boundary (width, one-hot rows, metres, unit quaternions). The random draws
+come from the ``generator`` argument of the call (the global torch RNG when it is None), so the same
+seeded generator gives the same grasps.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import warnings
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from tensordict.nn import TensorDictModule, TensorDictSequential
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
 from torch import nn
 
+from tensorsyn.contracts import KeyContract, check_one_hot, check_present, check_range, check_width
 from tensorsyn.data import schema
 from tensorsyn.sampling import vmf
 from tensorsyn.sampling.cvae import ROTATION, PartsCVAE
@@ -46,6 +56,28 @@ CHECKPOINT = "sampler.pt"
 # mapping gives other constants.
 THESIS_OFFSETS = {schema.GRASP_SIZE: -0.005, schema.OBJECT_GRASP_SIZE: 0.01}
 OFFSET_RULES = ("data", "thesis")
+# Plausible ranges of the metric inputs: a value outside them is in another unit, not an extrapolation.
+SIZE_RANGE_M = (0.0, 0.3)  # grasp and object grasp sizes: a hand's aperture; 2-8 would be centimetres
+POSITION_RANGE_M = (-1.0, 1.0)  # the object in the hand frame, per coordinate
+POSTURE_RANGE_RAD = (-2 * math.pi, 2 * math.pi)  # joint angles; tens of units would be degrees
+QUATERNION_TOLERANCE = 1e-3
+MEANING = {schema.GRASP_TYPE: "one-hot over the hand's grasp types", OBJECT_TYPE: "one-hot over the training objects",
+           schema.POSTURE: "joint angles, rad", schema.POSITION: "object position in the hand frame, m",
+           ROTATION: "unit quaternion (w, x, y, z)"}
+CONDITION_HINT = "GraspSampler.condition(grasp_type, object, side_size) builds the conditions"
+
+
+@dataclasses.dataclass
+class _SamplerKeys:
+    """The keys the sampler reads and writes; a field per part or condition name of ``stages``."""
+
+    grasp_type: NestedKey = schema.GRASP_TYPE
+    grasp_size: NestedKey = schema.GRASP_SIZE
+    object_type: NestedKey = OBJECT_TYPE
+    object_grasp_size: NestedKey = schema.OBJECT_GRASP_SIZE
+    posture: NestedKey = schema.POSTURE
+    position: NestedKey = schema.POSITION
+    rotation: NestedKey = ROTATION
 
 
 def check_offsets(rule) -> str | dict[str, float]:
@@ -97,23 +129,42 @@ class _Normaliser(nn.Module):
         return y * self.scale + self.shift
 
 
-class _Stage(nn.Module):
-    """Tensor adapter: condition tensors (raw units) -> parts (raw units), sampling z from the prior."""
+class SamplerStage(KeyContract, TensorDictModuleBase):
+    """One stage as a TensorDict module: its condition keys (raw units) -> its parts (raw units), z drawn
+    from the prior with the call's ``generator``. Built by :meth:`GraspSampler.stage` with the
+    sampler's keys; ``set_keys`` remaps this stage only."""
+
+    _AcceptedKeys = _SamplerKeys
 
     def __init__(self, sampler: "GraspSampler", name: str):
         super().__init__()
         self.sampler, self.name = sampler, name
+        self._init_keys(dataclasses.replace(sampler.tensor_keys))
 
-    def forward(self, *conditions):
+    def _keys_in_out(self):
+        spec = self.sampler.stages[self.name]
+        return ([getattr(self.tensor_keys, c) for c in spec["condition"]],
+                [getattr(self.tensor_keys, t) for t in spec["targets"]])
+
+    def forward(self, tensordict: TensorDictBase, generator: torch.Generator | None = None) -> TensorDictBase:
         s = self.sampler
         spec = s.stages[self.name]
+        conditions = s.check_inputs(tensordict, spec["condition"], self.tensor_keys, f"sampler stage {self.name!r}")
         c = torch.cat([s.norm[k](v.to(torch.float32).reshape(len(v), -1)) for k, v in zip(spec["condition"], conditions)], -1)
-        out = s.nets[self.name].sample(c, s.generator)
-        return tuple(out[t] if t == ROTATION else s.norm[t].inverse(out[t]) for t in spec["targets"])
+        out = s.nets[self.name].sample(c, generator)
+        for t in spec["targets"]:
+            tensordict.set(getattr(self.tensor_keys, t), out[t] if t == ROTATION else s.norm[t].inverse(out[t]))
+        return tensordict
 
 
-class GraspSampler(nn.Module):
-    """Stages of cVAEs over (posture, position, rotation), conditioned per ``stages``; fit, sample, save."""
+class GraspSampler(KeyContract, TensorDictModuleBase):
+    """Stages of cVAEs over (posture, position, rotation), conditioned per ``stages``; fit, sample, save.
+
+    As a TensorDict module it reads the first stages' conditions (``in_keys``) and writes the three
+    parts (``out_keys``); ``sampler(td, generator=g)`` is :meth:`sample`.
+    """
+
+    _AcceptedKeys = _SamplerKeys
 
     def __init__(self, hand, stages: Mapping[str, Mapping[str, Sequence[str]]], rotation_head: str = "vmf",
                  latent_dim: int = 4, hidden: Sequence[int] = (64, 64), epochs: int = 200, batch_size: int = 128,
@@ -129,10 +180,15 @@ class GraspSampler(nn.Module):
         self.epochs, self.batch_size, self.lr, self.kl_weight = int(epochs), int(batch_size), float(lr), float(kl_weight)
         self.test_offsets = check_offsets(test_offsets)
         self._check_stages()
-        self.generator: torch.Generator | None = None
         self.norm = nn.ModuleDict()
         self.nets = nn.ModuleDict()
         self.info: dict = {}
+        self._init_keys()
+
+    def _keys_in_out(self):
+        produced = [t for s in self.stages.values() for t in s["targets"]]
+        needed = list(dict.fromkeys(c for s in self.stages.values() for c in s["condition"] if c not in produced))
+        return [getattr(self.tensor_keys, k) for k in needed], [getattr(self.tensor_keys, t) for t in produced]
 
     def _check_stages(self) -> None:
         produced: list[str] = []
@@ -152,9 +208,40 @@ class GraspSampler(nn.Module):
         if sorted(produced) != sorted(PARTS):
             raise ValueError(f"sampler stages produce {produced}; a complete grasp needs {list(PARTS)}")
 
-    def _width(self, key: str, td: TensorDictBase) -> int:
-        v = td.get(key)
-        return 1 if v.ndim == 1 else v.shape[-1]
+    def check_inputs(self, td: TensorDictBase, names: Sequence[str], keys: _SamplerKeys, module: str) -> list[torch.Tensor]:
+        """The inputs ``names`` (condition names) read from ``td`` under ``keys``, each checked: present, the
+        trained width, one-hot rows, sizes and positions in metres, postures in radians, unit quaternions."""
+        if not self.nets:
+            raise RuntimeError(f"{module}: the sampler is not trained; call fit(...) or load_sampler(run_dir, hand)")
+        produced = {t: n for n, s in self.stages.items() for t in s["targets"]}
+        check_present(td, [getattr(keys, k) for k in names], module,
+                      {getattr(keys, k): f"{k!r} is written by stage {produced[k]!r}" if k in produced else CONDITION_HINT
+                       for k in names})
+        values = []
+        for k in names:
+            key, width = getattr(keys, k), int(self.norm[k].shift.numel())
+            if k in SCALARS:
+                v = td.get(key)
+                if tuple(v.shape) not in {tuple(td.batch_size), (*td.batch_size, 1)}:
+                    raise ValueError(f"{module}: {key!r} ({k}, m) has shape {list(v.shape)}; expected "
+                                     f"{list(td.batch_size)}: one size per row")
+                check_range(td, key, *SIZE_RANGE_M, "m", module, hint="sizes are in metres; 2-8 would be centimetres")
+            else:
+                v = check_width(td, key, width, MEANING[k], module)
+                if k in ONE_HOTS:
+                    check_one_hot(td, key, module, vocabulary=self.grasp_type_vocabulary if k == schema.GRASP_TYPE
+                                  else self.info.get("objects"))
+                elif k == schema.POSITION:
+                    check_range(td, key, *POSITION_RANGE_M, "m", module,
+                                hint="positions are in metres in the hand frame, per coordinate")
+                elif k == schema.POSTURE:
+                    check_range(td, key, *POSTURE_RANGE_RAD, "rad", module, hint="joint angles are in radians")
+                elif k == ROTATION:
+                    check_range(td, key, 1 - QUATERNION_TOLERANCE, 1 + QUATERNION_TOLERANCE, "", module,
+                                value=v.norm(dim=-1), what="quaternion norms",
+                                hint="a rotation is a unit quaternion (w, x, y, z); a zero quaternion is no rotation")
+            values.append(v)
+        return values
 
     # ---- training -----------------------------------------------------------------------------
     def fit(self, td: TensorDictBase, object_names: Sequence[str], grasp_types: Sequence[str], *, seed: int,
@@ -208,15 +295,20 @@ class GraspSampler(nn.Module):
         return {k: torch.full((len(grasp_types),), constants[k], dtype=torch.float32) for k in SCALARS}
 
     # ---- TensorDict interface ------------------------------------------------------------------
-    def stage(self, name: str) -> TensorDictModule:
-        """One stage as a module: its condition keys -> its target keys (e.g. ``position``)."""
-        s = self.stages[name]
-        return TensorDictModule(_Stage(self, name), in_keys=list(s["condition"]), out_keys=list(s["targets"]))
+    def stage(self, name: str) -> SamplerStage:
+        """One stage as a module: its condition keys -> its target keys (e.g. ``position``), under the
+        sampler's current keys."""
+        if name not in self.stages:
+            raise KeyError(f"no sampler stage {name!r}; the stages are {list(self.stages)}")
+        return SamplerStage(self, name)
 
-    @property
-    def module(self) -> TensorDictSequential:
-        """All stages in order: Gt, Gs, Ot, Os -> posture, position, rotation."""
-        return TensorDictSequential(*[self.stage(n) for n in self.stages])
+    def forward(self, tensordict: TensorDictBase, generator: torch.Generator | None = None) -> TensorDictBase:
+        """All stages in order (Gt, Gs, Ot, Os -> posture, position, rotation), writing into ``tensordict``;
+        every draw comes from ``generator`` (the global torch RNG when None)."""
+        check_present(tensordict, self.in_keys, "GraspSampler", dict.fromkeys(self.in_keys, CONDITION_HINT))
+        for name in self.stages:
+            tensordict = self.stage(name)(tensordict, generator=generator)
+        return tensordict
 
     def condition(self, grasp_type: str | Sequence[str], obj: str | Sequence[str], side_size, n: int | None = None) -> TensorDict:
         """Test-time conditions for grasping a side of size ``side_size`` (m): Gs, Os by :meth:`offsets`.
@@ -248,12 +340,9 @@ class GraspSampler(nn.Module):
 
     @torch.no_grad()
     def sample(self, td: TensorDictBase, generator: torch.Generator | None = None) -> TensorDictBase:
-        """Complete grasps (posture, object position and rotation in the hand frame) for condition rows."""
-        self.generator = generator
-        try:
-            return self.module(td)
-        finally:
-            self.generator = None
+        """Complete grasps (posture, object position and rotation in the hand frame) for condition rows,
+        written into ``td``; the same seeded ``generator`` gives the same grasps (None: the global RNG)."""
+        return self(td, generator=generator)
 
     @torch.no_grad()
     def rotation_diagnosis(self, td: TensorDictBase, generator: torch.Generator, rows: int = 1000) -> dict:

@@ -17,7 +17,7 @@ from mujoco import rollout
 from tensorsyn.hands import HandSpec
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
-from tensorsyn.sim.scene import PALM_DOWN, GraspScene, build_grasp_scene
+from tensorsyn.sim.scene import GraspScene, build_grasp_scene
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CTRL = mujoco.mjtState.mjSTATE_CTRL.value
@@ -37,11 +37,12 @@ class BatchedPhysics:
     context manager.
 
     Scenes come from :func:`~tensorsyn.sim.scene.build_grasp_scene` (the world the composer tasks
-    use too); ``mount``/``hand_pose`` say how every scene of this executor holds the hand.
+    use too); ``mount``/``hand_pose`` say how every scene of this executor holds the hand (``hand_pose``
+    None: at the origin, turned by ``hand.world_quat``).
     """
 
     def __init__(self, hand: HandSpec, physics: PhysicsOptions, *, nthread: int, mount: str = "fixed",
-                 hand_pose=((0.0, 0.0, 0.0), PALM_DOWN)):
+                 hand_pose=None):
         self.hand, self.physics, self.nthread = hand, physics, int(nthread)
         self.dt = physics.timestep
         self._mount, self._hand_pose = mount, hand_pose

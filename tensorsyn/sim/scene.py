@@ -7,8 +7,8 @@ simulate exactly the same MJCF. Raw names are dm-control's scoped names (``shado
 
 Frames: postures are in ``hand.joints`` order; object poses passed to :meth:`GraspScene.set_state`
 are in the hand frame (the mount body, ``hand.root_body`` = ``hand.frame_body``); ``hand_pose``
-places the mount in the world, where gravity is -z. The default pose :data:`PALM_DOWN` turns the
-Shadow hand's palm normal (-y in the mount frame) to world -z and its fingers (+z) to world +x.
+places the mount in the world, where gravity is -z; by default at the origin turned by the hand's
+``world_quat`` (``conf/hand/<hand>.yaml``: palm down, fingers along world +x).
 """
 
 from __future__ import annotations
@@ -28,8 +28,6 @@ from tensorsyn.objects import ObjectSpec
 from tensorsyn.physics import PhysicsOptions
 from tensorsyn.rotations import quat_conj, quat_mul, quat_rotate
 
-# Rotation taking mount (x, y, z) to world (y, z, x): 120 degrees about (1, 1, 1).
-PALM_DOWN = (0.5, 0.5, 0.5, 0.5)
 IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 # Fields of an MjModel that depend on the prop's size and mass, copied by `object_variant`.
@@ -174,11 +172,12 @@ def _hand_centre(hand: HandSpec) -> np.ndarray:
 
 
 def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOptions,
-                      mount: str = "fixed", hand_pose=((0.0, 0.0, 0.0), PALM_DOWN), *,
+                      mount: str = "fixed", hand_pose=None, *,
                       condim: int = 4, floor_z: float | None = None,
                       camera_offset=(0.0, -0.35, 0.1), arena: GraspArena | None = None,
                       hand_entity: HandEntity | None = None) -> GraspScene:
-    """Assemble arena, hand (mounted at ``hand_pose`` = (pos, quat)) and ``obj``, and compile.
+    """Assemble arena, hand (mounted at ``hand_pose`` = (pos, quat); None: the origin, ``hand.world_quat``)
+    and ``obj``, and compile.
 
     The object starts between the fingertips of the reference posture; :meth:`GraspScene.set_state`
     places it. A ``camera`` named "hand" looks at that point from ``camera_offset`` (world frame).
@@ -188,6 +187,8 @@ def build_grasp_scene(hand: HandSpec, obj: ObjectSpec | None, physics: PhysicsOp
     """
     if hand.frame_body != hand.root_body:
         raise ValueError(f"hand {hand.name!r}: the scene's hand frame is the mount; frame_body must be root_body")
+    if hand_pose is None:
+        hand_pose = ((0.0, 0.0, 0.0), hand.world_quat)
     pos = np.asarray(hand_pose[0], dtype=float)
     quat = np.asarray(hand_pose[1], dtype=float)
     quat = quat / np.linalg.norm(quat)

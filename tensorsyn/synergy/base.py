@@ -15,13 +15,15 @@ from typing import Any, Mapping, Sequence
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import InteractionType, TensorDictModule, interaction_type
+from tensordict.nn import InteractionType, TensorDictModuleBase, interaction_type
+from tensordict.utils import NestedKey
 from torch import nn
 
+from tensorsyn.contracts import KeyContract, check_present, check_width
 from tensorsyn.data.schema import check_labels
 from tensorsyn.data.store import DatasetError
 from tensorsyn.synergy._io import CHECKPOINT_NAME, atomic_torch_save
-from tensorsyn.synergy.conditioner import Conditioner, check_keys, check_module_inputs, condition_sizes, condition_tensor
+from tensorsyn.synergy.conditioner import Conditioner, check_keys, condition_sizes, condition_tensor
 from tensorsyn.synergy.keys import CONDITION, POSTURE, SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z
 
 CHECKPOINT_FORMAT = 1
@@ -289,30 +291,41 @@ class SynergyModel(nn.Module):
     # ---- TensorDict interface ------------------------------------------------------------------
     @property
     def conditioner(self) -> Conditioner:
-        """Writes the ``condition`` this model reads, from the keys it was configured with."""
-        return Conditioner(self.condition_keys, sizes=self.dims["condition_sizes"] if self.fitted else None)
+        """Writes the ``condition`` this model reads, from the keys it was configured with; a trained
+        model's conditioner checks each key's width, its one-hots and its scalars' trained range."""
+        if not self.fitted:
+            return Conditioner(self.condition_keys)
+        return Conditioner(self.condition_keys, sizes=self.dims["condition_sizes"], ranges=self.condition_ranges)
 
     @property
-    def encoder(self) -> TensorDictModule:
+    def condition_ranges(self) -> dict[str, tuple[float, float]]:
+        """(smallest, largest) training value of each scalar condition key (from ``condition_values``)."""
+        self._require_fitted()
+        if not len(self.condition_values):
+            return {}
+        return {key: (float(self.condition_values[:, s].min()), float(self.condition_values[:, s].max()))
+                for key, s in self.condition_slices.items() if s.stop - s.start == 1}
+
+    @property
+    def encoder(self) -> "SynergyEncoder":
         """posture, condition -> (synergy, loc/scale/z); z is sampled under ``set_interaction_type(RANDOM)``.
         A conditioned model's ``condition`` comes from :attr:`conditioner` (chain it first)."""
         self._require_fitted()
-        in_keys = [POSTURE, CONDITION] if self.conditioned else [POSTURE]
-        return _Checked(_Encode(self), in_keys, [SYNERGY_LOC, SYNERGY_SCALE, SYNERGY_Z], self._hints(), f"{self.name}.encoder")
+        return SynergyEncoder(self)
 
     @property
-    def decoder(self) -> TensorDictModule:
+    def decoder(self) -> "SynergyDecoder":
         """(synergy, z), condition -> posture. A conditioned model's ``condition`` comes from
         :attr:`conditioner`: ``TensorDictSequential(model.conditioner, model.decoder)``."""
         self._require_fitted()
-        in_keys = [SYNERGY_Z, CONDITION] if self.conditioned else [SYNERGY_Z]
-        return _Checked(_Decode(self), in_keys, [POSTURE], self._hints(), f"{self.name}.decoder")
+        return SynergyDecoder(self)
 
-    def _hints(self) -> dict:
-        return {CONDITION: f"chain model.conditioner first: it writes {CONDITION!r} from {self.condition_keys}",
-                SYNERGY_Z: f"the latent point goes under the nested key {SYNERGY_Z}: td[{SYNERGY_Z!r}] = z "
-                           f"[batch, {self.latent_dim}] (not a flat 'synergy_z')",
-                POSTURE: f"{POSTURE!r}: joint angles [batch, {self.hand.n_joints}] in radians"}
+    def _hints(self, keys) -> dict:
+        """How to provide each input key of ``keys`` (an encoder's or decoder's ``tensor_keys``)."""
+        return {keys.condition: f"chain model.conditioner first: it writes {keys.condition!r} from {self.condition_keys}",
+                keys.synergy_z: f"the latent point goes under the nested key {keys.synergy_z}: td[{keys.synergy_z!r}] = "
+                                f"z [batch, {self.latent_dim}] (not a flat 'synergy_z')",
+                keys.posture: f"{keys.posture!r}: joint angles [batch, {self.hand.n_joints}] in radians"}
 
     # ---- checkpoint ----------------------------------------------------------------------------
     def checkpoint(self) -> dict[str, Any]:
@@ -336,38 +349,69 @@ class SynergyModel(nn.Module):
         return atomic_torch_save(self.checkpoint(), Path(run_dir) / CHECKPOINT_NAME)
 
 
-class _Checked(TensorDictModule):
-    """A TensorDictModule that names its missing input keys (and how to provide them) before running."""
+class _SynergyModule(KeyContract, TensorDictModuleBase):
+    """Shared by the encoder and decoder: the model, its keys, and the checks of a conditioned model's input."""
 
-    def __init__(self, module: nn.Module, in_keys, out_keys, hints: dict, name: str):
-        super().__init__(module, in_keys=in_keys, out_keys=out_keys)
-        self._hints, self._name = hints, name
+    @dataclass
+    class _AcceptedKeys:
+        posture: NestedKey = POSTURE
+        condition: NestedKey = CONDITION
+        synergy_loc: NestedKey = SYNERGY_LOC
+        synergy_scale: NestedKey = SYNERGY_SCALE
+        synergy_z: NestedKey = SYNERGY_Z
 
-    def forward(self, tensordict: TensorDictBase, *args, **kwargs) -> TensorDictBase:
-        check_module_inputs(tensordict, self.in_keys, self._name, self._hints)
-        return super().forward(tensordict, *args, **kwargs)
-
-
-class _Encode(nn.Module):
-    """Tensor adapter so the model's encode fits a TensorDictModule."""
+    role = ""
 
     def __init__(self, model: SynergyModel):
         super().__init__()
         self.model = model
+        self._init_keys()
 
-    def forward(self, posture, condition=None):
-        return self.model.encode(posture, condition, sample=interaction_type() == InteractionType.RANDOM)
+    @property
+    def _name(self) -> str:
+        return f"{self.model.name}.{self.role}"
+
+    def _inputs(self, td: TensorDictBase, key: NestedKey, width: int, what: str):
+        """(td[key] of ``width``, the condition or None), after the presence and width checks."""
+        keys = self.tensor_keys
+        check_present(td, self.in_keys, self._name, self.model._hints(keys))
+        value = check_width(td, key, width, what, self._name)
+        if not self.model.conditioned:
+            return value, None
+        sizes = self.model.dims["condition_sizes"]
+        parts = " + ".join(f"{k} ({n})" for k, n in sizes.items())
+        return value, check_width(td, keys.condition, sum(sizes.values()), f"the condition vector {parts}", self._name)
 
 
-class _Decode(nn.Module):
-    """Tensor adapter so the model's decode fits a TensorDictModule."""
+class SynergyEncoder(_SynergyModule):
+    """TensorDict module: posture (+ condition) -> synergy loc, scale and z (sampled under RANDOM interaction)."""
 
-    def __init__(self, model: SynergyModel):
-        super().__init__()
-        self.model = model
+    role = "encoder"
 
-    def forward(self, z, condition=None):
-        return self.model.decode(z, condition)
+    def _keys_in_out(self):
+        k = self.tensor_keys
+        return [k.posture, *([k.condition] if self.model.conditioned else [])], [k.synergy_loc, k.synergy_scale, k.synergy_z]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        k = self.tensor_keys
+        posture, condition = self._inputs(tensordict, k.posture, self.model.hand.n_joints, "joint angles, radians")
+        loc, scale, z = self.model.encode(posture, condition, sample=interaction_type() == InteractionType.RANDOM)
+        return tensordict.set(k.synergy_loc, loc).set(k.synergy_scale, scale).set(k.synergy_z, z)
+
+
+class SynergyDecoder(_SynergyModule):
+    """TensorDict module: synergy z (+ condition) -> posture (radians)."""
+
+    role = "decoder"
+
+    def _keys_in_out(self):
+        k = self.tensor_keys
+        return [k.synergy_z, *([k.condition] if self.model.conditioned else [])], [k.posture]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        k = self.tensor_keys
+        z, condition = self._inputs(tensordict, k.synergy_z, self.model.latent_dim, "latent point")
+        return tensordict.set(k.posture, self.model.decode(z, condition))
 
 
 def _init_arg_names(cls: type) -> list[str]:

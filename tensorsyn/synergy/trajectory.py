@@ -12,9 +12,10 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
+from tensorsyn.contracts import KeyContract, check_present, check_width, make_accepted_keys
 from tensorsyn.synergy.base import SynergyModel
-from tensorsyn.synergy.conditioner import condition_tensor
-from tensorsyn.synergy.keys import POSTURE, TRAJECTORY
+from tensorsyn.synergy.conditioner import Conditioner
+from tensorsyn.synergy.keys import CONDITION, POSTURE, TRAJECTORY
 
 STEPS = 10  # thesis 3.2.3
 ANCHORS = ("start", "both", "none")
@@ -87,13 +88,15 @@ def interpolate(
     return path + _lerp(residual_start, residual_goal, steps)
 
 
-class RegraspTrajectory(TensorDictModuleBase):
+class RegraspTrajectory(KeyContract, TensorDictModuleBase):
     """TensorDict module: ("start", posture/condition keys), ("goal", ...) -> ``trajectory``.
 
     ``start`` and ``goal`` are dataset rows (batch [B]); ``trajectory`` is [B, steps, n_joints].
     The decode condition is the start grasp's, with ``condition_offset`` added per condition key
     (``{"object_size": -0.5}`` reproduces the firmer regrasps of thesis 3.2.3). ``model=None``
     gives the joint-space interpolation baseline. ``anchor``: see :func:`interpolate`.
+    ``set_keys`` remaps ``start``, ``goal``, ``trajectory``, and ``posture`` and each condition key
+    (by its name) inside start and goal; the conditions pass the model's conditioner checks.
     """
 
     def __init__(
@@ -107,32 +110,60 @@ class RegraspTrajectory(TensorDictModuleBase):
         self.anchor = anchor
         self.steps = int(steps)
         self.condition_offset = dict(condition_offset or {})
-        keys = [POSTURE] + (model.condition_keys if model is not None else [])
+        self.condition_keys = list(model.condition_keys) if model is not None else []
+        keys = [POSTURE] + self.condition_keys
         if self.condition_offset and (model is None or not model.conditioned):
             raise ValueError("condition_offset needs a conditioned model")
         unknown = sorted(set(self.condition_offset) - set(keys))
         if unknown:
             raise ValueError(f"condition offsets {unknown} are not condition keys {model.condition_keys}")
-        self.in_keys = [(end, key) for end in ("start", "goal") for key in keys]
-        self.out_keys = [TRAJECTORY]
+        self._init_keys(make_accepted_keys({"start": "start", "goal": "goal", "posture": POSTURE,
+                                            **{k: k for k in self.condition_keys}, "trajectory": TRAJECTORY}))
+
+    def _row_keys(self) -> list:
+        """The keys read inside ``start`` and ``goal``: posture, then the condition keys."""
+        return [self.tensor_keys.posture] + [getattr(self.tensor_keys, k) for k in self.condition_keys]
+
+    def _keys_in_out(self):
+        k = self.tensor_keys
+        return [_join(end, key) for end in (k.start, k.goal) for key in self._row_keys()], [k.trajectory]
+
+    def _conditioner(self, offset: Mapping[str, float] | None = None) -> Conditioner:
+        """The model's conditioner (width, one-hot and trained-range checks) reading this module's keys."""
+        k = self.tensor_keys
+        conditioner = Conditioner(self.condition_keys, offset, self.model.dims["condition_sizes"], self.model.condition_ranges)
+        return conditioner.set_keys(**{c: getattr(k, c) for c in self.condition_keys})
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        start, goal = tensordict.get("start"), tensordict.get("goal")
+        k = self.tensor_keys
+        check_present(tensordict, self.in_keys, "RegraspTrajectory")
+        start, goal = tensordict.get(k.start), tensordict.get(k.goal)
+        n_joints = start.get(k.posture).shape[-1] if self.model is None else self.model.hand.n_joints
+        start_posture, goal_posture = (check_width(end, k.posture, n_joints, "joint angles, radians", f"RegraspTrajectory {name}")
+                                       for end, name in ((start, k.start), (goal, k.goal)))
         if self.model is None:
-            trajectory = joint_interpolation(start.get(POSTURE), goal.get(POSTURE), self.steps)
+            trajectory = joint_interpolation(start_posture, goal_posture, self.steps)
         elif not self.model.conditioned:
-            trajectory = interpolate(self.model, start.get(POSTURE), goal.get(POSTURE), steps=self.steps,
-                                     anchor=self.anchor)
+            trajectory = interpolate(self.model, start_posture, goal_posture, steps=self.steps, anchor=self.anchor)
         else:
-            keys = self.model.condition_keys
+            rows = self._row_keys()[1:]
+            conditioner = self._conditioner()
+            start_condition, goal_condition = (conditioner(end.select(*rows)).get(CONDITION) for end in (start, goal))
             trajectory = interpolate(
                 self.model,
-                start.get(POSTURE),
-                goal.get(POSTURE),
-                condition_tensor(start, keys),
-                condition_tensor(goal, keys),
+                start_posture,
+                goal_posture,
+                start_condition,
+                goal_condition,
                 steps=self.steps,
-                condition=condition_tensor(start, keys, self.condition_offset) if self.condition_offset else None,
+                condition=(self._conditioner(self.condition_offset)(start.select(*rows)).get(CONDITION)
+                           if self.condition_offset else None),
                 anchor=self.anchor,
             )
-        return tensordict.set(TRAJECTORY, trajectory)
+        return tensordict.set(k.trajectory, trajectory)
+
+
+def _join(outer, inner) -> tuple:
+    """The nested key ``inner`` under ``outer``."""
+    as_tuple = lambda key: (key,) if isinstance(key, str) else tuple(key)  # noqa: E731
+    return as_tuple(outer) + as_tuple(inner)
