@@ -32,7 +32,7 @@ seed: 0
 robot_base_offsets:       # robot=jaco: where the base may stand, from the start wrist pose: [along the fingers' horizontal
                           # direction, to their left, height] (m), tried in turn per episode; the first from which the arm
                           # reaches the start pose and follows the waypoints within its joint speed limits is used, and an
-                          # episode with none is an invalid row (tasks/force/task.py); null: conf/robot/jaco.yaml base_pos
+                          # episode with none is an invalid row (tasks/force/wrist.py); null: conf/robot/jaco.yaml base_pos
   - [-0.2, 0.4, 0.2]      # the pick-and-place and coins episodes (seeds 0-4)
   - [-0.1, 0.2, 0.3]      # the rotate experiments' seeds 1-4
   - [-0.3, 0.4, 0.0]      # their seed 0; no base among 30 tried passes the pinch's 180-degree turn

@@ -17,8 +17,6 @@ defaults:
   - retarget: ${hand}            # conf/retarget/<hand>.yaml: human keypoints -> this hand
   - robot: floating
   - action: vae
-  - policy: recurrent
-  - ppo: clip
   - task: tog
   - env: batched                # how the worlds are stepped (conf/env/; robot=jaco: env=composer)
   - collector: process           # every core in one run (one worker per core); direct: one process
@@ -58,6 +56,36 @@ eval:
   n_envs: 50                    # worlds per evaluation rollout (env=composer: 10)
   random_baseline: true         # the same evaluation with a uniformly random policy
   variants: false               # also the three unseen variants per trained category (Table 6.4)
+
+# Thesis 6.2: one recurrent layer (GRU; LSTM with recurrent._target_=torchrl.modules.LSTMModule,
+# none with recurrent=null) then an ELU MLP; 768 / 768-512-256 at scale=paper.
+# The experiment calls the partial with the env's observation and action sizes.
+policy:
+  _target_: tensorsyn.rl.policy.ActorCritic
+  _partial_: true
+  recurrent:
+    _target_: torchrl.modules.GRUModule
+    _partial_: true
+    hidden_size: 64
+  mlp: [64, 64]
+  critic_mlp: [64, 64]
+  init_scale: 0.6                 # initial action std (before tanh)
+  min_scale: 0.1                  # its lower bound: softplus + min_scale, so the std cannot collapse
+# Clipped PPO (tensorsyn/rl/ppo.py, TorchRL's ClipPPOLoss + GAE); the experiment gives actor and critic.
+ppo:
+  _target_: tensorsyn.rl.ppo.PPO
+  _partial_: true
+  lr: 3.0e-4
+  gamma: 0.99
+  lmbda: 0.95
+  clip_epsilon: 0.2
+  entropy_coeff: 1.0e-3            # loss_entropy = -entropy_coeff * entropy (enters the total loss)
+  critic_coeff: 0.5
+  epochs: 8
+  minibatches: 2
+  max_grad_norm: 1.0
+  min_entropy: -3.0               # nats per action dimension: an update below it stops the run (EntropyCollapse);
+                                  # a Gaussian at the std floor policy.min_scale=0.1 has 0.5 log(2 pi e) + log 0.1 = -0.88
 
 hydra:
   run:

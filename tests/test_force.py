@@ -138,13 +138,13 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     data, mount = env.physics.data, task.scene.mount_body_id
     start = task.trajectory.pose(0.0)[0]
     assert np.linalg.norm(data.xpos[mount] - start) < 0.01  # the start pose by IK
-    arm_q0 = np.asarray(data.qpos[task.robot._qpos_ids]).copy()
+    arm_q0 = np.asarray(data.qpos[task.wrist.robot._qpos_ids]).copy()
     ctrl = task.posture_to_ctrl(rec.posture.numpy())
     while task.clock < task.trajectory.phase_start("lift") + 1.0:
         env.step(ctrl)
     rise = float(data.xpos[mount][2] - start[2])
     assert rise > 0.025, f"the wrist rose {rise * 1000:.1f} mm of the commanded 50 mm"
-    assert np.abs(np.asarray(data.qpos[task.robot._qpos_ids]) - arm_q0).max() > 0.02  # the arm's joints moved it
+    assert np.abs(np.asarray(data.qpos[task.wrist.robot._qpos_ids]) - arm_q0).max() > 0.02  # the arm's joints moved it
     assert task.tracking_error()["wrist_error_max_mm"] < 25.0
 
 
@@ -173,9 +173,9 @@ def test_the_jaco_base_is_the_first_candidate_from_which_the_arm_follows_the_way
     env = task.environment(0)
     env.reset()
     start = task.trajectory.pose(0.0)[0]
-    base = np.asarray(task._robot_frame.pos)
+    base = np.asarray(task.wrist.frame.pos)
     assert abs(base[2] - near[2]) < 1e-9 and 0.4 < np.linalg.norm(base[:2] - start[:2]) < 0.5  # the second candidate
-    physics, robot = env.physics, task.robot
+    physics, robot = env.physics, task.wrist.robot
     palm, q0 = robot.palm_pose(physics), physics.data.qpos[robot.state_qpos].copy()
 
     def follows(shifts, **kw):  # from the start joints, the palm shifted (m, world) once every 50 ms
@@ -267,7 +267,7 @@ def test_coins_update_the_constants_mujoco_derives_from_the_mass(shadow):
 
     _, task, _ = _pick_place_task(shadow, "plastic_cup", "coins")
     model = task.scene.model
-    task._set_mass(model, 0.233)
+    task.payload.set(model, 0.233)
     fields = ("body_invweight0", "dof_invweight0", "dof_M0", "body_subtreemass")
     ours = {f: getattr(model, f).copy() for f in fields}
     mujoco.mj_setConst(model, mujoco.MjData(model))
@@ -343,7 +343,7 @@ def _latent_world(shadow, misaligned=()):
     width = float((gap.min() + gap.max()) / 2)
     box = SimpleNamespace(name="box", sides=["x"], side_width=lambda side: width)
     task = SimpleNamespace(hand=shadow, obj=box, experiment=SimpleNamespace(squeeze=None), sensors=SimpleNamespace(n_tips=5),
-                           grasp_tips=[0, 1, 2], robot=None,
+                           grasp_tips=[0, 1, 2], tracking_error=dict,
                            squeeze_misalignment=lambda posture, *a: 30.0 if any(torch.equal(posture, p) for p in misaligned) else 0.0)
     return family, width, task, SimpleNamespace(rotation=torch.tensor([1.0, 0.0, 0.0, 0.0]))
 
@@ -423,14 +423,16 @@ def test_a_cylinder_is_seated_where_the_grasp_fingers_reach_it_together(shadow):
     side (centred between the pad points they were 0-4 mm apart: the middle finger met it first);
     moving it off that seat makes them unequal again, and the misalignment of the squeeze is the
     angle between the thumb's and the fingers' contact normals on it."""
+    from tasks.force.seating import capsule_segments, placement, surface
+
     exp, task, rec = _pick_place_task(shadow, "chips_can")
     posture = rec.posture.double()
-    centre, rot, _ = task._placement(posture, exp.grasp_type, rec.rotation.numpy())
-    segments = task._capsule_segments(posture)
-    clearance, normal = task._surface(segments, centre, rot)
+    segments = capsule_segments(task._kinematics, task._capsules, posture)
+    centre, rot, _ = placement(task.hand, task.obj, segments, posture, exp.grasp_type, rec.rotation.numpy())
+    clearance, normal = surface(task.obj, segments, centre, rot)
     assert np.ptp(clearance) < 2e-4
     across = np.cross(rot[:, 2], normal[0])  # sideways, across the opposition, in the can's cross-section
-    moved = task._surface(segments, centre + 0.004 * across, rot)[0]
+    moved = surface(task.obj, segments, centre + 0.004 * across, rot)[0]
     assert np.ptp(moved) > 2e-3
     side = np.array([c[1] for c in task._capsules])
     thumb, fingers = normal[side < 0].mean(0), normal[side > 0].mean(0)
@@ -448,7 +450,7 @@ def test_the_prop_rests_where_the_grasp_fingertips_are_above_its_base(shadow, pr
     fingertips (as MuJoCo places it) lies above the prop's base."""
     import mujoco
 
-    from tasks.force.task import lowest_point
+    from tasks.force.seating import lowest_point
 
     exp, task, rec = _pick_place_task(shadow, prop)
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
@@ -471,7 +473,7 @@ def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(s
 
     exp, task, rec = _pick_place_task(shadow, "chips_can", "rotate_place")
     task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
-    task._build_trajectory()
+    task._plan()
     traj = task.trajectory
     start, hold = (traj.pose(traj.phase_start(p))[:2] for p in ("close", "place"))
     turn = quat_to_matrix(hold[1]) @ quat_to_matrix(start[1]).T
@@ -578,7 +580,7 @@ def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
     import tensorsyn.control.experiment as ex
     from tensorsyn.sim.osc import UnreachablePose
 
-    task = SimpleNamespace(sensors=SimpleNamespace(n_tips=5), grasp_tips=[0, 1, 2], robot=object(), hand=None)
+    task = SimpleNamespace(sensors=SimpleNamespace(n_tips=5), grasp_tips=[0, 1, 2], hand=None)
     runner = ex.ForceExperimentRunner(
         task=lambda obj, experiment: task, policy=lambda **kw: None, controller=lambda **kw: None, methods=["feedback"],
         seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, max_misalignment=10.0,
@@ -597,3 +599,36 @@ def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
     assert [(r["seed"], r["valid"], r["success"], r["physics_error"]) for r in rows] == [(0, False, 0.0, False), (1, False, 0.0, False)]
     assert "no start pose" in rows[0]["invalid_reason"]
     assert runner.summary(rows)["invalid"] == 2
+
+
+def test_the_runner_reads_only_what_the_force_world_protocol_declares(shadow):
+    """``ForceExperimentRunner`` depends on :class:`tensorsyn.control.world.ForceWorld`, not on
+    ``ForceTask``: every ``task.<member>`` it reads is declared there, and the shipped task has them all."""
+    import ast
+    import inspect
+
+    import tensorsyn.control.experiment as ex
+    from tensorsyn.control.world import ForceWorld
+
+    declared = {n for n in [*vars(ForceWorld), *ForceWorld.__annotations__] if not n.startswith("_")}
+    used = {node.attr for node in ast.walk(ast.parse(inspect.getsource(ex)))
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "task"}
+    assert used and used <= declared, sorted(used - declared)
+    _, task, _ = _pick_place_task(shadow, "juice_box")  # before set_grasp: no trajectory, its properties cannot be read
+    assert [n for n in declared if not (hasattr(type(task), n) or n in vars(task))] == []
+    assert task.tracking_error() == {}  # the welded wrist follows its waypoints exactly: no extra metrics
+
+
+def test_the_robot_group_picks_the_wrist_strategy():
+    """``robot`` unset welds the free wrist; ``robot=jaco`` carries the hand at the arm's wrist (conf/force_task/default.yaml)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    from tasks.force import ArmWrist, WeldedWrist
+
+    with initialize_config_dir(config_dir=str(Path(__file__).resolve().parents[1] / "conf"), version_base=None):
+        welded, arm = (instantiate(compose("force", overrides=o).task.wrist)() for o in ([], ["robot=jaco"]))
+    assert type(welded) is WeldedWrist and welded.mount == "weld" and welded.tracking_error() == {}
+    assert type(arm) is ArmWrist and arm.mount == "fixed" and arm.robot is None  # attached to the task's arena later
+    with pytest.raises(ValueError, match="robot_base_offsets"):
+        ArmWrist(robot=lambda arena, hand: None, base_offsets=[[0.1, 0.2]])

@@ -16,7 +16,7 @@ from conftest import CONF
 
 @pytest.fixture(scope="module")
 def solved(shadow, thesis_objects, one_thread):
-    ik_cfg = instantiate(OmegaConf.load(CONF / "dataset" / "precision.yaml")).ik
+    ik_cfg = instantiate(OmegaConf.load(CONF / "datagen.yaml").dataset).ik
     obj = thesis_objects["box_medium"]
     problem = IKProblem(["tripod"] * 6 + ["tip_pinch"] * 6, [obj] * 12, ["y"] * 12)
     solution = GraspIK(shadow, ik_cfg).solve(problem, torch.Generator().manual_seed(0))

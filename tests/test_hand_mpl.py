@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 from tensorsyn.hands import hand_model
 from tensorsyn.hands.mjcf import joint_limits
 from tests.conftest import CONF
-from tests.test_hands import _fk_matches_mujoco, _points_on_their_geoms
+from tests.test_hands import _fk_matches_mujoco, _points_on_their_geoms, couplings_follow_in_physics
 
 
 @pytest.fixture(scope="module")
@@ -24,10 +24,6 @@ def mpl():
         hand = instantiate(OmegaConf.load(CONF / "hand" / "mpl.yaml"))
         hand_model(hand)
     return hand
-
-
-def _qpos(model, data, joint):
-    return data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]]
 
 
 def test_mpl_fk_and_points_on_the_fitted_geoms(mpl):
@@ -75,16 +71,7 @@ def test_mpl_coupled_joints_follow_their_drivers_in_physics(mpl):
     (self-contacts off: the ring and little knuckles touch at rest and push the little finger out)."""
     model = copy.deepcopy(hand_model(mpl))
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    data = mujoco.MjData(model)
-    for a in range(model.nu):
-        lo, hi = model.actuator_ctrlrange[a]
-        data.ctrl[a] = lo + 0.6 * (hi - lo)
-    for _ in range(1500):
-        mujoco.mj_step(model, data)
-    for joint, c in mpl.coupled.items():
-        assert _qpos(model, data, joint) == pytest.approx(c["ratio"] * _qpos(model, data, c["driver"]), abs=0.03), joint
-    driven = [model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(model.nu)]
-    np.testing.assert_allclose(data.qpos[driven], data.ctrl, atol=0.1)
+    couplings_follow_in_physics(mpl, model, tolerance=0.03)
 
 
 @pytest.mark.slow

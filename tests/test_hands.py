@@ -197,6 +197,12 @@ def test_icub_coupled_joints_follow_their_drivers_in_physics():
     hand = instantiate(OmegaConf.load(CONF / "hand" / "icub.yaml"))
     model = hand_model(hand)
     assert model.nu == 7 and model.neq == 4  # the thesis' 7 controlled joints; 4 distal joints coupled
+    couplings_follow_in_physics(hand, model, tolerance=0.02)
+
+
+def couplings_follow_in_physics(hand, model, tolerance: float) -> None:
+    """With every actuator at 60% of its range for 3 s, each coupled joint sits at ratio x its driver
+    (within ``tolerance`` rad) and the position servos reach their targets against gravity."""
     data = mujoco.MjData(model)
     for a in range(model.nu):
         lo, hi = model.actuator_ctrlrange[a]
@@ -205,9 +211,9 @@ def test_icub_coupled_joints_follow_their_drivers_in_physics():
         mujoco.mj_step(model, data)
     for joint, c in hand.coupled.items():
         q = lambda j: data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]]  # noqa: E731
-        assert q(joint) == pytest.approx(c["ratio"] * q(c["driver"]), abs=0.02), joint
+        assert q(joint) == pytest.approx(c["ratio"] * q(c["driver"]), abs=tolerance), joint
     driven = [model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(model.nu)]
-    np.testing.assert_allclose(data.qpos[driven], data.ctrl, atol=0.1)  # position servos settle against gravity
+    np.testing.assert_allclose(data.qpos[driven], data.ctrl, atol=0.1)
 
 
 def test_synthetic_hand_fk_and_points(tri):

@@ -99,6 +99,22 @@ def test_cascade_samples_complete_grasps_and_learns_rotations(trained, tmp_path,
     torch.testing.assert_close(again[schema.POSITION], out[schema.POSITION])
 
 
+def test_the_generator_is_an_argument_of_the_call(trained):
+    """Every draw comes from the call's generator: the same seed gives the same grasps (``sample``, the
+    module call or one stage), and the global RNG is neither used nor moved."""
+    cond = trained.condition("tripod", "box_medium", 0.026, n=50)
+    state = torch.random.get_rng_state()
+    a = trained.sample(cond.clone(), torch.Generator().manual_seed(5))
+    assert torch.equal(torch.random.get_rng_state(), state)
+    b = trained(cond.clone(), generator=torch.Generator().manual_seed(5))
+    for key in (schema.POSTURE, schema.POSITION, schema.ROTATION):
+        assert torch.equal(a[key], b[key]), key
+    assert not torch.equal(a[schema.POSITION], trained.sample(cond.clone(), torch.Generator().manual_seed(6))[schema.POSITION])
+    stage = trained.stage("position")
+    once, twice = (stage(a.clone(), generator=torch.Generator().manual_seed(7))[schema.POSITION] for _ in range(2))
+    assert torch.equal(once, twice)
+
+
 def test_positions_come_out_in_metres(trained):
     """The stages work in normalised units (positions in the unit sphere); the samples must be metres in
     the hand frame: near the training positions (centre [0, -5, 10] cm, 1 cm spread), not near 0 +- 1."""

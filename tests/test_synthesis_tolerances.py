@@ -8,8 +8,10 @@ import re
 
 import numpy as np
 import pytest
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
 
-from conftest import load_conf
+from conftest import CONF
 from tensorsyn.data import schema
 from tensorsyn.data.grasp_ik import IK_CHECKS
 from tensorsyn.data.synthesizer import SynthesisConfig, format_report, synthesize
@@ -22,7 +24,7 @@ from tests.test_hands import SYNTH_MJCF, synthetic_hand_config, tri  # noqa: F40
 
 @pytest.fixture(scope="module")
 def precision():
-    return load_conf("dataset", "precision")
+    return instantiate(OmegaConf.load(CONF / "datagen.yaml").dataset)
 
 
 def _scaled_tri(k: float, directory) -> HandSpec:

@@ -1,3 +1,4 @@
+# A group shared by force, graspgen, regrasp, sampler and synergy (one option, kept out of their primaries).
 # The grasps a run reads (tensorsyn.data.load_dataset_config):
 #   data.path=outputs/datagen/<run>/dataset   a dataset dir written by launchers/datagen.py
 #   data.path=my_grasps.csv                   a CSV or NPZ grasp file (schema: tensorsyn/data/loaders.py)

@@ -1,3 +1,4 @@
+# A group shared by graspgen and sampler (one option, kept out of their primaries).
 # Chapter-5 data generation (tensorsyn/sampling/generation.py): prior cVAE postures for the six
 # precision types, the opposition heuristic, close / shake / hold in MuJoCo. Sizes come from the
 # primary config's `scale` (default | medium | paper).

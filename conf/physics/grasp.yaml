@@ -1,3 +1,4 @@
+# A group shared by datagen, force, graspgen, regrasp, sampler and tog (one option, kept out of their primaries).
 # MuJoCo solver settings that can hold a precision grasp (docs/simulation.md: the default
 # pyramidal cone with impratio 1 held 0/48 test grasps; elliptic + impratio 10 + Newton held 42/48).
 _target_: tensorsyn.physics.PhysicsOptions

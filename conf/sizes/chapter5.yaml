@@ -1,4 +1,5 @@
 # @package _global_
+# A group shared by graspgen and sampler (one option, kept out of their primaries).
 # Chapter-5 sizes, shared by launchers/graspgen.py and launchers/sampler.py. `scale` means what it
 # means for launchers/tog.py (the same config group, conf/scale): default = runs on 2 CPU cores in minutes, paper = the thesis' sizes;
 # medium = a tenth of the thesis' data (about an hour of generation on 2 cores).

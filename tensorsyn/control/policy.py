@@ -73,6 +73,9 @@ class SynergyForcePolicy(KeyContract, TensorDictModuleBase):
     Built by Hydra as a partial (``conf/force_policy/synergy.yaml``): the driver completes it with
     the trained ``model``, the episode's ``controller`` (None: open loop), ``grasp_type``, the
     dataset's ``grasp_types`` vocabulary and the ``hand`` (its fingertip kinematics, for ``aperture``).
+    Keys: the controller's, plus ``synergy_z``, ``posture`` (the last one is read), ``aperture`` (the
+    table :meth:`reset` writes), ``fault`` and ``grasp_type`` (written by :meth:`reset`); ``set_keys``
+    remaps them, the controller's through the controller.
     """
 
     def __init__(self, model, controller: GraspSizeController | None, grasp_type: str, grasp_types: Sequence[str], *,

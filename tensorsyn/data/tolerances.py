@@ -65,7 +65,7 @@ def hand_measures(hand: HandSpec) -> dict[str, float]:
 @dataclass
 class ToleranceScaling:
     """``reference``: the reference hand's measures (m); ``scale``: IK tolerance -> the measure it follows.
-    The defaults are the shipped ``conf/dataset/precision.yaml`` (the Shadow hand's measures)."""
+    The defaults are the shipped ``dataset:`` of ``conf/datagen.yaml`` (the Shadow hand's measures)."""
 
     reference: dict[str, float] = field(default_factory=lambda: {"finger_width": 0.00705, "span": 0.11672})
     scale: dict[str, str] = field(default_factory=lambda: {"tol_surface": "finger_width", "tol_penetration": "finger_width",

@@ -6,7 +6,7 @@ Gaussian over the action in [-1, 1]; its scale (the standard deviation before ta
 ``softplus + min_scale``, so it never falls below ``min_scale`` (one chapter-6 run whose std
 could shrink to 0.01 collapsed: entropy 1.6 -> -23). The critic is an MLP on the same
 observation (it is not rolled out, so it needs no memory to be trained). ``recurrent`` is a
-factory of a TorchRL recurrent module (``conf/policy/recurrent.yaml``: ``torchrl.modules.GRUModule``
+factory of a TorchRL recurrent module (``policy.recurrent`` of ``conf/tog.yaml``: ``torchrl.modules.GRUModule``
 or ``LSTMModule``), or None for a feed-forward actor.
 
 Its keys follow the TensorDict key contract (:mod:`tensorsyn.contracts`): ``set_keys`` remaps the

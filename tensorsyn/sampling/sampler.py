@@ -219,7 +219,7 @@ class GraspSampler(KeyContract, TensorDictModuleBase):
                        for k in names})
         values = []
         for k in names:
-            key, width = getattr(keys, k), int(self.norm[k].shift.numel())
+            key = getattr(keys, k)
             if k in SCALARS:
                 v = td.get(key)
                 if tuple(v.shape) not in {tuple(td.batch_size), (*td.batch_size, 1)}:
@@ -227,7 +227,7 @@ class GraspSampler(KeyContract, TensorDictModuleBase):
                                      f"{list(td.batch_size)}: one size per row")
                 check_range(td, key, *SIZE_RANGE_M, "m", module, hint="sizes are in metres; 2-8 would be centimetres")
             else:
-                v = check_width(td, key, width, MEANING[k], module)
+                v = check_width(td, key, int(self.norm[k].shift.numel()), MEANING[k], module)
                 if k in ONE_HOTS:
                     check_one_hot(td, key, module, vocabulary=self.grasp_type_vocabulary if k == schema.GRASP_TYPE
                                   else self.info.get("objects"))

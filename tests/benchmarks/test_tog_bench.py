@@ -127,7 +127,7 @@ def test_throughput_against_raw_physics(benchmark, parts):
     env stepped from, under the controls it applied: no Python per step), the composer env
     (env=composer, one env), and PPO training with each, in steady state (after the first iteration;
     the composer baseline: 8 serial envs, 8 epochs of 2 minibatches; the batched env: conf/tog.yaml's
-    ``train.n_envs`` and conf/ppo/clip.yaml). ``extra_info`` has the rates and the ratios the chapter-6
+    ``train.n_envs`` and ``ppo``). ``extra_info`` has the rates and the ratios the chapter-6
     issue asks for: env physics / raw physics (target >= 0.7), training frames/s / 280 (target >= 3)
     and, measured in this run, batched / composer training (the 280 frames/s came from an idle machine).
     Also on every core (wall time): the batched env stepping its worlds on one thread per core
@@ -181,7 +181,7 @@ def test_throughput_against_raw_physics(benchmark, parts):
 
     def training(factory, n_envs, ppo_cfg, iterations):
         probe = factory(task, n_envs=1, seed=0, **kw)
-        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(probe.observation_spec["observation"].shape[-1],
+        policy = instantiate(OmegaConf.load(CONF / "tog.yaml").policy)(probe.observation_spec["observation"].shape[-1],
                                                                              probe.action_spec.shape[-1])
         ppo = instantiate(ppo_cfg)(policy.actor, policy.critic)
         marks = []
@@ -195,12 +195,12 @@ def test_throughput_against_raw_physics(benchmark, parts):
         (f0, w0, c0), (f1, w1, c1) = marks[0], marks[-1]
         return (f1 - f0) / (w1 - w0), (f1 - f0) / (c1 - c0)
 
-    baseline_ppo = OmegaConf.merge(OmegaConf.load(CONF / "ppo/clip.yaml"), {"epochs": 8, "minibatches": 2})
+    baseline_ppo = OmegaConf.merge(OmegaConf.load(CONF / "tog.yaml").ppo, {"epochs": 8, "minibatches": 2})
     result = {}
 
     def run():
         result["composer"] = training(make_tog_envs, 8, baseline_ppo, 4)
-        result["batched"] = training(make_batched_tog_env, n_worlds, OmegaConf.load(CONF / "ppo/clip.yaml"), 3)
+        result["batched"] = training(make_batched_tog_env, n_worlds, OmegaConf.load(CONF / "tog.yaml").ppo, 3)
 
     benchmark.pedantic(run, rounds=1, iterations=1)
     for clock, i in (("", 0), ("_cpu", 1)):
@@ -226,7 +226,7 @@ def _children_cpu_seconds() -> float:
 
 def test_training_on_all_cores(benchmark, parts):
     """One run, the shipped training (env=batched with conf/tog.yaml's train.n_envs worlds, the palm action
-    conf/task/tog.yaml ships, joint head, conf/policy and conf/ppo): frames/s in steady state (after the
+    conf/task/tog.yaml ships, joint head, its ``policy`` and ``ppo``): frames/s in steady state (after the
     first batch, so worker start-up is left out) on one core (collector=direct: collect, then update, in
     one process), with collector=process on one worker (its collection overlaps the learner's update),
     and on every core (collector=process, one worker per core). The one-core rate is measured before and
@@ -263,8 +263,8 @@ def test_training_on_all_cores(benchmark, parts):
         return _timed(lambda: _replay(model, init, ctrl, 1))[0] / _timed(lambda: _replay(model, init, ctrl, n_cores))[0]
 
     def training(collector, iterations):
-        policy = instantiate(OmegaConf.load(CONF / "policy/recurrent.yaml"))(*dims)
-        ppo = instantiate(OmegaConf.load(CONF / "ppo/clip.yaml"))(policy.actor, policy.critic)
+        policy = instantiate(OmegaConf.load(CONF / "tog.yaml").policy)(*dims)
+        ppo = instantiate(OmegaConf.load(CONF / "tog.yaml").ppo)(policy.actor, policy.critic)
         update, update_cpu = ppo.update, []
 
         def timed_update(data):
