@@ -20,6 +20,10 @@ defaults:
   - force_experiment@experiments.pinch_handover: pinch_handover
   - force_experiment@experiments.coins: coins
   - force_experiment@experiments.mass_growth: mass_growth
+  - force_method@runner.strategies.feedback: feedback        # the methods runner.methods may name (conf/force_method/);
+  - force_method@runner.strategies.no_release: no_release    # a new one: +force_method@runner.strategies.<name>=<yaml>
+  - force_method@runner.strategies.open_loop: open_loop
+  - force_method@runner.strategies.open_loop_tight: open_loop_tight
   - logger: csv
   - override hydra/output: tensorsyn
   - _self_
@@ -47,7 +51,7 @@ runner:                   # tensorsyn/control/experiment.py
   task: ${task}
   policy: ${policy}
   controller: ${controller}
-  methods: [feedback, no_release, open_loop, open_loop_tight]   # open_loop: the dataset's grasp size; _tight: g_min
+  methods: [feedback, no_release, open_loop, open_loop_tight]   # run in turn, by their names in runner.strategies (above)
   seeds: ["${seed}"]         # episode seeds (latent sample, sensor noise); the full report: seeds=[0,1,2,3,4]
   latent: prior           # prior: one N(0, I) sample per grasp (thesis 4.2.3); dataset: the posterior mean of the recorded grasp
   candidates: 1           # latent=prior: 1 = the thesis' one prior sample per episode (4.2.3), run even where the tests below

@@ -27,7 +27,7 @@ from tensorsyn.runs import atomic_write_text
 
 STEP_RECORD = "benchmark_step.json"
 BENCHMARK_RECORD = "benchmark.json"
-_REPO = Path(__file__).resolve().parents[1]
+_REPO = Path(__file__).resolve().parents[1]  # holds launchers/, in a checkout and in site-packages
 
 
 class BenchmarkFailed(RuntimeError):
@@ -149,7 +149,7 @@ def _timed(command: list[str], log: Path) -> dict[str, Any]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     with open(log, "w") as f:
-        rc = subprocess.run(command, cwd=_REPO, stdout=f, stderr=subprocess.STDOUT).returncode
+        rc = subprocess.run(command, stdout=f, stderr=subprocess.STDOUT).returncode  # relative paths: the caller's cwd
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {"rc": rc, "wall_seconds": round(time.perf_counter() - start, 2),
             "cpu_seconds": round((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), 2)}

@@ -31,7 +31,7 @@ class KeyContract:
     A subclass defines a dataclass ``_AcceptedKeys`` (one field per key, its default the key's
     default name) and :meth:`_keys_in_out`, which returns ``(in_keys, out_keys)`` from
     ``self.tensor_keys``; it calls :meth:`_init_keys` in ``__init__``. A module whose key set depends on
-    its configuration (e.g. the conditioner's condition keys) passes its own dataclass instance to
+    its configuration (e.g. the conditioner's condition keys) passes ``make_accepted_keys({...})`` to
     :meth:`_init_keys`.
     """
 

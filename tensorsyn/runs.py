@@ -156,10 +156,13 @@ def package_versions() -> dict[str, str]:
 
 
 def git_state(repo: Path = _REPO) -> dict[str, Any]:
-    """``{"commit": sha, "dirty": bool}`` of the checkout tensorsyn runs from; nulls outside git."""
+    """``{"commit": sha, "dirty": bool}`` of the checkout tensorsyn runs from; nulls outside git (an installed
+    tensorsyn, whose site-packages may lie inside some other repository, has no checkout)."""
     def git(*args: str) -> str:
         return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True, check=True,
                               timeout=10).stdout.strip()
+    if not (repo / ".git").exists():
+        return {"commit": None, "dirty": None}
     try:
         return {"commit": git("rev-parse", "HEAD"), "dirty": bool(git("status", "--porcelain", "--untracked-files=no"))}
     except (OSError, subprocess.SubprocessError):

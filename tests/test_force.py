@@ -385,7 +385,7 @@ def test_one_prior_sample_by_default_and_one_that_cannot_grasp_is_a_failed_row(s
     kinds = {}
     runner = ex.ForceExperimentRunner(task=lambda obj, experiment: task, controller=lambda **k: None,
                                       policy=lambda **k: _KindsPolicy(shadow, family, kinds["now"], width),
-                                      **{**kw, "methods": ["feedback"], "seeds": [0], "plots": False})
+                                      **{**kw, "methods": ["feedback"], "strategies": _shipped_methods(), "seeds": [0], "plots": False})
     monkeypatch.setattr(ex, "recorded_grasp", lambda *args: recorded)
     exp = SimpleNamespace(name="pick_place", props=["box"], grasp_type="tripod")
     exp.for_prop = lambda prop: exp
@@ -399,6 +399,57 @@ def test_one_prior_sample_by_default_and_one_that_cannot_grasp_is_a_failed_row(s
     for kind, fits in (("open", False), ("ok", True)):
         z, rejected, admissible = runner._latent(task, _KindsPolicy(shadow, family, [kind], width), recorded, seed=0)
         assert (rejected, float(z[0, 0]), admissible) == (0, 0.0, fits), kind
+
+
+def _shipped_methods() -> dict:
+    """conf/force_method/*.yaml built, by name (what the composed ``runner.strategies`` holds)."""
+    from hydra.utils import instantiate
+
+    return {p.stem: instantiate(OmegaConf.load(p)) for p in sorted((CONF / "force_method").glob("*.yaml"))}
+
+
+def test_the_methods_are_strategies_chosen_by_name():
+    """Each method of ``runner.methods`` is the ``_target_`` of that name in ``runner.strategies``
+    (conf/force_method/): the feedback methods build the controller (with or without release) and
+    feed it the fingertip forces; the open loops build none and command the grasp size, closing
+    from g_open to their fixed size over ``close`` and opening to g_max at the ``open`` waypoint,
+    the tight one at g_min. A new method is a YAML: composed under a new name, the runner takes it."""
+    from types import SimpleNamespace
+
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import InstantiationException
+    from hydra.utils import instantiate
+    from tensordict import TensorDict
+
+    from tensorsyn.control.keys import FINGERTIP_FORCE, GRASP_SIZE, RELEASE_ENABLED
+
+    methods = _shipped_methods()
+    assert sorted(methods) == ["feedback", "no_release", "open_loop", "open_loop_tight"]
+    made = {name: m.controller(lambda **kw: kw, 5, [0, 1, 2]) for name, m in methods.items()}
+    assert made["feedback"]["release"] is True and made["no_release"]["release"] is False
+    assert made["open_loop"] is None and made["open_loop_tight"] is None
+    assert [methods[n].fixed_grasp_size(0.03, 0.01) for n in ("feedback", "open_loop", "open_loop_tight")] == [0.03, 0.03, 0.01]
+
+    world = SimpleNamespace(phase="close", clock=2.5, open_time=lambda: 4.0, experiment=SimpleNamespace(durations={"close": 5.0}))
+    sizes = {"g_open": 0.05, "g_fixed": 0.03, "g_max": 0.07}
+    obs = {"fingertip_force": np.ones((5, 3)), "fingertip_rotation": np.tile(np.eye(3), (5, 1, 1))}
+    td = TensorDict({}, [1])
+    assert methods["feedback"].inputs(td, world, obs, sizes) is False
+    assert not bool(td.get(RELEASE_ENABLED)[0]) and td.get(FINGERTIP_FORCE).shape == (1, 5, 3) and GRASP_SIZE not in td.keys()
+    world.phase = "transport"
+    methods["no_release"].inputs(td, world, obs, sizes)
+    assert bool(td.get(RELEASE_ENABLED)[0])
+    assert methods["open_loop"].inputs(td, world, obs, sizes) is False  # half-way through close: half-way closed
+    assert float(td.get(GRASP_SIZE)[0]) == pytest.approx(0.04)
+    world.clock = 4.0
+    assert methods["open_loop"].inputs(td, world, obs, sizes) is True and float(td.get(GRASP_SIZE)[0]) == 0.07
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("force", overrides=["+force_method@runner.strategies.loose=open_loop", "runner.methods=[loose]"])
+    runner = instantiate(cfg.runner, task=None, policy=None, controller=None)
+    assert list(runner.strategies) == ["loose"] and type(runner.strategies["loose"]).__name__ == "OpenLoop"
+    with pytest.raises(InstantiationException, match="'closed_loop'.* not in runner.strategies"):
+        instantiate(cfg.runner, task=None, policy=None, controller=None, methods=["closed_loop"])
 
 
 def _pick_place_task(shadow, prop: str, experiment: str = "pick_place"):
@@ -583,7 +634,7 @@ def test_an_unreachable_start_pose_is_an_invalid_row_not_a_crash(monkeypatch):
     task = SimpleNamespace(sensors=SimpleNamespace(n_tips=5), grasp_tips=[0, 1, 2], hand=None)
     runner = ex.ForceExperimentRunner(
         task=lambda obj, experiment: task, policy=lambda **kw: None, controller=lambda **kw: None, methods=["feedback"],
-        seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, max_misalignment=10.0,
+        strategies=_shipped_methods(), seeds=[0, 1], latent="prior", candidates=1, clearance=0.008, squeeze=0.005, min_facing=0.5, max_misalignment=10.0,
         squeeze_range=0.05,
         released_force=0.01, released_steps=5, release_timeout=3.0, max_release_speed=0.1, drop_slip=0.02,
         place_tolerance=0.015, handover_tolerance=0.03, pre_contact_tolerance=0.005, touch_force=0.05, plots=False)
@@ -610,9 +661,11 @@ def test_the_runner_reads_only_what_the_force_world_protocol_declares(shadow):
     import tensorsyn.control.experiment as ex
     from tensorsyn.control.world import ForceWorld
 
+    import tensorsyn.control.methods as methods
+
     declared = {n for n in [*vars(ForceWorld), *ForceWorld.__annotations__] if not n.startswith("_")}
-    used = {node.attr for node in ast.walk(ast.parse(inspect.getsource(ex)))
-            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "task"}
+    used = {node.attr for module, name in ((ex, "task"), (methods, "world")) for node in ast.walk(ast.parse(inspect.getsource(module)))
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == name}
     assert used and used <= declared, sorted(used - declared)
     _, task, _ = _pick_place_task(shadow, "juice_box")  # before set_grasp: no trajectory, its properties cannot be read
     assert [n for n in declared if not (hasattr(type(task), n) or n in vars(task))] == []

@@ -8,12 +8,11 @@ policy factory (a partial :class:`~tensorsyn.control.SynergyForcePolicy`), a con
 The task is used only through the members :class:`~tensorsyn.control.world.ForceWorld` declares
 (``environment``, ``set_grasp``, ``measure``, ``pause``, ``retreat``, ...); this module never imports tasks/.
 
-Methods: ``feedback`` (grasp + release, thesis 4.2.3), ``no_release`` (the same controller without
-the release logic), ``open_loop`` (a fixed grasp size from the dataset, no force feedback: the
-recorded grasp's squeeze, commanded minus measured aperture, below the contact aperture g_c; the
-hand closes to it at a constant rate over the ``close`` phase and opens to g_max at the recorded
-``open`` waypoint) and ``open_loop_tight`` (the same at the tightest grasp size the controller may
-command, g_min). g_c is where the episode's decoded posture family puts the grasp type's contact
+Methods (:mod:`tensorsyn.control.methods`, ``conf/force_method/``, in ``runner.strategies`` by name):
+``feedback`` (grasp + release, thesis 4.2.3), ``no_release`` (the same controller without the
+release logic), ``open_loop`` (a fixed grasp size from the dataset, no force feedback) and
+``open_loop_tight`` (the same at the tightest grasp size the controller may command, g_min). g_c,
+the contact aperture, is where the episode's decoded posture family puts the grasp type's contact
 points (pads) the prop's width apart, so the prop, centred between them, is touched at g_c.
 
 Scores (per episode): ``valid`` (the prop moved less than ``pre_contact_tolerance`` before the
@@ -43,8 +42,8 @@ from tensordict import TensorDict, TensorDictBase
 
 from tensorsyn.control.calibration import RecordedGrasp, recorded_grasp
 from tensorsyn.control.grasp_size import RELEASE, GraspSizeController
-from tensorsyn.control.keys import (APERTURE_TABLE, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, FINGERTIP_FORCE, FINGERTIP_ROTATION,
-                                    GRASP_SIZE, GRASP_STATE, GRASP_TYPE, POSTURE, RELEASE_ENABLED)
+from tensorsyn.control.keys import APERTURE_TABLE, F_HIGH, F_LOW, F_NORMAL, F_TANGENTIAL, GRASP_SIZE, GRASP_STATE, GRASP_TYPE, POSTURE
+from tensorsyn.control.methods import ForceMethod
 from tensorsyn.control.plots import plot_signals
 from tensorsyn.control.policy import SynergyForcePolicy
 from tensorsyn.control.results import results_table, summary, write_report
@@ -57,7 +56,6 @@ from tensorsyn.synergy.keys import SYNERGY_Z
 
 log = logging.getLogger(__name__)
 
-METHODS = ("feedback", "no_release", "open_loop", "open_loop_tight")
 LATENTS = ("prior", "dataset")
 SIGNALS = ("time", "f_n", "f_t", "f_n_filtered", "f_t_filtered", "f_low", "f_high", "grasp_size", "state",
            "slip_mm", "contact", "object_z", "speed", "mass")
@@ -149,8 +147,10 @@ class MissingPrerequisite(DatasetError):
 
 
 class ForceExperimentRunner:
-    """Runs every (experiment, prop, method, seed) episode and writes ``results.json`` (one row per
-    episode), ``results.md`` and, with ``plots``, a Figure 4.7-style plot per episode.
+    """Runs every (experiment, prop, method, seed) episode, the ``methods`` named in turn (each the
+    strategy of that name in ``strategies``, :mod:`tensorsyn.control.methods`), and writes
+    ``results.json`` (one row per episode), ``results.md`` and, with ``plots``, a Figure 4.7-style
+    plot per episode.
 
     Episode parameters (metres, newtons, seconds): the latent point (``latent: prior``) is one seeded
     prior sample (``candidates: 1``, the thesis) or the first of ``candidates`` prior samples whose
@@ -167,17 +167,19 @@ class ForceExperimentRunner:
     """
 
     def __init__(self, *, task: Callable[..., ForceWorld], policy: Callable[..., SynergyForcePolicy],
-                 controller: Callable[..., GraspSizeController], methods: Sequence[str], seeds: Sequence[int],
+                 controller: Callable[..., GraspSizeController], methods: Sequence[str],
+                 strategies: Mapping[str, ForceMethod], seeds: Sequence[int],
                  latent: str, candidates: int, clearance: float, squeeze: float, min_facing: float, max_misalignment: float, squeeze_range: float, released_force: float, released_steps: int,
                  release_timeout: float, max_release_speed: float, drop_slip: float, place_tolerance: float, handover_tolerance: float,
                  pre_contact_tolerance: float, touch_force: float, plots: bool, logger=None, out_dir: str | Path | None = None):
-        bad = [m for m in methods if m not in METHODS]
+        bad = [m for m in methods if m not in strategies]
         if bad:
-            raise ValueError(f"runner.methods: {bad} not in {METHODS}")
+            raise ValueError(f"runner.methods: {bad} not in runner.strategies {sorted(strategies)} (conf/force_method/)")
         if latent not in LATENTS:
             raise ValueError(f"runner.latent={latent!r}: expected one of {LATENTS}")
         self.task, self.policy, self.controller = task, policy, controller
         self.methods, self.seeds, self.latent = list(methods), [int(s) for s in seeds], latent
+        self.strategies = {m: strategies[m] for m in self.methods}
         if candidates < 1 or clearance <= 0 or squeeze < 0:
             raise ValueError(f"runner.candidates={candidates} must be >= 1, runner.clearance={clearance} > 0, "
                              f"runner.squeeze={squeeze} >= 0")
@@ -203,10 +205,7 @@ class ForceExperimentRunner:
             task = self.task(obj=obj, experiment=exp)
             for method in self.methods:
                 for seed in self.seeds:
-                    controller = None
-                    if method in ("feedback", "no_release"):
-                        controller = self.controller(n_tips=task.sensors.n_tips, tips=task.grasp_tips, g_min=0.0,
-                                                     g_max=1.0, release=method == "feedback")
+                    controller = self.strategies[method].controller(self.controller, task.sensors.n_tips, task.grasp_tips)
                     policy = self.policy(model=model, controller=controller, grasp_type=exp.grasp_type,
                                          grasp_types=manifest["grasp_types"], hand=task.hand)
                     key = {"experiment": exp.name, "prop": prop, "grasp_type": exp.grasp_type, "method": method, "seed": seed}
@@ -316,7 +315,7 @@ class ForceExperimentRunner:
                                  f"with facing pads (runner.min_facing={self.min_facing}) whose squeeze is opposed "
                                  f"(runner.max_misalignment={self.max_misalignment} deg)")
 
-    def _start(self, task: ForceWorld, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp, seed: int):
+    def _start(self, task: ForceWorld, policy: SynergyForcePolicy, method: ForceMethod, recorded: RecordedGrasp, seed: int):
         """Latent point, grasp-size limits and the reset environment. The hand opens where the
         family's pads are the prop's width + ``clearance`` apart (further, 5 mm at a time, until the
         pre-grasp hand clears the prop)."""
@@ -339,8 +338,7 @@ class ForceExperimentRunner:
             def aperture_at(gap: float) -> float:
                 return g_contact + gap - width
         g_min = max(lo, g_contact - self.squeeze_range)
-        if method == "open_loop_tight":
-            g_fixed = g_min
+        g_fixed = method.fixed_grasp_size(g_fixed, g_min)
         env = task.environment(seed)
         clearance = self.clearance
         for _ in range(5):
@@ -361,7 +359,8 @@ class ForceExperimentRunner:
     def episode(self, task: ForceWorld, policy: SynergyForcePolicy, method: str, recorded: RecordedGrasp,
                 seed: int) -> tuple[dict[str, np.ndarray], dict[str, float]]:
         """One episode from the ``recorded`` grasp: (per-step signals, metrics)."""
-        env, ts, td, sizes = self._start(task, policy, method, recorded, seed)
+        strategy = self.strategies[method]
+        env, ts, td, sizes = self._start(task, policy, strategy, recorded, seed)
         physics = env.physics
         feedback = policy.feedback
         rows: dict[str, list] = {k: [] for k in SIGNALS}
@@ -379,19 +378,8 @@ class ForceExperimentRunner:
             if task.diverged(physics):
                 error = "the simulation diverged"
                 break
-            if feedback:
-                # no release test while closing or lifting: at lift-off the support still carries the prop,
-                # which is exactly the release signature (support from below) of thesis 4.2.3
-                td.set(RELEASE_ENABLED, torch.tensor([task.phase not in ("close", "lift", "let_go")]))
-                td.set(FINGERTIP_FORCE, torch.as_tensor(np.asarray(ts.observation["fingertip_force"], dtype=float)).reshape(1, -1, 3))
-                td.set(FINGERTIP_ROTATION, torch.as_tensor(np.asarray(ts.observation["fingertip_rotation"], dtype=float)).reshape(1, -1, 3, 3))
-            else:
-                opening = task.clock >= task.open_time()
-                if opening and open_t is None:
-                    open_t = task.time
-                closing = min(1.0, task.clock / task.experiment.durations["close"])  # the recorded closing motion
-                g = sizes["g_max"] if opening else sizes["g_open"] + closing * (sizes["g_fixed"] - sizes["g_open"])
-                td.set(GRASP_SIZE, torch.tensor([g], dtype=torch.float64))
+            if strategy.inputs(td, task, ts.observation, sizes) and open_t is None:
+                open_t = task.time
             td = policy(td)
             releasing = feedback and policy.controller.release and int(td.get(GRASP_STATE)[0]) == RELEASE
             if releasing and switch_t is None:
@@ -438,7 +426,7 @@ class ForceExperimentRunner:
         signals = {k: np.asarray(v) for k, v in rows.items()}
         signals["phase"] = np.asarray(phases)
         free = len(signals["contact"]) > 0 and not bool(signals["contact"][-1])
-        release_start = switch_t if feedback else open_t
+        release_start = switch_t if switch_t is not None else open_t  # the RELEASE switch or the open-loop opening
         release_time = (last_contact_t - release_start) if (release_start is not None and last_contact_t is not None
                                                            and last_contact_t >= release_start and free) else float("nan")
         pre_contact = pre_contact_movement(np.asarray(positions).reshape(-1, 3), start_pos, signals["contact"] > 0)
