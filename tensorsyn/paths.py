@@ -32,8 +32,9 @@ def resolve_path(ref: str | Path) -> Path:
 def conf_dir() -> Path:
     """The Hydra config tree: ``conf/`` beside ``tensorsyn/`` in a checkout (an editable install too),
     else the copy a wheel installed as package ``tensorsyn_conf``."""
-    checkout = Path(__file__).resolve().parents[1] / "conf"
-    if checkout.is_dir():
+    root = Path(__file__).resolve().parents[1]
+    checkout = root / "conf"
+    if checkout.is_dir() and (root / "pyproject.toml").is_file():  # not some other package's site-packages/conf
         return checkout
     try:
         return resolve_path(f"{PKG_SCHEME}{CONF_PACKAGE}/")

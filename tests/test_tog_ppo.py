@@ -24,6 +24,7 @@ from tensorsyn.rl.policy import ActorCritic
 from tensorsyn.rl.collectors import WorkerDied, process_collector, ray_collector
 from tensorsyn.rl.ppo import PPO, EntropyCollapse, episode_stats, evaluate, summarize, train
 from tensorsyn.rl.targets import grasp_targets
+from tensorsyn.runs import json_text
 from tests.conftest import CONF
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -348,7 +349,7 @@ def test_run_keeps_the_best_checkpoint_and_resumes(tmp_path):
     assert m["best_iteration"] in (2, 4) and (tmp_path / "checkpoint_best.pt").is_file()
     assert m["trained"]["episodes"] == 6 and m["last"]["episodes"] == 6 and "oriented_use" in m["trained"]
     stored = json.loads((tmp_path / "random_baseline.json").read_text())
-    assert stored == json.loads(json.dumps(m["random"])) and stored["episodes"] == 6
+    assert stored == json.loads(json_text(m["random"])) and stored["episodes"] == 6  # NaN stored as null
     (tmp_path / "random_baseline.json").write_text(json.dumps({**stored, "success_rate": 0.123}))
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("tog", overrides=[*small, "train.iterations=6", "train.resume=true"])

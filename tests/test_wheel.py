@@ -63,6 +63,8 @@ def test_wheel_declares_a_command_per_launcher(wheel):
 def test_installed_launcher_composes_from_the_installed_tree(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
+    (site / "conf").mkdir()  # another distribution's top-level conf/ in site-packages is not ours
+    (site / "conf" / "synergy.yaml").write_text("defaults: []\n")
     env = {**os.environ, "PYTHONPATH": str(site), "MUJOCO_GL": "osmesa", "WANDB_MODE": "offline"}
 
     def run(*args: str) -> str:
@@ -73,7 +75,8 @@ def test_installed_launcher_composes_from_the_installed_tree(wheel, tmp_path):
 
     origin = run("-c", "import launchers, tasks, tensorsyn, tensorsyn.cli as c; "
                        "print(tensorsyn.__file__, tasks.__file__, launchers.__file__, c.CONF)").split()
-    assert all(Path(p).is_relative_to(site) for p in origin), origin  # c.CONF: the tree Hydra composes from
+    assert all(Path(p).is_relative_to(site) for p in origin), origin
+    assert Path(origin[-1]) == site / "tensorsyn_conf"  # the tree Hydra composes from
     assert "latent_dim:" in run("-m", "launchers.synergy", "--cfg", "job", "model=vae")
     summary = run("-m", "launchers.datagen", "use_bundled=true", "progress=false", f"hydra.run.dir={tmp_path / 'run'}")
     assert "thesis Table 3.1" in summary and (tmp_path / "run" / "run.json").is_file()
