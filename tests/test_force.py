@@ -124,7 +124,7 @@ def test_jaco_arm_carries_the_hand_along_the_waypoints(shadow, grasp_physics, on
     with initialize_config_dir(str(CONF), version_base="1.3"):
         cfg = compose("force", overrides=["robot=jaco"])
     exp = instantiate(cfg.experiments.pick_place)
-    exp = replace(exp, lift_height=0.05, durations={**exp.durations, "close": 0.2, "lift": 1.0})
+    exp = replace(exp, start=replace(exp.start, lift_height=0.05), durations={**exp.durations, "close": 0.2, "lift": 1.0})
     # the bottle: from the default base offset the Jaco reaches the cylinders' start wrist poses, not
     # the boxes' (README chapter 4)
     obj = load_conf("objects", "household")["bottle"]
@@ -530,7 +530,7 @@ def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(s
     turn = quat_to_matrix(hold[1]) @ quat_to_matrix(start[1]).T
     assert np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))) == pytest.approx(exp.rotation_deg, abs=1e-6)
     lowest = min(traj.pose(t)[0][2] for t in np.linspace(0.0, traj.duration, 400))
-    assert lowest > exp.support_height
+    assert lowest > exp.ending.support_height
 
 
 def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
@@ -541,6 +541,7 @@ def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
     from hydra.utils import instantiate
 
     from tasks.force import ForceExperiment
+    from tasks.force.modes import PlaceEnding, TableStart
 
     with initialize_config_dir(str(CONF), version_base="1.3"):
         exp = instantiate(compose("force").experiments.pick_place)
@@ -548,7 +549,33 @@ def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
         "tennis_ball": "lateral_tripod", "apple": "lateral_tripod", "paper_ball": "lateral_tripod", "bottle": "tripod"}
     assert exp.for_prop("bottle").durations == exp.durations
     with pytest.raises(ValueError, match="'mug'"):
-        ForceExperiment(name="x", props=["bottle"], prop_grasp_types={"mug": "tripod"})
+        ForceExperiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=PlaceEnding(0.08, 0.015),
+                        prop_grasp_types={"mug": "tripod"})
+
+
+def test_start_and_ending_are_parts_chosen_by_target(shadow):
+    """Where the prop starts and where it goes are parts (conf/force_experiment/start/, ending/):
+    pick_place picks from the pick support and sets down on the place support; coins is handed over
+    in the air, held by the person until the hand has closed, and handed back, with no support; each
+    part plans its own waypoints. Coins poured into a prop on the table are refused by its start."""
+    from tasks.force import ForceExperiment
+    from tasks.force.modes import HandoverEnding, PersonStart, PlaceEnding, TableStart
+
+    plans = {}
+    for name, prop in (("pick_place", "bottle"), ("coins", "plastic_cup")):
+        exp, task, rec = _pick_place_task(shadow, prop, name)
+        task.set_grasp(rec.posture, exp.grasp_type, rec.rotation.numpy(), rec.posture)
+        env = task.environment(0)
+        env.reset()
+        supports = [g.name for g in task.root_entity.mjcf_model.find_all("geom") if g.name and g.name.endswith("_support")]
+        plans[name] = (type(exp.start), type(exp.ending), sorted(supports), list(dict.fromkeys(task.trajectory.phases)),
+                       task.person.engaged, task.place_target is None)
+    assert plans["pick_place"] == (TableStart, PlaceEnding, ["pick_support", "place_support"],
+                                   ["close", "lift", "transport", "hold", "place", "open", "retreat"], False, False)
+    assert plans["coins"] == (PersonStart, HandoverEnding, [],
+                              ["close", "let_go", "coin_1", "coin_2", "coin_3", "hold", "handover", "open", "retreat"], True, True)
+    with pytest.raises(ValueError, match="PersonStart"):
+        ForceExperiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=HandoverEnding(), coins=1)
 
 
 def test_a_place_is_judged_where_the_hand_lets_go_and_the_prop_must_still_rest_on_the_support(shadow):

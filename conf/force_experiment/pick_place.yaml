@@ -1,5 +1,9 @@
 # Thesis 4.3.3 (1): pick and place with a tripod grasp (the spheres: a lateral tripod, another of the
 # thesis' precision grasp types); run on every household prop.
+defaults:                # where the prop starts and where it goes (start/, ending/)
+  - start: table
+  - ending: place
+  - _self_
 _target_: tasks.force.ForceExperiment
 name: pick_place
 props: [paper_ball, plastic_cup, foam_brick, tennis_ball, bottle, apple, chips_can, juice_box, soup_can, mustard_bottle]
@@ -9,4 +13,3 @@ prop_grasp_types:        # the spheres: no tripod family within the training gra
   paper_ball: lateral_tripod
   tennis_ball: lateral_tripod
   apple: lateral_tripod
-ending: place

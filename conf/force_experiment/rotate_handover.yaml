@@ -1,10 +1,13 @@
 # Thesis 4.3.3 (3): as rotate_place, then a simulated person takes the can from below, pushing up.
+defaults:                # where the prop starts and where it goes (start/, ending/)
+  - start: table
+  - ending: handover
+  - _self_
 _target_: tasks.force.ForceExperiment
 name: rotate_handover
 props: [chips_can]
 grasp_type: tripod
 rotation: grasp_axis
 rotation_deg: 90.0
-ending: handover
 durations: {transport: 3.0}    # s for the carry with the turn (others: 1.5): turned in 1.5 s, the Jaco's joints would need
                                # up to 1.7 times their speed limits from the best base found (docs/simulation.md, "The Jaco through the turns")

@@ -4,7 +4,7 @@
 simulated person), :class:`ForceExperiment` (one experiment of thesis 4.3.3, ``conf/force_experiment/``),
 :class:`FingertipForceSensors` (the FTS-3 fingertip sensors), :class:`Person` (the handover partner)
 and :class:`WristTrajectory` (the pre-recorded waypoints), :class:`WeldedWrist` and :class:`ArmWrist`
-(what carries the hand along them). The controller and the experiment
+(what carries the hand along them), :mod:`~tasks.force.modes` (how an experiment starts and ends). The controller and the experiment
 driver are library code: :mod:`tensorsyn.control`.
 """
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-ENDINGS = ("place", "handover")
-STARTS = ("table", "person")
+from tasks.force.modes import HandoverEnding, PersonStart, PlaceEnding, TableStart
+
 ROTATIONS = ("none", "grasp_axis", "vertical")
 
 
@@ -21,22 +21,17 @@ class ForceExperiment:
 
     name: str
     props: Sequence[str]
+    start: TableStart | PersonStart      # from a support on the table, or handed over in the air (tasks/force/modes.py)
+    ending: PlaceEnding | HandoverEnding  # set down on the place support, or handed to the person
     grasp_type: str = "tripod"
     prop_grasp_types: dict = field(default_factory=dict)  # prop -> grasp type where it differs from ``grasp_type``
-    start: str = "table"                 # table: pick from the table; person: handed over in the air
-    ending: str = "place"                # place on the support | hand over to the person
     rotation: str = "none"               # about the grasp (thumb-finger) axis or the vertical
     rotation_deg: float = 0.0
-    pick_height: float = 0.08            # the prop starts on a support this tall (the fingers clear the table)
-    support_height: float = 0.08         # a support this tall under the place point; 0: the table
-    place_offset: Sequence[float] = (0.0, 0.15, 0.0)
-    air_height: float = 0.25             # grasp height for start=person
-    lift_height: float = 0.08
-    press_depth: float = 0.015           # the recorded descent ends this far below first contact
+    place_offset: Sequence[float] = (0.0, 0.15, 0.0)  # from the pick to the place point (a table start carries it there)
     retreat_height: float = 0.08
     backoff: float = 0.02                # m the hand backs away from fingertips still touching the released prop, before the retreat,
     backoff_force: float = 0.05          # N: ... when they still push with more than this (net); otherwise straight up
-    coins: int = 0                       # start=person: additions of coins poured into the object, one per ``coin`` seconds
+    coins: int = 0                       # start in the air (PersonStart): additions of coins poured in, one per ``coin`` s
     coin_mass: float = 0.02              # kg per addition
     squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
                                          # a heavier load needs more (the coins: the grip is ~6 mm of aperture per newton)
@@ -47,12 +42,9 @@ class ForceExperiment:
     durations: dict = field(default_factory=dict)  # phase -> s; entries given replace those of DURATIONS
 
     def __post_init__(self) -> None:
-        for value, allowed, key in ((self.start, STARTS, "start"), (self.ending, ENDINGS, "ending"),
-                                    (self.rotation, ROTATIONS, "rotation")):
-            if value not in allowed:
-                raise ValueError(f"experiment {self.name!r}: {key}={value!r}, expected one of {allowed}")
-        if self.coins and self.start != "person":
-            raise ValueError(f"experiment {self.name!r}: coins need start=person (the cup held in the air)")
+        if self.rotation not in ROTATIONS:
+            raise ValueError(f"experiment {self.name!r}: rotation={self.rotation!r}, expected one of {ROTATIONS}")
+        self.start.check(self)
         if self.squeeze is not None and self.squeeze < 0:
             raise ValueError(f"experiment {self.name!r}: squeeze={self.squeeze} must be >= 0 (or null)")
         if self.coins < 0 or self.coin_mass <= 0:

@@ -42,15 +42,3 @@ def carried_phases(trajectory) -> set[str]:
     """Trajectory phases in which the hand carries the object (slip counts, no release is right)."""
     return {"lift", "transport", "hold", "let_go"} | {p for p in trajectory.phases if p.startswith("coin_")}
 
-
-def on_target(ending: str, place_target, person_target, let_go: np.ndarray, final: np.ndarray, place_tolerance: float,
-              handover_tolerance: float) -> bool:
-    """Placing: the hand let go of the object (its position ``let_go`` at the last hand contact)
-    within ``place_tolerance`` of the placing target, and at the end (``final``) it still rests at
-    the support's height: the chips can, placed lying on its side, rolls on at 2 cm/s after the
-    fingers brush it on their way up (no rolling resistance in the contact), which is not a
-    misplacement. Handover: at the end the object is where the person took it."""
-    if ending == "place":
-        return (float(np.linalg.norm(let_go - place_target)) < place_tolerance
-                and abs(float(final[2] - place_target[2])) < place_tolerance)
-    return person_target is not None and float(np.linalg.norm(final - person_target)) < handover_tolerance

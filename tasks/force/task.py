@@ -9,8 +9,9 @@ hand it over, and a cup held in the air whose mass grows addition by addition (`
 poured in smoothly over ``pour`` seconds) before it is handed back: three handfuls of coins (``coins``,
 the thesis' Figure 4.9) or 25 coins to over half a kilogram (``mass_growth``).
 
-Props start where the hand can close on them: on a support (a box wider than the prop, at
-``pick_height``) or in the person's hand; the place support is as wide. Each episode perturbs the
+Props start where the hand can close on them (:mod:`~tasks.force.modes`, the experiment's ``start``
+and ``ending``): on a support (a box wider than the prop) or in the person's hand; the place support
+is as wide. Each episode perturbs the
 prop's sliding friction by a factor in [1 - ``friction_jitter``, 1 + ``friction_jitter``] (the
 environment's random state, i.e. the seed), and the sensors add their noise.
 
@@ -81,8 +82,8 @@ class ForceTask(composer.Task):
         # wider than the prop in every resting pose; a shelf only the prop touches (collision bit 4): the
         # recorded grasps come from free dataset objects and some put the thumb below the prop's base
         half = max(obj.size) + support_margin
-        for name, xy, height in (("pick_support", (0.0, 0.0), experiment.pick_height if experiment.start == "table" else 0.0),
-                                 ("place_support", place[:2], experiment.support_height if experiment.ending == "place" else 0.0)):
+        for name, xy, height in (("pick_support", (0.0, 0.0), experiment.start.support_height),
+                                 ("place_support", place[:2], experiment.ending.support_height)):
             if height > 0:
                 arena.mjcf_model.worldbody.add("geom", name=name, type="box", size=[half, half, height / 2],
                                                pos=[xy[0], xy[1], height / 2], rgba=[0.55, 0.45, 0.35, 1],
@@ -182,8 +183,7 @@ class ForceTask(composer.Task):
         data.ctrl[self.scene.actuator_ids] = self.scene.posture_to_ctrl(self._start_posture)[self.scene.actuator_ids]
         self._tau, self._paused, self._time = 0.0, False, 0.0
         self.person.reset()
-        if self.experiment.start == "person":
-            self.person.hold(centre)
+        self.experiment.start.begin(self.person, centre)
         if self.experiment.touch_only_grasp_fingers:
             seating.restrict_contacts(model, g, model.body_rootid[self.sensors.body_ids[0]],
                                       {int(self.sensors.body_ids[i]) for i in self.grasp_tips})
@@ -253,8 +253,8 @@ class ForceTask(composer.Task):
         return scoring.diverged(physics.data.ptr)
 
     def on_target(self, let_go: np.ndarray, final: np.ndarray, place_tolerance: float, handover_tolerance: float) -> bool:
-        return scoring.on_target(self.experiment.ending, self.place_target, self.person.target, let_go, final,
-                                 place_tolerance, handover_tolerance)
+        return self.experiment.ending.on_target(self.place_target, self.person.target, let_go, final, place_tolerance,
+                                                handover_tolerance)
 
     def tracking_error(self) -> dict[str, float]:
         """The wrist's extra row metrics (an arm's tracking error; none for the welded wrist)."""

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tasks.force.seating import lowest_point, rot
+from tasks.force.seating import rot
 from tensorsyn.objects import ObjectSpec
 from tensorsyn.rotations import matrix_to_quat, quat_rotate
 
@@ -104,38 +104,21 @@ def plan(exp, obj: ObjectSpec, grasp: tuple[np.ndarray, np.ndarray, np.ndarray],
     (world), the place target (None for a handover))."""
     d, c = exp.durations, np.asarray(grasp[0], dtype=float)
     axis_world = rot0 @ grasp[2]
-    bottom = lowest_point(obj, obj_rot)
-    if exp.start == "table":
-        centre = np.array([0.0, 0.0, exp.pick_height + bottom])
-    else:
-        centre = np.array([0.0, 0.0, exp.air_height])
+    centre = exp.start.centre(obj, obj_rot)
     grasp_at = centre  # the wrist waypoints place the object centre
     turn = {"none": np.eye(3), "grasp_axis": upward_turn(axis_world, exp.rotation_deg, grasp[0], grasp_at, rot0),
             "vertical": rot([0.0, 0.0, 1.0], exp.rotation_deg)}[exp.rotation]
     traj = WristTrajectory(tool=c)  # the grasp centre moves on straight lines
-    traj.add(0.0, *wrist_for(grasp[0], grasp_at, rot0), "close").add(d["close"], *wrist_for(grasp[0], grasp_at, rot0), "close")
-    if exp.start == "person":
-        traj.add(d["let_go"], *wrist_for(grasp[0], grasp_at, rot0), "let_go")
-        for i in range(exp.coins):
-            traj.add(d["coin"], *wrist_for(grasp[0], grasp_at, rot0), f"coin_{i + 1}")
-        carried = grasp_at
-    else:
-        lifted = grasp_at + [0.0, 0.0, exp.lift_height]
-        carried = lifted + np.asarray(exp.place_offset, dtype=float)
-        traj.add(d["lift"], *wrist_for(grasp[0], lifted, rot0), "lift")
-        traj.add(d["transport"], *wrist_for(grasp[0], carried, turn @ rot0), "transport")
-    traj.add(d["hold"], *wrist_for(grasp[0], carried, turn @ rot0), "hold")
-    place_target = None
-    if exp.ending == "place":
-        drop = carried[2] - lowest_point(obj, turn @ obj_rot) - exp.support_height + exp.press_depth
-        end = carried - [0.0, 0.0, drop]
-        place_target = carried - [0.0, 0.0, drop - exp.press_depth]
-        traj.add(d["place"], *wrist_for(grasp[0], end, turn @ rot0), "place")
-    else:
-        end = carried
-        traj.add(d["handover"], *wrist_for(grasp[0], end, turn @ rot0), "handover")
-    traj.add(d["open"], *wrist_for(grasp[0], end, turn @ rot0), "open")
-    traj.add(d["retreat"], *wrist_for(grasp[0], end + [0.0, 0.0, exp.retreat_height], turn @ rot0), "retreat")
+
+    def wrist_at(at: np.ndarray, rot_wh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return wrist_for(grasp[0], at, rot_wh)
+
+    traj.add(0.0, *wrist_at(grasp_at, rot0), "close").add(d["close"], *wrist_at(grasp_at, rot0), "close")
+    carried = exp.start.carry(traj, exp, wrist_at, grasp_at, rot0, turn)  # lift and transport, or the coins in the air
+    traj.add(d["hold"], *wrist_at(carried, turn @ rot0), "hold")
+    end, place_target = exp.ending.finish(traj, exp, obj, wrist_at, carried, turn @ rot0, turn @ obj_rot)
+    traj.add(d["open"], *wrist_at(end, turn @ rot0), "open")
+    traj.add(d["retreat"], *wrist_at(end + [0.0, 0.0, exp.retreat_height], turn @ rot0), "retreat")
     return traj, centre, place_target
 
 
