@@ -72,7 +72,11 @@ def test_unknown_body_is_rejected_when_the_mjcf_compiles():
     from tensorsyn.hands import HandSpec
 
     hand = HandSpec(**_shadow_cfg(palm_body="robot0:nopalm"))
-    with pytest.raises(ValueError, match=r"bodies \['robot0:nopalm'\]"):
+    with pytest.raises(ValueError, match=r"palm_body 'robot0:nopalm' not found"):
+        hand_model(hand)
+    cfg = _shadow_cfg()
+    hand = HandSpec(**{**cfg, "digits": {**cfg["digits"], "th": ["robot0:nothumb"]}})
+    with pytest.raises(ValueError, match=r"bodies \['robot0:nothumb'\]"):
         hand_model(hand)
 
 
