@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
-from tasks.force.modes import HandoverEnding, PersonStart, PlaceEnding, TableStart
+from tasks.force.modes import Ending, Start
 
 ROTATIONS = ("none", "grasp_axis", "vertical")
 
@@ -21,8 +21,8 @@ class ForceExperiment:
 
     name: str
     props: Sequence[str]
-    start: TableStart | PersonStart      # from a support on the table, or handed over in the air (tasks/force/modes.py)
-    ending: PlaceEnding | HandoverEnding  # set down on the place support, or handed to the person
+    start: Start                         # from a support on the table, or handed over in the air (tasks/force/modes.py)
+    ending: Ending                       # set down on the place support, or handed to the person
     grasp_type: str = "tripod"
     prop_grasp_types: dict = field(default_factory=dict)  # prop -> grasp type where it differs from ``grasp_type``
     rotation: str = "none"               # about the grasp (thumb-finger) axis or the vertical

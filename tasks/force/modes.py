@@ -10,13 +10,35 @@ supports they ask for, :func:`tasks.force.waypoints.plan` asks them for their wa
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Protocol
 
 import numpy as np
 
 from tasks.force.seating import lowest_point
 
 WristAt = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]  # (object centre, hand rotation) -> wrist pose
+
+
+class Start(Protocol):
+    """What :class:`~tasks.force.task.ForceTask` and :func:`~tasks.force.waypoints.plan` ask of a start."""
+
+    support_height: float    # m: the pick support the task builds (0: none)
+
+    def check(self, exp) -> None: ...
+    def centre(self, obj, obj_rot: np.ndarray) -> np.ndarray: ...
+    def carry(self, traj, exp, wrist_at: WristAt, grasp_at: np.ndarray, rot0: np.ndarray, turn: np.ndarray) -> np.ndarray: ...
+    def begin(self, person, centre: np.ndarray) -> None: ...
+
+
+class Ending(Protocol):
+    """What :class:`~tasks.force.task.ForceTask` and :func:`~tasks.force.waypoints.plan` ask of an ending."""
+
+    support_height: float    # m: the place support the task builds (0: none)
+
+    def finish(self, traj, exp, obj, wrist_at: WristAt, carried: np.ndarray, rot: np.ndarray,
+               obj_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]: ...
+    def on_target(self, place_target, person_target, let_go: np.ndarray, final: np.ndarray, place_tolerance: float,
+                  handover_tolerance: float) -> bool: ...
 
 
 @dataclass

@@ -9,11 +9,11 @@ hand it over, and a cup held in the air whose mass grows addition by addition (`
 poured in smoothly over ``pour`` seconds) before it is handed back: three handfuls of coins (``coins``,
 the thesis' Figure 4.9) or 25 coins to over half a kilogram (``mass_growth``).
 
-Props start where the hand can close on them (:mod:`~tasks.force.modes`, the experiment's ``start``
-and ``ending``): on a support (a box wider than the prop) or in the person's hand; the place support
-is as wide. Each episode perturbs the
-prop's sliding friction by a factor in [1 - ``friction_jitter``, 1 + ``friction_jitter``] (the
-environment's random state, i.e. the seed), and the sensors add their noise.
+Props start where the hand can close on them (the experiment's ``start`` and ``ending``,
+:mod:`~tasks.force.modes`): on a support (a box wider than the prop) or in the person's hand; the
+place support is as wide. Each episode perturbs the prop's sliding friction by a factor in
+[1 - ``friction_jitter``, 1 + ``friction_jitter``] (the environment's random state, i.e. the seed),
+and the sensors add their noise.
 
 The task composes small parts: :mod:`~tasks.force.seating` (where the prop sits for the grasp),
 :mod:`~tasks.force.waypoints` (the wrist's plan), :mod:`~tasks.force.wrist` (what carries the hand:
