@@ -360,7 +360,7 @@ def make_tog_env(task: Callable[..., TogTask], *, hand, physics: PhysicsOptions,
     """The task as a TorchRL env: float32, the policy's observables concatenated into ``observation``,
     episode return / step count tracked.
 
-    ``task`` is the :class:`TogTask` factory (``conf/task/tog.yaml``); ``tools`` overrides its tools
+    ``task`` is the :class:`TogTask` factory (``conf/tog.yaml`` ``task.task``); ``tools`` overrides its tools
     (the unseen variants of Table 6.4).
     """
     from tasks.torchrl_env import make_torchrl_env

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import math
+import re
 from pathlib import Path
 
 import hydra
@@ -221,3 +222,41 @@ def test_the_check_finds_a_contradiction():
     problems = check_node("x", node, shipped={})
     assert any("x.K: config 0.004 but the code default is 0.0008" in p for p in problems)
     assert any("takes no parameter 'gian'" in p for p in problems)
+
+
+# Groups whose options write outside their own node, each option alike (README "config tree"): env/ gives
+# tog.yaml's `task` node its factory; the others set keys of the primary itself.
+PACKAGES = {"env": "task", "scale": "_global_", "tog_sizes": "_global_", "sizes": "_global_", "evaluation": "_global_"}
+
+
+def _package(path: Path) -> str | None:
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            return None
+        if m := re.match(r"#\s*@package\s+(\S+)", line):
+            return m.group(1)
+    return None
+
+
+def test_group_options_write_their_own_node():
+    """A group option fills its group's node, never another group's, unless its group is listed above."""
+    options = [p for p in YAMLS if len(p.relative_to(CONF).parts) > 1]
+    wrong = {str(p.relative_to(CONF)): _package(p) for p in options
+             if _package(p) != PACKAGES.get(str(p.parent.relative_to(CONF)))}
+    assert not wrong, f"# @package not as PACKAGES says: {wrong}"
+    assert {str(p.parent.relative_to(CONF)) for p in options if _package(p)} == set(PACKAGES)
+
+
+def test_scale_is_a_size_name_each_launcher_reads_its_own_way():
+    """scale=paper: chapter 5 takes its row of conf/sizes/chapter5.yaml and gets none of TOG's keys; TOG
+    merges conf/tog_sizes/paper.yaml; TOG refuses chapter 5's scale=medium instead of running its defaults."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import MissingConfigException
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        sampler, tog = (compose(name, overrides=["scale=paper"]) for name in ("sampler", "tog"))
+        assert sampler.generation.per_cell == 5000 and not {"train", "ppo", "policy", "task"} & set(sampler)
+        assert tog.train.n_envs == 2048 and tog.policy.mlp == [768, 512, 256]
+        assert compose("tog").train.n_envs == 32
+        with pytest.raises(MissingConfigException, match="tog_sizes/medium"):
+            compose("tog", overrides=["scale=medium"])

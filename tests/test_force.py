@@ -700,7 +700,7 @@ def test_the_runner_reads_only_what_the_force_world_protocol_declares(shadow):
 
 
 def test_the_robot_group_picks_the_wrist_strategy():
-    """``robot`` unset welds the free wrist; ``robot=jaco`` carries the hand at the arm's wrist (conf/force_task/default.yaml)."""
+    """``robot`` unset welds the free wrist; ``robot=jaco`` carries the hand at the arm's wrist (conf/force.yaml task.wrist)."""
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 

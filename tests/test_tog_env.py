@@ -27,7 +27,7 @@ FLOATING = partial(FloatingRobot)
 
 
 def tog_env(hand, head, targets, episode_steps, **task):
-    """The env as conf/task/tog.yaml builds it, with the floating robot and ``task`` overrides."""
+    """The env as conf/tog.yaml `task` builds it, with the floating robot and ``task`` overrides."""
     return make_tog_env(partial(TogTask, robot=FLOATING, **task), hand=hand, physics=PHYSICS, hand_action=head,
                         targets=targets, episode_steps=episode_steps, seed=0)
 

@@ -36,7 +36,7 @@ class ForceExperiment:
     squeeze: float | None = None         # m: the latent's pads must close this far below the prop's width (None: runner.squeeze);
                                          # a heavier load needs more (the coins: the grip is ~6 mm of aperture per newton)
     touch_only_grasp_fingers: bool = True  # the prop collides with the grasp fingertips only (see ForceTask)
-    # close 5 s: the stable loop gain (conf/controller/grasp_size.yaml K) closes the free hand at ~2 mm/s,
+    # close 5 s: the stable loop gain (conf/force.yaml controller.K) closes the free hand at ~2 mm/s,
     # and g_max is ~5-10 mm of aperture from contact; lift: 6 s for 8 cm (1.3 cm/s): at 3.2 cm/s the
     # fingertips slid up the props before the 50 Hz loop built grip (docs/simulation.md)
     durations: dict = field(default_factory=dict)  # phase -> s; entries given replace those of DURATIONS

@@ -17,7 +17,7 @@ and the sensors add their noise.
 
 The task composes small parts: :mod:`~tasks.force.seating` (where the prop sits for the grasp),
 :mod:`~tasks.force.waypoints` (the wrist's plan), :mod:`~tasks.force.wrist` (what carries the hand:
-the welded free wrist or an arm, chosen in ``conf/force_task/default.yaml``), :mod:`~tasks.force.payload` (the coins'
+the welded free wrist or an arm, chosen in ``conf/force.yaml`` ``task.wrist``), :mod:`~tasks.force.payload` (the coins'
 mass) and :mod:`~tasks.force.scoring` (what the driver reads); it keeps the composer hooks. It knows
 nothing about the controller: the action is the hand's actuator targets, and the driver
 (:mod:`tensorsyn.control.experiment`, through :class:`tensorsyn.control.world.ForceWorld`) calls
@@ -64,7 +64,7 @@ class ForceTask(composer.Task):
     dataset's objects) press the props with middle segments, palm or resting fingers, forces the
     fingertip sensors cannot see, and the resting fingers jam against the props.
 
-    Parts, each built by Hydra (``conf/force_task/``): ``sensor`` a partial
+    Parts, each built by Hydra (``conf/force.yaml`` ``task``): ``sensor`` a partial
     :class:`~tasks.force.sensors.FingertipForceSensors` (completed with the compiled model),
     ``person`` a partial :class:`~tasks.force.person.Person`, ``wrist`` a partial
     :class:`~tasks.force.wrist.WeldedWrist` or :class:`~tasks.force.wrist.ArmWrist` (:func:`tasks.force.wrist.mount`).

@@ -1,4 +1,4 @@
-"""What carries the hand along the waypoints (``conf/force_task/wrist/``): a strategy per mount.
+"""What carries the hand along the waypoints (``conf/force.yaml`` ``task.wrist``): a strategy per mount.
 
 :class:`WeldedWrist`: the wrist is a free body welded to a mocap target on the waypoints, so it has
 real velocities and friction at the fingertips can carry the prop (a mocap-rooted hand has zero

@@ -70,7 +70,7 @@ def trained_grasp_sizes(model, grasp_type: torch.Tensor) -> tuple[float, float]:
 class SynergyForcePolicy(KeyContract, TensorDictModuleBase):
     """(fingertip_force, fingertip_rotation, controller state) [B] -> grasp_size, grasp_state, posture [B].
 
-    Built by Hydra as a partial (``conf/force_policy/synergy.yaml``): the driver completes it with
+    Built by Hydra as a partial (``conf/force.yaml`` ``policy``): the driver completes it with
     the trained ``model``, the episode's ``controller`` (None: open loop), ``grasp_type``, the
     dataset's ``grasp_types`` vocabulary and the ``hand`` (its fingertip kinematics, for ``aperture``).
     Keys: the controller's, plus ``synergy_z``, ``posture`` (the last one is read), ``aperture`` (the

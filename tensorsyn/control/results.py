@@ -427,7 +427,7 @@ def _departures(runs: dict[str, list[dict]]):
                   "controller.gain=" + ",".join(f"{g:g}" for g, _ in gains) if gains else "controller.gain=0.5,1,3,4",
                   "; ".join(f"G = {g:g}: {measured(k)}" for g, k in gains) or "not measured"),
         Departure("4.3.2", "K = 100 per unit of the RH8D's grasp-size variable", "K = 0.0008 m/N per 50 Hz sample "
-                  "(the same loop gain at this hand's grip stiffness; hand-specific, conf/controller/grasp_size.yaml)",
+                  "(the same loop gain at this hand's grip stiffness; hand-specific, conf/force.yaml controller.K)",
                   effect="- (no variant)"),
         Departure("4.2.1", "eq. 4.2 as printed (never opens: both indicators vanish when f_n > f_high)",
                   "the signs the text and Figure 4.3 describe: close below f_low, open above f_high",

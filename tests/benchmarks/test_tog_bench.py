@@ -2,7 +2,7 @@
 the batched env and training against raw physics.
 
 Run with ``.venv/bin/python -m pytest --benchmark-only --benchmark-enable tests/benchmarks/test_tog_bench.py``.
-One env step = 8 physics steps of 5 ms (conf/task/tog.yaml), plus the hand action head and the
+One env step = 8 physics steps of 5 ms (conf/tog.yaml task.task), plus the hand action head and the
 TorchRL wrapper; ``extra_info`` reports steps/s.
 """
 
@@ -226,7 +226,7 @@ def _children_cpu_seconds() -> float:
 
 def test_training_on_all_cores(benchmark, parts):
     """One run, the shipped training (env=batched with conf/tog.yaml's train.n_envs worlds, the palm action
-    conf/task/tog.yaml ships, joint head, its ``policy`` and ``ppo``): frames/s in steady state (after the
+    conf/tog.yaml task.task ships, joint head, its ``policy`` and ``ppo``): frames/s in steady state (after the
     first batch, so worker start-up is left out) on one core (collector=direct: collect, then update, in
     one process), with collector=process on one worker (its collection overlaps the learner's update),
     and on every core (collector=process, one worker per core). The one-core rate is measured before and
