@@ -127,7 +127,7 @@ class Benchmark:
             if dry_run:
                 continue
             directory.mkdir(parents=True, exist_ok=True)
-            entry = {"step": step.name, "values": values, "dir": str(directory), "command": shlex.join(command),
+            entry = {"step": step.name, "values": values, "dir": str(directory), "command": _shown(command),
                      **_timed(command, directory / "benchmark_step.log")}
             if entry["rc"] == 0:
                 atomic_write_text(done, json.dumps(entry, indent=2))
@@ -142,6 +142,12 @@ class Benchmark:
         if failed:
             raise BenchmarkFailed(f"benchmark {self.name!r} in {out}: {len(failed)} step(s) failed: " + "; ".join(failed))
         return record
+
+
+def _shown(command: list[str]) -> str:
+    """The call as a user types it (``python launchers/<name>.py ...``): the record and the pages that
+    quote it do not carry this machine's interpreter and checkout paths."""
+    return shlex.join(["python", f"launchers/{Path(command[1]).name}", *command[2:]])
 
 
 def _timed(command: list[str], log: Path) -> dict[str, Any]:
