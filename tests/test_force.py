@@ -533,6 +533,27 @@ def test_the_turn_about_the_grasp_axis_keeps_the_wrist_above_the_place_support(s
     assert lowest > exp.ending.support_height
 
 
+def _experiment(**fields):
+    """A ForceExperiment in code: the shared values of conf/force_experiment/base.yaml with ``fields``."""
+    from tasks.force import ForceExperiment
+
+    base = OmegaConf.to_container(OmegaConf.load(CONF / "force_experiment" / "base.yaml"))
+    return ForceExperiment(**{**{k: v for k, v in base.items() if k != "_target_"}, **fields})
+
+
+def test_an_experiment_needs_every_phase_duration_and_no_other():
+    """The durations table is the YAML's in full (no table in code): a phase left out or misspelt is named."""
+    from tasks.force.modes import PlaceEnding, TableStart
+
+    base = OmegaConf.to_container(OmegaConf.load(CONF / "force_experiment" / "base.yaml"))["durations"]
+    parts = dict(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=PlaceEnding(0.08, 0.015))
+    assert _experiment(**parts).durations == base
+    with pytest.raises(ValueError, match=r"\[\] are not phases, \['pour'\] are missing"):
+        _experiment(**parts, durations={k: v for k, v in base.items() if k != "pour"})
+    with pytest.raises(ValueError, match=r"\['transprot'\] are not phases"):
+        _experiment(**parts, durations={**base, "transprot": 3.0})
+
+
 def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
     """pick_place grasps the spheres with the lateral tripod (no tripod family opens past the 6 cm
     balls or squeezes the 4.5 cm one opposed) and every other prop with the tripod; naming a prop the
@@ -540,7 +561,6 @@ def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    from tasks.force import ForceExperiment
     from tasks.force.modes import PlaceEnding, TableStart
 
     with initialize_config_dir(str(CONF), version_base="1.3"):
@@ -549,8 +569,8 @@ def test_an_experiment_runs_a_prop_with_its_own_grasp_type():
         "tennis_ball": "lateral_tripod", "apple": "lateral_tripod", "paper_ball": "lateral_tripod", "bottle": "tripod"}
     assert exp.for_prop("bottle").durations == exp.durations
     with pytest.raises(ValueError, match="'mug'"):
-        ForceExperiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=PlaceEnding(0.08, 0.015),
-                        prop_grasp_types={"mug": "tripod"})
+        _experiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=PlaceEnding(0.08, 0.015),
+                    prop_grasp_types={"mug": "tripod"})
 
 
 def test_start_and_ending_are_parts_chosen_by_target(shadow):
@@ -558,7 +578,6 @@ def test_start_and_ending_are_parts_chosen_by_target(shadow):
     pick_place picks from the pick support and sets down on the place support; coins is handed over
     in the air, held by the person until the hand has closed, and handed back, with no support; each
     part plans its own waypoints. Coins poured into a prop on the table are refused by its start."""
-    from tasks.force import ForceExperiment
     from tasks.force.modes import HandoverEnding, PersonStart, PlaceEnding, TableStart
 
     plans = {}
@@ -575,7 +594,7 @@ def test_start_and_ending_are_parts_chosen_by_target(shadow):
     assert plans["coins"] == (PersonStart, HandoverEnding, [],
                               ["close", "let_go", "coin_1", "coin_2", "coin_3", "hold", "handover", "open", "retreat"], True, True)
     with pytest.raises(ValueError, match="PersonStart"):
-        ForceExperiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=HandoverEnding(), coins=1)
+        _experiment(name="x", props=["bottle"], start=TableStart(0.08, 0.08), ending=HandoverEnding(), coins=1)
 
 
 def test_a_place_is_judged_where_the_hand_lets_go_and_the_prop_must_still_rest_on_the_support(shadow):

@@ -2,7 +2,8 @@
 # three additions (the figure's pink, green and red stages), then the robot hands it back; success
 # as in the other experiments. A handful of ten 7.5 g coins (a 1-euro coin) per addition, poured in
 # over 0.5 s, then 2 s still: the cup grows from 8 g to 233 g (the thesis' heaviest prop: 380 g).
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: person
   - ending: handover
   - _self_

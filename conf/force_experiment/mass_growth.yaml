@@ -2,7 +2,8 @@
 # in the air while 25 coins of 20 g are poured in one by one, each over 0.5 s (durations.pour), from
 # 8 g to 508 g, then handed back. Scored by the mass held when the cup first slipped 2 cm
 # (results.py mass_table, mass_growth.png), per method.
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: person
   - ending: handover
   - _self_

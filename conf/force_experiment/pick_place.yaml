@@ -1,6 +1,7 @@
 # Thesis 4.3.3 (1): pick and place with a tripod grasp (the spheres: a lateral tripod, another of the
 # thesis' precision grasp types); run on every household prop.
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: table
   - ending: place
   - _self_

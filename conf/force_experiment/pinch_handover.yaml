@@ -1,6 +1,7 @@
 # Thesis 4.3.3 (4): pinch a foam brick (thumb and index only), turn it 180 degrees about the
 # vertical (it stays below the palm, so a person can take it from below), hand it over.
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: table
   - ending: handover
   - _self_

@@ -1,5 +1,6 @@
 # Thesis 4.3.3 (3): as rotate_place, then a simulated person takes the can from below, pushing up.
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: table
   - ending: handover
   - _self_

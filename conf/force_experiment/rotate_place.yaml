@@ -1,5 +1,6 @@
 # Thesis 4.3.3 (2): pick a chips can, rotate it 90 degrees about the grasp axis, place it on a box.
-defaults:                # where the prop starts and where it goes (start/, ending/)
+defaults:                # the shared values (base.yaml), where the prop starts and where it goes (start/, ending/)
+  - base
   - start: table
   - ending: place
   - _self_
