@@ -15,12 +15,9 @@ from tensorsyn.cli import hydra_main
 from tensorsyn.data import load_dataset_config, schema
 from tensorsyn.runs import start_run
 from tensorsyn.sampling import load_sampler
-from tensorsyn.sampling.evaluation import (cached_heuristic, evaluate_offset_rules, evaluate_sampler,
-                                          heuristic_baseline, trained_sides)
-from tensorsyn.sampling.execution import GraspExecutor
+from tensorsyn.sampling.evaluation import evaluate_against_heuristic, trained_types
 from tensorsyn.sampling.figures import object_pose_figure
 from tensorsyn.sampling.generation import generated_dataset
-from tensorsyn.sampling.heuristic import OppositionHeuristic
 from tensorsyn.sampling.sampler import check_offsets
 
 
@@ -33,7 +30,7 @@ def main(cfg: DictConfig) -> None:
         td, manifest, data_path = generated_dataset(hand, objects, physics, generation, prior_data, cfg.data_seed,
                                                     root=cfg.shards_root, data_dir=cfg.data_dir, progress=cfg.progress)
         train = td[td[schema.VERIFIED]]
-        types = [t for t, n in zip(manifest["grasp_types"], train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]
+        types = trained_types(train, manifest["grasp_types"])
         offsets = OmegaConf.to_container(cfg.sampler.test_offsets) if OmegaConf.is_config(cfg.sampler.test_offsets) \
             else cfg.sampler.test_offsets
         start = time.perf_counter()
@@ -52,27 +49,20 @@ def main(cfg: DictConfig) -> None:
                    "trained": cfg.trained,
                    "rotation_stage": sampler.rotation_diagnosis(train, torch.Generator().manual_seed(cfg.eval_seed))}
         sampler.save(run.dir)
-        heuristic = OppositionHeuristic(hand, generation.heuristic, open_fraction=generation.execution.open_fraction)
-        with GraspExecutor(hand, physics, generation.execution) as executor:
-            start = time.perf_counter()
-            covered = trained_sides(train, manifest["objects"], manifest["grasp_types"])
-            success, grasps = evaluate_sampler(sampler, executor, objects, cfg.eval_per_cell, cfg.eval_seed, heuristic,
-                                               covered=covered)
-            also = evaluate_offset_rules(sampler, executor, objects, cfg.eval_per_cell, cfg.eval_seed, heuristic,
-                                         cfg.also_offsets, covered=covered)
-            metrics["eval_seconds"] = time.perf_counter() - start
-            metrics["heuristic"] = cached_heuristic(data_path.parent, hand, prior_data, generation, heuristic, executor,
-                                                    objects, manifest["objects"], types, cfg.eval_per_cell,
-                                                    cfg.eval_seed, run.seed)
-        metrics.update(success=success, offset_variants=also, generated_data=heuristic_baseline(td, manifest, objects))
+        evaluation, grasps = evaluate_against_heuristic(
+            sampler, hand, physics, objects, generation, td, manifest, data_path.parent, prior_data,
+            per_cell=cfg.eval_per_cell, eval_seed=cfg.eval_seed, seed=run.seed, also_offsets=cfg.also_offsets)
+        metrics.update(evaluation)
         run.finish(metrics, manifest)
         object_pose_figure(grasps, manifest, objects, cfg.figure_object, run.dir / "sampled_poses.png",
                            title=f"sampled hand poses around {cfg.figure_object} "
                                  f"({metrics['sampler']}/{metrics['rotation_head']}, seed {run.seed})")
     print(json.dumps({k: metrics[k] for k in ("sampler", "rotation_head", "seed", "n_train", "train_seconds",
                                                "eval_seconds")}, indent=2))
+    success = metrics["success"]
     print(f"success: {success['average']:.1f}% {success['per_shape']}  heuristic (same draws): "
-          f"{metrics['heuristic']['average']:.1f}%  " + "  ".join(f"offsets={k}: {t['average']:.1f}%" for k, t in also.items()))
+          f"{metrics['heuristic']['average']:.1f}%  "
+          + "  ".join(f"offsets={k}: {t['average']:.1f}%" for k, t in metrics["offset_variants"].items()))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import time
 from pathlib import Path
 from typing import Sequence
 
@@ -171,3 +172,30 @@ def cached_heuristic(data_dir: Path, hand, prior_data: TensorDictBase, generatio
     table = evaluate_heuristic(prior, heuristic, executor, objects, object_names, grasp_types, per_cell, eval_seed)
     atomic_write_text(path, json.dumps({"key": key, "table": table}, indent=1))
     return table
+
+
+def trained_types(train: TensorDictBase, grasp_types: Sequence[str]) -> list[str]:
+    """The grasp types (in vocabulary order) with at least one training grasp: what a sampler is fit on."""
+    return [t for t, n in zip(grasp_types, train[schema.GRASP_TYPE].sum(0).tolist()) if n > 0]
+
+
+def evaluate_against_heuristic(sampler: GraspSampler, hand, physics, objects: ObjectSet, generation,
+                               generated: TensorDictBase, manifest: dict, data_dir: Path, prior_data: TensorDictBase,
+                               *, per_cell: int, eval_seed: int, seed: int, also_offsets: Sequence) -> tuple[dict, list]:
+    """Chapter 5's evaluation of a trained ``sampler``: its success on the draws of ``eval_seed``, the
+    same draws under the ``also_offsets`` test-time rules, the heuristic paired with training ``seed`` on
+    them, and the generated data's own heuristic rate; (metrics, the sampler's executed grasps)."""
+    train = generated[generated[schema.VERIFIED]]
+    heuristic = OppositionHeuristic(hand, generation.heuristic, open_fraction=generation.execution.open_fraction)
+    with GraspExecutor(hand, physics, generation.execution) as executor:
+        start = time.perf_counter()
+        covered = trained_sides(train, manifest["objects"], manifest["grasp_types"])
+        success, grasps = evaluate_sampler(sampler, executor, objects, per_cell, eval_seed, heuristic, covered=covered)
+        also = evaluate_offset_rules(sampler, executor, objects, per_cell, eval_seed, heuristic, also_offsets,
+                                     covered=covered)
+        seconds = time.perf_counter() - start
+        baseline = cached_heuristic(data_dir, hand, prior_data, generation, heuristic, executor, objects,
+                                    manifest["objects"], trained_types(train, manifest["grasp_types"]), per_cell,
+                                    eval_seed, seed)
+    return {"eval_seconds": seconds, "heuristic": baseline, "success": success, "offset_variants": also,
+            "generated_data": heuristic_baseline(generated, manifest, objects)}, grasps
