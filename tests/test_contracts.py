@@ -25,7 +25,7 @@ from tensorsyn.rl.action_space import JointActionHead, SynergyActionHead
 from tensorsyn.rl.policy import ActorCritic
 from tensorsyn.sampling import GraspSampler
 from tensorsyn.sampling.keys import OBJECT_TYPE
-from tensorsyn.synergy import CVAE, PCA, Conditioner, RegraspTrajectory
+from tensorsyn.synergy import CVAE, PCA, RegraspTrajectory
 from tensorsyn.synergy.keys import SYNERGY_Z
 from tensorsyn.synergy.synthetic import synthetic_grasps
 

@@ -9,7 +9,6 @@ the architecture and (for the GP-LVM) the training-set size, not on how well the
 from pathlib import Path
 
 import pytest
-import torch
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
